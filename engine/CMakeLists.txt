@@ -1,0 +1,40 @@
+add_library(tilecast_engine SHARED
+  src/geometry.cpp
+  src/volume.cpp
+  src/io/io_util.cpp
+  src/io/volume_io.cpp
+  src/io/nrrd.cpp
+  src/io/metaimage.cpp
+  src/io/raw.cpp
+  src/io/image_stack.cpp
+  src/phantom.cpp
+  src/transfer_function.cpp
+  src/camera.cpp
+  src/renderer.cpp
+  src/image.cpp
+)
+add_library(tilecast::engine ALIAS tilecast_engine)
+set_target_properties(tilecast_engine PROPERTIES
+  OUTPUT_NAME tilecast
+  EXPORT_NAME engine
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+target_include_directories(tilecast_engine
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(tilecast_engine PUBLIC cxx_std_20)
+target_link_libraries(tilecast_engine
+  PRIVATE
+    $<BUILD_INTERFACE:tilecast_flags>
+    TBB::tbb
+    PkgConfig::OIIO
+    ZLIB::ZLIB
+    nlohmann_json::nlohmann_json)
+
+install(TARGETS tilecast_engine EXPORT tilecastTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/tilecast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

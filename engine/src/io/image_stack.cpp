@@ -1,0 +1,136 @@
+// Image stacks through OpenImageIO: the pages of one multi-page file, or one slice per file.
+#include <OpenImageIO/imageio.h>
+
+#include "io/io_util.hpp"
+
+namespace tilecast {
+
+namespace {
+
+struct Page {
+  std::filesystem::path file;
+  int subimage = 0;
+};
+
+struct PageFormat {
+  int width = 0, height = 0;
+  OIIO::TypeDesc::BASETYPE basetype = OIIO::TypeDesc::UINT8;
+};
+
+// OIIO rescales integer pixels when asked for another type, so each page is read in its own
+// type and then converted like any other foreign element type.
+io::ElementType elementTypeOf(OIIO::TypeDesc::BASETYPE t) {
+  switch (t) {
+    case OIIO::TypeDesc::UINT8: return io::ElementType::U8;
+    case OIIO::TypeDesc::INT8: return io::ElementType::I8;
+    case OIIO::TypeDesc::UINT16: return io::ElementType::U16;
+    case OIIO::TypeDesc::INT16: return io::ElementType::I16;
+    case OIIO::TypeDesc::UINT32: return io::ElementType::U32;
+    case OIIO::TypeDesc::INT32: return io::ElementType::I32;
+    case OIIO::TypeDesc::UINT64: return io::ElementType::U64;
+    case OIIO::TypeDesc::INT64: return io::ElementType::I64;
+    case OIIO::TypeDesc::DOUBLE: return io::ElementType::F64;
+    default: return io::ElementType::F32;  // half, float: read as float
+  }
+}
+
+OIIO::TypeDesc::BASETYPE readTypeOf(io::ElementType e, OIIO::TypeDesc::BASETYPE original) {
+  return e == io::ElementType::F32 ? OIIO::TypeDesc::FLOAT : original;
+}
+
+std::unique_ptr<OIIO::ImageInput> openImage(const std::filesystem::path& file) {
+  auto in = OIIO::ImageInput::open(file.string());
+  if (!in) throw VolumeError(file, "", "cannot read the image: " + OIIO::geterror());
+  return in;
+}
+
+PageFormat formatOf(const std::filesystem::path& file, const OIIO::ImageSpec& spec) {
+  if (spec.depth > 1) throw VolumeError(file, "", "volume images (depth > 1) are not supported");
+  if (spec.nchannels < 1 || spec.width < 1 || spec.height < 1)
+    throw VolumeError(file, "", "the image is empty");
+  return {spec.width, spec.height, OIIO::TypeDesc::BASETYPE(spec.format.basetype)};
+}
+
+void checkSame(const PageFormat& first, const PageFormat& page, const Page& where, const Page& reference) {
+  std::string which =
+      where.file.string() + (where.subimage > 0 ? " page " + std::to_string(where.subimage) : "");
+  if (page.width != first.width || page.height != first.height)
+    throw VolumeError(where.file, "",
+                      which + " is " + std::to_string(page.width) + "×" + std::to_string(page.height) +
+                          " but " + reference.file.string() + " is " + std::to_string(first.width) + "×" +
+                          std::to_string(first.height) + "; all slices must have the same size");
+  if (elementTypeOf(page.basetype) != elementTypeOf(first.basetype))
+    throw VolumeError(where.file, "", which + " has another pixel type than " + reference.file.string());
+}
+
+// Every page, its size and type checked against the first, without reading any pixels.
+std::vector<Page> listPages(const std::vector<std::filesystem::path>& files, PageFormat& format) {
+  std::vector<Page> pages;
+  if (files.size() == 1) {
+    auto in = openImage(files[0]);
+    format = formatOf(files[0], in->spec());
+    for (int s = 0; in->seek_subimage(s, 0); ++s) {
+      pages.push_back({files[0], s});
+      checkSame(format, formatOf(files[0], in->spec()), pages.back(), pages.front());
+    }
+    return pages;
+  }
+  for (const auto& file : files) {
+    auto in = openImage(file);
+    PageFormat f = formatOf(file, in->spec());
+    if (pages.empty()) format = f;
+    pages.push_back({file, 0});
+    checkSame(format, f, pages.back(), pages.front());
+  }
+  return pages;
+}
+
+}  // namespace
+
+Volume loadImageStack(const std::vector<std::filesystem::path>& files, const LoadOptions& options) {
+  if (files.empty()) throw VolumeError({}, "", "no image files given for the stack");
+  try {
+    PageFormat format;
+    std::vector<Page> pages = listPages(files, format);
+    io::ElementType element = elementTypeOf(format.basetype);
+    VoxelType native = io::nativeTypeFor(element);
+    Grid grid;
+    grid.dims = {format.width, format.height, std::int64_t(pages.size())};
+    std::uint64_t sliceVoxels =
+        io::checkedMul(std::uint64_t(format.width), std::uint64_t(format.height), files[0], "");
+    std::uint64_t count = io::checkedMul(sliceVoxels, pages.size(), files[0], "");
+    std::uint64_t bytes =
+        io::checkedMul(count, std::max(io::elementBytes(element), voxelBytes(native)), files[0], "");
+    if (bytes > options.maxBytes)
+      throw VolumeError(files[0], "",
+                        "the stack needs " + std::to_string(bytes) + " bytes, more than the limit of " +
+                            std::to_string(options.maxBytes));
+
+    Volume volume(grid, native);
+    bool convert = io::elementTypeFor(native) != element;
+    std::vector<std::byte> slice(convert ? std::size_t(sliceVoxels * io::elementBytes(element)) : 0);
+    std::size_t nativeSlice = std::size_t(sliceVoxels) * voxelBytes(native);
+    std::unique_ptr<OIIO::ImageInput> in;
+    for (std::size_t k = 0; k < pages.size(); ++k) {
+      const Page& page = pages[k];
+      if (!in || page.file != pages[k - 1].file) in = openImage(page.file);
+      std::span<std::byte> dst = volume.bytes().subspan(k * nativeSlice, nativeSlice);
+      void* target = convert ? static_cast<void*>(slice.data()) : static_cast<void*>(dst.data());
+      if (!in->read_image(page.subimage, 0, 0, 1, OIIO::TypeDesc(readTypeOf(element, format.basetype)),
+                          target))
+        throw VolumeError(page.file, "",
+                          "reading page " + std::to_string(page.subimage) + " failed: " + in->geterror());
+      if (convert) io::convertToNative(slice, element, dst);
+      if (options.progress) options.progress(double(k + 1) / double(pages.size()));
+    }
+    volume.updateRange();
+    volume.name = files[0].string();
+    return volume;
+  } catch (const VolumeError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw VolumeError(files[0], "", e.what());
+  }
+}
+
+}  // namespace tilecast

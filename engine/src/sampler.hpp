@@ -1,0 +1,73 @@
+// Trilinear reconstruction and central-difference gradients over native voxel types.
+// Internal: the hot loop of the ray caster. No allocation, no virtual calls, no branches on type.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include "tilecast/volume.hpp"
+
+namespace tilecast::detail {
+
+struct Vec3f {
+  float x, y, z;
+};
+
+// Samples in voxel index space: integer coordinates are voxel centres. Outside [0, n−1] the
+// edge value is repeated (clamp to edge), so the half voxel at each face of the volume's cell
+// box is well defined. An axis of size 1 is constant along that axis.
+template <class T> class Sampler {
+ public:
+  Sampler() = default;
+  explicit Sampler(const Volume& volume)
+      : m_data(volume.voxels<T>().data()),
+        m_nx(volume.grid().dims[0]), m_ny(volume.grid().dims[1]), m_nz(volume.grid().dims[2]) {
+    m_sy = m_nx;
+    m_sz = m_nx * m_ny;
+    m_maxX = float(m_nx - 1);
+    m_maxY = float(m_ny - 1);
+    m_maxZ = float(m_nz - 1);
+    m_lastCellX = std::max<std::int64_t>(m_nx - 2, 0);
+    m_lastCellY = std::max<std::int64_t>(m_ny - 2, 0);
+    m_lastCellZ = std::max<std::int64_t>(m_nz - 2, 0);
+    m_dx = m_nx > 1 ? 1 : 0;
+    m_dy = m_ny > 1 ? m_sy : 0;
+    m_dz = m_nz > 1 ? m_sz : 0;
+  }
+
+  float sample(float x, float y, float z) const {
+    x = std::clamp(x, 0.f, m_maxX);
+    y = std::clamp(y, 0.f, m_maxY);
+    z = std::clamp(z, 0.f, m_maxZ);
+    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_lastCellX);
+    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_lastCellY);
+    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_lastCellZ);
+    float fx = x - float(i), fy = y - float(j), fz = z - float(k);
+    const T* p = m_data + i + j * m_sy + k * m_sz;
+    float c000 = float(p[0]), c100 = float(p[m_dx]);
+    float c010 = float(p[m_dy]), c110 = float(p[m_dx + m_dy]);
+    float c001 = float(p[m_dz]), c101 = float(p[m_dx + m_dz]);
+    float c011 = float(p[m_dy + m_dz]), c111 = float(p[m_dx + m_dy + m_dz]);
+    float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
+    float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
+    float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+
+  // Gradient in index space (value per voxel step), by central differences one voxel apart.
+  Vec3f gradient(float x, float y, float z) const {
+    return {0.5f * (sample(x + 1, y, z) - sample(x - 1, y, z)),
+            0.5f * (sample(x, y + 1, z) - sample(x, y - 1, z)),
+            0.5f * (sample(x, y, z + 1) - sample(x, y, z - 1))};
+  }
+
+ private:
+  const T* m_data = nullptr;
+  std::int64_t m_nx = 0, m_ny = 0, m_nz = 0;
+  std::int64_t m_sy = 0, m_sz = 0;
+  std::int64_t m_dx = 0, m_dy = 0, m_dz = 0;
+  std::int64_t m_lastCellX = 0, m_lastCellY = 0, m_lastCellZ = 0;
+  float m_maxX = 0, m_maxY = 0, m_maxZ = 0;
+};
+
+}  // namespace tilecast::detail

@@ -1,0 +1,24 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_executable(tilecast_tests
+  main.cpp
+  engine/test_geometry.cpp
+  engine/test_volume_io.cpp
+  engine/test_sampler.cpp
+  engine/test_transfer_function.cpp
+  engine/test_render_analytic.cpp
+  engine/test_render_invariance.cpp
+  engine/test_real_data.cpp
+)
+target_link_libraries(tilecast_tests PRIVATE tilecast::engine Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB)
+# The engine's internals (sampler, TF tables) are tested directly through its private headers.
+target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+target_compile_definitions(tilecast_tests PRIVATE
+  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+catch_discover_tests(tilecast_tests
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  PROPERTIES SKIP_RETURN_CODE 4)
+
+add_subdirectory(consumer)
+add_subdirectory(cli)

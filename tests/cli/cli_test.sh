@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# Usage: cli_test.sh CASE TILECAST_BINARY WORK_DIR DATA_DIR
+set -u
+case_name=$1 tc=$2 work=$3 data=$4
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+failures=0
+
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+# expect CODE PATTERN -- command...: runs the command, checks its exit code and that stdout+stderr
+# match PATTERN (an extended regex), and that nothing printed a stack trace or an abort.
+expect() {
+  local code=$1 pattern=$2
+  shift 3
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  [ "$rc" -eq "$code" ] || fail "'$*' exited $rc, expected $code. Output: $out"
+  [ -z "$pattern" ] || grep -Eq -- "$pattern" <<<"$out" || fail "'$*' output does not match /$pattern/: $out"
+  if grep -Eq 'terminate called|Aborted|Segmentation|what\(\):' <<<"$out"; then fail "'$*' crashed: $out"; fi
+}
+
+png_size() { python3 - "$1" <<'PY'
+import struct, sys
+with open(sys.argv[1], 'rb') as f:
+    head = f.read(24)
+assert head[:8] == b'\x89PNG\r\n\x1a\n', 'not a PNG'
+print('%dx%d' % struct.unpack('>II', head[16:24]))
+PY
+}
+
+case $case_name in
+help)
+  expect 0 "render" -- "$tc" --help
+  for sub in render info phantom convert; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
+  expect 106 "subcommand is required" -- "$tc"   # CLI11 RequiredError
+  ;;
+render-default)
+  expect 0 '"render_ms"' -- "$tc" render phantom:shepp-logan --size 96x64 --stats -o default.png
+  [ "$(png_size default.png)" = "96x64" ] || fail "default.png has the wrong size"
+  out=$("$tc" render phantom:shepp-logan --size 32x32 --stats --threads 1 -q -o s.png)
+  grep -q '"threads": 1' <<<"$out" || fail "--threads 1 not reported: $out"
+  grep -q '"width": 32' <<<"$out" || fail "image size not reported: $out"
+  ;;
+render-modes)
+  for m in composite mip minip average xray iso; do
+    expect 0 "" -- "$tc" render phantom:sphere:32 --mode $m --size 24x24 -o $m.png
+    [ -s $m.png ] || fail "$m.png not written"
+  done
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --ortho --eye 0,-400,0 --look-at 0,0,0 --up 0,0,1 \
+    --size 16x16 --step 0.5 --shade off --ert 0.95 --background 0.1,0.2,0.3 -o look.exr
+  [ -s look.exr ] || fail "look.exr not written"
+  cat > tf.json <<'JSON'
+{"colour": [[0, 1, 0, 0], [1000, 1, 1, 1]], "opacity": [[0, 0], [1000, 0.5]]}
+JSON
+  expect 0 "" -- "$tc" render phantom:sphere:32 --tf tf.json --size 8x8 -o tf.png
+  ;;
+render-errors)
+  expect 2 "size" -- "$tc" render phantom:sphere:16 --size 0x5 -o a.png
+  expect 2 "size" -- "$tc" render phantom:sphere:16 --size banana -o a.png
+  expect 2 "eye" -- "$tc" render phantom:sphere:16 --eye 1,2 --look-at 0,0,0 -o a.png
+  expect 2 "parallel|coincide" -- "$tc" render phantom:sphere:16 --eye 0,0,5 --look-at 0,0,0 --up 0,0,1 -o a.png
+  expect 2 "png" -- "$tc" render phantom:sphere:16 -o a.bmpx
+  expect 105 "mode" -- "$tc" render phantom:sphere:16 --mode nonsense -o a.png
+  expect 1 "unknown phantom" -- "$tc" render phantom:teapot -o a.png
+  expect 1 "nope.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
+  echo '{"colour": 3}' > bad.json
+  expect 1 "bad.json.*colour" -- "$tc" render phantom:sphere:16 --tf bad.json -o a.png
+  expect 2 "step" -- "$tc" render phantom:sphere:16 --step -1 -o a.png
+  expect 1 "a_dir/x.png" -- "$tc" render phantom:sphere:16 -o a_dir/x.png
+  ;;
+phantom-info-convert)
+  expect 0 "" -- "$tc" phantom shepp-logan --size 24 -o sl.nrrd
+  expect 0 "dims: +24 x 24 x 24" -- "$tc" info sl.nrrd
+  expect 0 "type: +i16" -- "$tc" info sl.nrrd
+  expect 0 "range: +-1000 .. 1000" -- "$tc" info sl.nrrd
+  expect 0 "" -- "$tc" convert sl.nrrd sl_u8.nhdr --type u8 --rescale --gzip
+  expect 0 "type: +u8" -- "$tc" info sl_u8.nhdr
+  expect 0 "range: +0 .. 255" -- "$tc" info sl_u8.nhdr
+  expect 0 "" -- "$tc" convert sl.nrrd copy.nrrd
+  cmp -s <("$tc" info sl.nrrd | tail -n +2) <("$tc" info copy.nrrd | tail -n +2) || fail "convert changed the volume"
+  expect 2 "nrrd" -- "$tc" phantom sphere -o s.vtk
+  expect 2 "1..1024" -- "$tc" phantom sphere --size 0 -o s.nrrd
+  ;;
+load-errors)
+  expect 1 "missing.nrrd" -- "$tc" info missing.nrrd
+  printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > trunc.nrrd
+  expect 1 "trunc.nrrd" -- "$tc" info trunc.nrrd
+  printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nendian: little\nencoding: raw\n\n' > sp.nrrd
+  head -c 128 /dev/zero >> sp.nrrd
+  expect 1 "sp.nrrd.*spacings" -- "$tc" info sp.nrrd
+  printf 'NRRD0004\ntype: quaternion\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > ty.nrrd
+  expect 1 "ty.nrrd.*type" -- "$tc" info ty.nrrd
+  printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4000000000 4000000000 4000000000\nendian: little\nencoding: raw\n\n' > big.nrrd
+  expect 1 "big.nrrd.*sizes" -- "$tc" info big.nrrd
+  echo data > vol.xyz
+  expect 1 "vol.xyz.*(format|extension)" -- "$tc" info vol.xyz
+  ;;
+raw-input)
+  head -c 2000 /dev/urandom > r.raw
+  expect 0 "dims: +10 x 10 x 10" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type u16 --raw-endian big
+  expect 1 "r.raw" -- "$tc" info r.raw --raw-dims 10x10x11 --raw-type u16
+  expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10
+  expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type double
+  if [ -f "$data/ct-head/CThead_256x256x113_int16_BE.raw" ]; then
+    expect 0 "range: +0 .. 3272" -- "$tc" info "$data/ct-head/CThead_256x256x113_int16_BE.raw" \
+      --raw-dims 256x256x113 --raw-type i16 --raw-endian big --raw-spacing 1,1,2
+  else
+    echo "skipped the CT head raw check: $data not found"
+  fi
+  ;;
+*) fail "unknown case $case_name" ;;
+esac
+
+if [ $failures -gt 0 ]; then
+  echo "$case_name: $failures failure(s)"
+  exit 1
+fi
+echo "$case_name: ok"

@@ -1,0 +1,15 @@
+# Builds and runs a tiny program against the *installed* package, the way a user of Tilecast would:
+# install this build tree into a fresh prefix, configure tests/consumer/project with only that
+# prefix on CMAKE_PREFIX_PATH, build it, run it. It needs the whole tree built first, which is
+# how CTest is run after `cmake --build`.
+add_test(NAME consumer.find_package
+  COMMAND ${CMAKE_COMMAND}
+    "-DTILECAST_BINARY_DIR=${PROJECT_BINARY_DIR}"
+    "-DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/project"
+    "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work"
+    "-DCONFIG=$<CONFIG>"
+    "-DGENERATOR=${CMAKE_GENERATOR}"
+    "-DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}"
+    "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
+set_tests_properties(consumer.find_package PROPERTIES TIMEOUT 300)

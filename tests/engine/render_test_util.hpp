@@ -1,0 +1,26 @@
+// Cameras and helpers shared by the render tests.
+#pragma once
+
+#include "tilecast/tilecast.hpp"
+
+namespace tilecast::test {
+
+// Orthographic camera looking along +z from z = −200 mm with +y up on screen, so that screen
+// right is world −x (right = forward × up) and pixel (px, py) sees the world point
+// x = −(2(px+½)/W − 1)·h·W/(2H), y = (1 − 2(py+½)/H)·h/2.
+inline Camera orthoAlongZ(double heightMm) {
+  Camera c = Camera::lookAtCamera({0, 0, -200}, {0, 0, 0}, {0, 1, 0}, Projection::Orthographic);
+  c.orthoHeightMm = heightMm;
+  return c;
+}
+
+inline Vec3 orthoPixelPoint(int px, int py, int w, int h, double heightMm) {
+  double u = 2.0 * (px + 0.5) / w - 1.0, v = 1.0 - 2.0 * (py + 0.5) / h;
+  return {-u * heightMm * 0.5 * w / h, v * heightMm * 0.5, -200};
+}
+
+inline TransferFunction constantTf(Vec3 rgb, double alphaPerMm) {
+  return TransferFunction({{0, rgb}}, {{0, alphaPerMm}}, 1.0);
+}
+
+}  // namespace tilecast::test

@@ -1,0 +1,84 @@
+// Properties that must hold exactly: thread count, tiling and image-size edge cases.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+
+#include "render_test_util.hpp"
+
+using namespace tilecast;
+
+namespace {
+
+bool bitEqual(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0 &&
+         std::memcmp(a.value.data(), b.value.data(), a.value.size() * sizeof(float)) == 0;
+}
+
+const Volume& phantom() {
+  static const Volume v = makeSheppLogan(48);
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("images are bit-identical whatever the thread count and tile size", "[engine][render][invariance]") {
+  const Volume& v = phantom();
+  TransferFunction tf = presetTransferFunction("ct-bone", v.range(), guessHuOffset(v));
+  Camera cam = Camera::orbit(v.grid(), 30, 20, 1.2);
+  for (BlendMode mode : {BlendMode::Composite, BlendMode::Mip, BlendMode::Xray, BlendMode::Iso}) {
+    RenderSettings s;
+    s.mode = mode;
+    s.isoValue = 500;
+    s.threads = 1;
+    s.tileSize = 16;
+    Image reference = render(v, tf, cam, s, {67, 45});
+    for (int threads : {2, 3, 8}) {
+      for (int tile : {1, 7, 16, 64}) {
+        s.threads = threads;
+        s.tileSize = tile;
+        INFO("mode " << int(mode) << " threads " << threads << " tile " << tile);
+        REQUIRE(bitEqual(reference, render(v, tf, cam, s, {67, 45})));
+      }
+    }
+  }
+}
+
+TEST_CASE("image sizes: 1x1, odd and non-square share the centre ray", "[engine][render][invariance]") {
+  const Volume& v = phantom();
+  TransferFunction tf = presetTransferFunction("ct-bone", v.range(), guessHuOffset(v));
+  Camera cam = Camera::orbit(v.grid(), 10, 5, 1);
+  RenderSettings s;
+  s.tileSize = 8;
+  Image one = render(v, tf, cam, s, {1, 1});
+  REQUIRE(one.width == 1);
+  // The centre pixel of any odd-sized image looks along the same ray as a 1×1 image.
+  for (ImageSize size : {ImageSize{3, 3}, ImageSize{17, 9}, ImageSize{9, 17}, ImageSize{1, 101}, ImageSize{101, 1}}) {
+    Image img = render(v, tf, cam, s, size);
+    REQUIRE(img.width == size.width);
+    REQUIRE(img.height == size.height);
+    INFO(size.width << "x" << size.height);
+    CHECK(std::memcmp(img.pixel(size.width / 2, size.height / 2), one.pixel(0, 0), 4 * sizeof(float)) == 0);
+  }
+  // Non-square images widen the view, they do not stretch it: the middle row of a 2:1 image
+  // matches the middle row of a 1:1 image over the columns the two share.
+  cam.projection = Projection::Orthographic;
+  Image square = render(v, tf, cam, s, {33, 33});
+  Image wide = render(v, tf, cam, s, {67, 33});
+  for (int x = 0; x < 33; ++x)
+    for (int c = 0; c < 4; ++c) CHECK(square.pixel(x, 16)[c] == Approx(wide.pixel(x + 17, 16)[c]).margin(1e-3));
+}
+
+TEST_CASE("no pixel is NaN or outside [0, 1]", "[engine][render][invariance]") {
+  const Volume& v = phantom();
+  Camera cam = Camera::orbit(v.grid(), 45, 30, 1);
+  for (const auto& name : presetNames()) {
+    TransferFunction tf = presetTransferFunction(name, v.range(), guessHuOffset(v));
+    Image img = render(v, tf, cam, RenderSettings{}, {32, 32});
+    for (float c : img.rgba) {
+      INFO(name);
+      REQUIRE(c >= 0.f);
+      REQUIRE(c <= 1.f);
+    }
+  }
+}

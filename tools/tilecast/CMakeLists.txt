@@ -1,0 +1,9 @@
+add_executable(tilecast_cli
+  main.cpp
+  cli_common.cpp
+  render_command.cpp
+  info_command.cpp
+  volume_commands.cpp)
+set_target_properties(tilecast_cli PROPERTIES OUTPUT_NAME tilecast)
+target_link_libraries(tilecast_cli PRIVATE tilecast::engine CLI11::CLI11 tilecast_flags)
+install(TARGETS tilecast_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,133 @@
+#include "cli_common.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <vector>
+
+#include <unistd.h>
+
+namespace tilecast::cli {
+
+namespace {
+
+std::vector<double> parseNumbers(const std::string& text, char separator, const std::string& option,
+                                 std::size_t count, const char* expected) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, separator)) {
+    char* end = nullptr;
+    double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(v))
+      throw UsageError(option + ": expected " + expected + ", got '" + text + "'");
+    out.push_back(v);
+  }
+  if (out.size() != count) throw UsageError(option + ": expected " + expected + ", got '" + text + "'");
+  return out;
+}
+
+}  // namespace
+
+Vec3 parseVec3(const std::string& text, const std::string& option) {
+  auto v = parseNumbers(text, ',', option, 3, "three numbers X,Y,Z");
+  return {v[0], v[1], v[2]};
+}
+
+std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string& option) {
+  auto v = parseNumbers(text, 'x', option, 3, "three positive integers NXxNYxNZ");
+  std::array<std::int64_t, 3> d{};
+  for (int i = 0; i < 3; ++i) {
+    if (v[i] < 1 || v[i] != std::floor(v[i]) || v[i] > 1e9)
+      throw UsageError(option + ": expected three positive integers NXxNYxNZ, got '" + text + "'");
+    d[i] = std::int64_t(v[i]);
+  }
+  return d;
+}
+
+ImageSize parseSize(const std::string& text, const std::string& option) {
+  auto v = parseNumbers(text, 'x', option, 2, "WIDTHxHEIGHT, e.g. 512x512");
+  if (v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+    throw UsageError(option + ": width and height must be integers in 1..16384, got '" + text + "'");
+  return {int(v[0]), int(v[1])};
+}
+
+ValueRange parseRange(const std::string& text, const std::string& option) {
+  auto v = parseNumbers(text, ',', option, 2, "LO,HI");
+  if (!(v[1] > v[0])) throw UsageError(option + ": HI must be greater than LO, got '" + text + "'");
+  return {v[0], v[1]};
+}
+
+VoxelType parseVoxelType(const std::string& text, const std::string& option) {
+  if (text == "u8" || text == "uint8") return VoxelType::U8;
+  if (text == "i16" || text == "int16") return VoxelType::I16;
+  if (text == "u16" || text == "uint16") return VoxelType::U16;
+  if (text == "f32" || text == "float" || text == "float32") return VoxelType::F32;
+  throw UsageError(option + ": expected one of u8, i16, u16, f32, got '" + text + "'");
+}
+
+std::string jsonEscape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+
+void InputOptions::addTo(CLI::App& app) {
+  app.add_option("INPUT", input,
+                 "Volume file (.nrrd .nhdr .mhd .mha .tif, a folder of slices, a raw file with --raw-*) "
+                 "or a phantom: phantom:NAME[:SIZE]")
+      ->required();
+  auto* group = app.add_option_group("Raw input", "Describe a headerless raw file");
+  group->add_option("--raw-dims", rawDims, "Voxel counts NXxNYxNZ (makes INPUT a raw file)");
+  group->add_option("--raw-type", rawType, "Voxel type: u8, i16, u16, f32");
+  group->add_option("--raw-spacing", rawSpacing, "Spacing in mm: SX,SY,SZ")->capture_default_str();
+  group->add_option("--raw-endian", rawEndian, "Byte order: little or big")
+      ->check(CLI::IsMember({"little", "big"}))
+      ->capture_default_str();
+  group->add_option("--raw-offset", rawOffset, "Bytes to skip before the voxels");
+}
+
+Volume InputOptions::open(const LoadOptions& load) const {
+  if (rawDims.empty()) {
+    if (!rawType.empty()) throw UsageError("--raw-type needs --raw-dims");
+    return openVolume(input, load);
+  }
+  RawOptions raw;
+  raw.dims = parseDims(rawDims, "--raw-dims");
+  if (rawType.empty()) throw UsageError("--raw-dims needs --raw-type (u8, i16, u16, f32)");
+  raw.type = parseVoxelType(rawType, "--raw-type");
+  raw.spacingMm = parseVec3(rawSpacing, "--raw-spacing");
+  raw.bigEndian = rawEndian == "big";
+  raw.headerBytes = rawOffset;
+  return loadRaw(input, raw, load);
+}
+
+Progress::Progress(std::string label, bool quiet)
+    : m_label(std::move(label)), m_enabled(!quiet && isatty(fileno(stderr))), m_start(std::chrono::steady_clock::now()) {}
+
+Progress::~Progress() {
+  if (m_shown) std::fprintf(stderr, "\r%s 100%%   \n", m_label.c_str());
+}
+
+void Progress::update(double fraction) {
+  if (!m_enabled) return;
+  // Short jobs stay silent: only show once the work has taken a second.
+  if (!m_shown && std::chrono::steady_clock::now() - m_start < std::chrono::seconds(1)) return;
+  int percent = int(std::clamp(fraction, 0.0, 1.0) * 100);
+  if (percent == m_lastPercent) return;
+  m_lastPercent = percent;
+  m_shown = true;
+  int bars = percent / 5;
+  std::fprintf(stderr, "\r%s [%.*s%*s] %3d%%", m_label.c_str(), bars, "####################", 20 - bars, "", percent);
+  std::fflush(stderr);
+}
+
+}  // namespace tilecast::cli

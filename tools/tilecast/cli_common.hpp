@@ -1,0 +1,62 @@
+// Pieces shared by the `tilecast` sub-commands: input options, value parsing, progress display.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "tilecast/tilecast.hpp"
+
+namespace tilecast::cli {
+
+// A usage error found after CLI11's own parsing (reported like one, exit code 2).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// INPUT plus the flags that describe a raw file.
+struct InputOptions {
+  std::string input;
+  std::string rawDims, rawType, rawSpacing = "1,1,1", rawEndian = "little";
+  std::uint64_t rawOffset = 0;
+
+  void addTo(CLI::App& app);
+  Volume open(const LoadOptions& load) const;
+};
+
+// Progress on stderr for work that outlasts a second or two, and only on a terminal.
+class Progress {
+ public:
+  Progress(std::string label, bool quiet);
+  ~Progress();
+  void update(double fraction);
+  std::function<void(double)> callback() {
+    return [this](double f) { update(f); };
+  }
+
+ private:
+  std::string m_label;
+  bool m_enabled;
+  bool m_shown = false;
+  int m_lastPercent = -1;
+  std::chrono::steady_clock::time_point m_start;
+};
+
+Vec3 parseVec3(const std::string& text, const std::string& option);
+std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string& option);
+ImageSize parseSize(const std::string& text, const std::string& option);
+ValueRange parseRange(const std::string& text, const std::string& option);
+VoxelType parseVoxelType(const std::string& text, const std::string& option);
+std::string jsonEscape(const std::string& s);
+
+void addRenderCommand(CLI::App& app);
+void addInfoCommand(CLI::App& app);
+void addVolumeCommands(CLI::App& app);  // phantom, convert
+
+}  // namespace tilecast::cli

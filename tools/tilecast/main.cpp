@@ -1,0 +1,26 @@
+// The `tilecast` command: one program, several sub-commands.
+#include <cstdio>
+#include <exception>
+
+#include "cli_common.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tilecast: progressive remote volume rendering"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "tilecast 0.1.0");
+  tilecast::cli::addRenderCommand(app);
+  tilecast::cli::addInfoCommand(app);
+  tilecast::cli::addVolumeCommands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const tilecast::cli::UsageError& e) {
+    std::fprintf(stderr, "tilecast: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tilecast: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,180 @@
+// `tilecast render`: one image of a volume.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "cli_common.hpp"
+
+namespace tilecast::cli {
+
+namespace {
+
+struct RenderOptions {
+  InputOptions input;
+  std::string tf = "auto";
+  std::string huOffset = "auto";
+  std::string mode = "composite";
+  double iso = NAN;
+  std::string size = "512x512";
+  double azimuth = 0, elevation = 0, zoom = 1.3;
+  std::string eye, lookAt, up;
+  bool ortho = false;
+  double fovDeg = 30;
+  double stepMm = 0;
+  std::string shade = "on";
+  double ert = 0.99;
+  int threads = 0;
+  int tile = 16;
+  std::string background = "0,0,0";
+  std::string window;
+  double mu = 0.02;
+  double muZero = NAN;
+  std::string output;
+  bool stats = false;
+  bool quiet = false;
+};
+
+BlendMode parseMode(const std::string& m) {
+  if (m == "composite") return BlendMode::Composite;
+  if (m == "mip") return BlendMode::Mip;
+  if (m == "minip") return BlendMode::MinIp;
+  if (m == "average") return BlendMode::Average;
+  if (m == "xray") return BlendMode::Xray;
+  if (m == "iso") return BlendMode::Iso;
+  throw UsageError("--mode: expected composite, mip, minip, average, xray or iso, got '" + m + "'");
+}
+
+TransferFunction chooseTransferFunction(const RenderOptions& o, const Volume& volume) {
+  double huOffset = guessHuOffset(volume);
+  if (o.huOffset != "auto") {
+    char* end = nullptr;
+    huOffset = std::strtod(o.huOffset.c_str(), &end);
+    if (o.huOffset.empty() || *end != '\0') throw UsageError("--hu-offset: expected a number or 'auto'");
+  }
+  std::string name = o.tf;
+  if (name == "auto") {
+    // Signed or 16-bit data spanning more than bone contrast is taken for CT.
+    bool ctLike = (volume.type() == VoxelType::I16 || volume.type() == VoxelType::U16) &&
+                  volume.range().hi - volume.range().lo > 1500;
+    name = ctLike ? "ct-bone" : "grayscale";
+  }
+  if (std::filesystem::path(name).extension() == ".json") return loadTransferFunction(name, volume.range());
+  return presetTransferFunction(name, volume.range(), huOffset);
+}
+
+Camera chooseCamera(const RenderOptions& o, const Volume& volume) {
+  Projection projection = o.ortho ? Projection::Orthographic : Projection::Perspective;
+  bool lookAtGiven = !o.eye.empty() || !o.lookAt.empty() || !o.up.empty();
+  if (!lookAtGiven) {
+    try {
+      return Camera::orbit(volume.grid(), o.azimuth, o.elevation, o.zoom, projection, o.fovDeg);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  if (o.eye.empty() || o.lookAt.empty())
+    throw UsageError("--eye and --look-at go together (--up defaults to the volume's up direction)");
+  Vec3 up = o.up.empty() ? volume.grid().upDirection() : parseVec3(o.up, "--up");
+  try {
+    Camera c = Camera::lookAtCamera(parseVec3(o.eye, "--eye"), parseVec3(o.lookAt, "--look-at"), up, projection,
+                                    o.fovDeg);
+    return c;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+void run(const RenderOptions& o) {
+  auto ext = std::filesystem::path(o.output).extension().string();
+  if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
+    throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
+  RenderSettings s;
+  s.mode = parseMode(o.mode);
+  s.stepMm = o.stepMm;
+  s.shade = o.shade == "on";
+  s.ertAlpha = o.ert;
+  s.threads = o.threads;
+  s.tileSize = o.tile;
+  s.background = parseVec3(o.background, "--background");
+  if (!o.window.empty()) s.window = parseRange(o.window, "--window");
+  s.muPerMm = o.mu;
+  s.muZeroValue = o.muZero;
+  ImageSize size = parseSize(o.size, "--size");
+
+  Volume volume;
+  {
+    Progress progress("loading " + o.input.input, o.quiet);
+    LoadOptions load;
+    load.progress = progress.callback();
+    volume = o.input.open(load);
+  }
+  if (s.mode == BlendMode::Iso) {
+    // Without --iso, a level halfway through the data's range.
+    s.isoValue = std::isnan(o.iso) ? 0.5 * (volume.range().lo + volume.range().hi) : o.iso;
+  }
+  TransferFunction tf = chooseTransferFunction(o, volume);
+  Camera camera = chooseCamera(o, volume);
+  RenderStats stats;
+  Image image;
+  try {
+    image = render(volume, tf, camera, s, size, &stats);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  writeImage(image, o.output);
+  if (o.stats) {
+    double seconds = stats.renderMs / 1000;
+    std::printf(
+        "{\"render_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, \"threads\": %d, "
+        "\"width\": %d, \"height\": %d, \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
+        stats.renderMs, static_cast<unsigned long long>(stats.rays), static_cast<unsigned long long>(stats.samples),
+        seconds > 0 ? double(stats.samples) / seconds : 0.0, stats.threads, stats.width, stats.height,
+        jsonEscape(o.input.input).c_str(), o.mode.c_str(), jsonEscape(tf.name).c_str());
+  }
+}
+
+}  // namespace
+
+void addRenderCommand(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Render one image of a volume");
+  o->input.addTo(*cmd);
+  cmd->add_option("-o,--output", o->output, "Output image: .png, .exr (float) or .tif")->required();
+  std::string presets;
+  for (const auto& n : presetNames()) presets += (presets.empty() ? "" : ", ") + n;
+  cmd->add_option("--tf", o->tf, "Transfer function: a preset (" + presets + "), a .json file, or auto")
+      ->capture_default_str();
+  cmd->add_option("--hu-offset", o->huOffset, "Stored value of 0 HU for the CT presets, or auto")->capture_default_str();
+  cmd->add_option("--mode", o->mode, "composite, mip, minip, average, xray or iso")
+      ->check(CLI::IsMember({"composite", "mip", "minip", "average", "xray", "iso"}))
+      ->capture_default_str();
+  cmd->add_option("--iso", o->iso, "Isosurface value (default: middle of the data range)");
+  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  auto* orbit = cmd->add_option_group("Orbit camera", "About the volume centre");
+  orbit->add_option("--azimuth", o->azimuth, "Degrees about the volume's up axis")->capture_default_str();
+  orbit->add_option("--elevation", o->elevation, "Degrees above the default view")->capture_default_str();
+  orbit->add_option("--zoom", o->zoom, "1 fits the volume's bounding sphere; 2 is twice as large")->capture_default_str();
+  auto* look = cmd->add_option_group("Look-at camera", "World coordinates in mm");
+  look->add_option("--eye", o->eye, "Eye position X,Y,Z");
+  look->add_option("--look-at", o->lookAt, "Point looked at X,Y,Z");
+  look->add_option("--up", o->up, "Up vector X,Y,Z");
+  cmd->add_flag("--ortho", o->ortho, "Orthographic projection");
+  cmd->add_option("--fov", o->fovDeg, "Vertical field of view in degrees (perspective)")->capture_default_str();
+  cmd->add_option("--step", o->stepMm, "Sample step in mm (default: half the smallest spacing)");
+  cmd->add_option("--shade", o->shade, "Blinn-Phong shading: on or off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--tile", o->tile, "Tile size in pixels (unit of parallel work)")->capture_default_str();
+  cmd->add_option("--background", o->background, "Background colour R,G,B in 0..1")->capture_default_str();
+  cmd->add_option("--window", o->window, "MIP/MinIP/average: data window LO,HI (default: data range)");
+  cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
+  cmd->add_option("--mu-zero", o->muZero, "X-ray: data value of zero attenuation (default: data minimum)");
+  cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
+  cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace tilecast::cli

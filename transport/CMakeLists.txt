@@ -1,0 +1,1 @@
+# The ZeroMQ transport (packet codec, publisher, subscriber) arrives with the render server.
