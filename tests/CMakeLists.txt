@@ -10,8 +10,9 @@ add_executable(tilecast_tests
   engine/test_render_analytic.cpp
   engine/test_render_invariance.cpp
   engine/test_real_data.cpp
+  engine/test_progressive.cpp
 )
-target_link_libraries(tilecast_tests PRIVATE tilecast::engine Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB)
+target_link_libraries(tilecast_tests PRIVATE tilecast::engine Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb)
 # The engine's internals (sampler, TF tables) are tested directly through its private headers.
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE

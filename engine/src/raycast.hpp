@@ -102,8 +102,9 @@ inline Segments makeSegments(Interval in, float stepMm) {
   return s;
 }
 
-template <class T, BlendMode M, bool Shade>
-PixelResult tracePixel(const FrameSetup& f, const Sampler<T>& sampler, const Ray& ray) {
+// S is a sampler (Sampler<T> or BlockedSampler<T>): anything with sample() and gradient().
+template <class S, BlendMode M, bool Shade>
+PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
   PixelResult out;
   Ray vray{f.voxelFromWorld * (ray.origin) + f.worldOriginInVoxel, f.voxelFromWorld * ray.dir};
   Interval in = clipRay(vray, f.voxelBox, 0.0);
@@ -216,5 +217,11 @@ PixelResult tracePixel(const FrameSetup& f, const Sampler<T>& sampler, const Ray
   }
   return out;
 }
+
+// Checks what the caller can get wrong; throws std::invalid_argument.
+void validateSettings(const RenderSettings& settings, ImageSize size);
+// Everything per frame that does not depend on the pixel.
+FrameSetup makeFrameSetup(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                          const RenderSettings& settings, ImageSize size);
 
 }  // namespace tilecast::detail

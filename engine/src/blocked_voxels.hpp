@@ -1,0 +1,105 @@
+// Voxels stored in small cubic blocks, addressed through per-axis tables (Hancock & Hubbold):
+// offset(x, y, z) = Tx[x] + Ty[y] + Tz[z]. A trilinear sample and its gradient taps then touch
+// one or two blocks instead of up to eight distant rows and slices.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sampler.hpp"
+#include "tilecast/volume.hpp"
+
+namespace tilecast::detail {
+
+template <class T> class BlockedVoxels {
+ public:
+  // Copies `volume` (which must hold T voxels) into blocks of blockSize³ voxels.
+  BlockedVoxels(const Volume& volume, int blockSize);
+
+  const T* data() const { return m_data.data(); }
+  // Tables with one entry past the last voxel, repeating it, so that the +1 neighbour of the last
+  // voxel clamps to the edge with no branch.
+  const std::int64_t* table(int axis) const { return m_tables[axis].data(); }
+  int blockSize() const { return m_blockSize; }
+  std::size_t bytes() const { return m_data.size() * sizeof(T); }
+
+ private:
+  int m_blockSize;
+  std::vector<T> m_data;
+  std::vector<std::int64_t> m_tables[3];
+};
+
+template <class T>
+BlockedVoxels<T>::BlockedVoxels(const Volume& volume, int blockSize) : m_blockSize(blockSize) {
+  const auto& d = volume.grid().dims;
+  const std::int64_t b = blockSize, b3 = b * b * b;
+  std::int64_t blocks[3];
+  for (int a = 0; a < 3; ++a) blocks[a] = (d[a] + b - 1) / b;
+  m_data.assign(std::size_t(blocks[0] * blocks[1] * blocks[2] * b3), T{});
+  // Within a block x runs fastest, then y, then z; blocks are ordered the same way.
+  const std::int64_t within[3] = {1, b, b * b};
+  const std::int64_t across[3] = {b3, blocks[0] * b3, blocks[0] * blocks[1] * b3};
+  for (int a = 0; a < 3; ++a) {
+    m_tables[a].resize(std::size_t(d[a] + 1));
+    for (std::int64_t i = 0; i < d[a]; ++i) m_tables[a][std::size_t(i)] = (i / b) * across[a] + (i % b) * within[a];
+    m_tables[a][std::size_t(d[a])] = m_tables[a][std::size_t(d[a] - 1)];
+  }
+  auto src = volume.voxels<T>();
+  for (std::int64_t k = 0; k < d[2]; ++k)
+    for (std::int64_t j = 0; j < d[1]; ++j) {
+      std::int64_t row = m_tables[1][std::size_t(j)] + m_tables[2][std::size_t(k)];
+      const T* in = src.data() + volume.index(0, j, k);
+      for (std::int64_t i = 0; i < d[0]; ++i) m_data[std::size_t(row + m_tables[0][std::size_t(i)])] = in[i];
+    }
+}
+
+// The same reconstruction as Sampler<T>, bit for bit, over the blocked layout.
+template <class T> class BlockedSampler {
+ public:
+  BlockedSampler(const BlockedVoxels<T>& voxels, const Grid& grid)
+      : m_data(voxels.data()), m_tx(voxels.table(0)), m_ty(voxels.table(1)), m_tz(voxels.table(2)) {
+    m_maxX = float(grid.dims[0] - 1);
+    m_maxY = float(grid.dims[1] - 1);
+    m_maxZ = float(grid.dims[2] - 1);
+    m_lastCellX = std::max<std::int64_t>(grid.dims[0] - 2, 0);
+    m_lastCellY = std::max<std::int64_t>(grid.dims[1] - 2, 0);
+    m_lastCellZ = std::max<std::int64_t>(grid.dims[2] - 2, 0);
+  }
+
+  float sample(float x, float y, float z) const {
+    x = std::clamp(x, 0.f, m_maxX);
+    y = std::clamp(y, 0.f, m_maxY);
+    z = std::clamp(z, 0.f, m_maxZ);
+    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_lastCellX);
+    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_lastCellY);
+    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_lastCellZ);
+    float fx = x - float(i), fy = y - float(j), fz = z - float(k);
+    const std::int64_t x0 = m_tx[i], x1 = m_tx[i + 1];
+    const std::int64_t y0 = m_ty[j], y1 = m_ty[j + 1];
+    const std::int64_t z0 = m_tz[k], z1 = m_tz[k + 1];
+    const T* p = m_data;
+    float c000 = float(p[x0 + y0 + z0]), c100 = float(p[x1 + y0 + z0]);
+    float c010 = float(p[x0 + y1 + z0]), c110 = float(p[x1 + y1 + z0]);
+    float c001 = float(p[x0 + y0 + z1]), c101 = float(p[x1 + y0 + z1]);
+    float c011 = float(p[x0 + y1 + z1]), c111 = float(p[x1 + y1 + z1]);
+    float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
+    float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
+    float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+
+  Vec3f gradient(float x, float y, float z) const {
+    return {0.5f * (sample(x + 1, y, z) - sample(x - 1, y, z)),
+            0.5f * (sample(x, y + 1, z) - sample(x, y - 1, z)),
+            0.5f * (sample(x, y, z + 1) - sample(x, y, z - 1))};
+  }
+
+ private:
+  const T* m_data;
+  const std::int64_t *m_tx, *m_ty, *m_tz;
+  std::int64_t m_lastCellX = 0, m_lastCellY = 0, m_lastCellZ = 0;
+  float m_maxX = 0, m_maxY = 0, m_maxZ = 0;
+};
+
+}  // namespace tilecast::detail

@@ -1,0 +1,49 @@
+// The engine's implementation: a runner thread that takes the newest request and renders it in
+// the arena, cancelling whatever it supersedes.
+#pragma once
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include "frame.hpp"
+
+namespace tilecast::detail {
+
+class EngineCore {
+ public:
+  // `external` (may be null) is a service's arena, which must outlive the engine.
+  EngineCore(std::shared_ptr<const Volume> volume, int threads, tbb::task_arena* external);
+  ~EngineCore();
+
+  // Engine's constructor from a core is private to the engine's implementation.
+  static std::unique_ptr<Engine> wrap(std::unique_ptr<EngineCore> core) {
+    return std::unique_ptr<Engine>(new Engine(std::move(core)));
+  }
+  RenderHandle submit(const FrameRequest& request, std::shared_ptr<TileSink> sink);
+  void cancel();
+  int concurrency() const;
+  const Volume& volume() const { return *m_volume; }
+
+ private:
+  void runLoop();
+
+  std::shared_ptr<const Volume> m_volume;
+  LayoutCache m_layouts;
+  std::optional<tbb::global_control> m_allowMoreThreads;
+  std::unique_ptr<tbb::task_arena> m_ownArena;
+  tbb::task_arena* m_arena = nullptr;
+
+  std::mutex m_mutex;
+  std::condition_variable m_cv;
+  std::shared_ptr<FrameState> m_pending, m_current;
+  bool m_stop = false;
+  std::thread m_runner;
+};
+
+}  // namespace tilecast::detail
