@@ -11,6 +11,15 @@ add_library(tilecast_engine SHARED
   src/transfer_function.cpp
   src/camera.cpp
   src/renderer.cpp
+  src/frame_setup.cpp
+  src/frame.cpp
+  src/schedulers.cpp
+  src/engine.cpp
+  src/image_assembler.cpp
+  src/refinement.cpp
+  src/trace.cpp
+  src/schedule_sim.cpp
+  src/schedule_sim_events.cpp
   src/image.cpp
 )
 add_library(tilecast::engine ALIAS tilecast_engine)

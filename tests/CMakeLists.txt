@@ -11,6 +11,7 @@ add_executable(tilecast_tests
   engine/test_render_invariance.cpp
   engine/test_real_data.cpp
   engine/test_progressive.cpp
+  engine/test_schedule_sim.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb)
 # The engine's internals (sampler, TF tables) are tested directly through its private headers.

@@ -82,6 +82,21 @@ phantom-info-convert)
   expect 2 "nrrd" -- "$tc" phantom sphere -o s.vtk
   expect 2 "1..1024" -- "$tc" phantom sphere --size 0 -o s.nrrd
   ;;
+render-progressive)
+  "$tc" render phantom:shepp-logan:48 --size 50x37 -q -o one.png || fail "one-shot render failed"
+  expect 0 '"levels": 4' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 4 --stats -o l4.png
+  expect 0 '"scheduler": "queues"' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --tile 8 --scheduler queues \
+    --layout blocked --block-size 5 --trace trace.json --stats -o q8.png
+  expect 0 '"tile": 16' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 3 --tile 16 --scheduler levels \
+    --stats -o l3.png
+  for f in l4.png q8.png l3.png; do cmp -s one.png $f || fail "$f differs from the one-shot image"; done
+  grep -q '"traceEvents"' trace.json || fail "trace.json is not a Chrome trace"
+  expect 0 "flowgraph" -- "$tc" simulate trace.json --procs 1,2,4
+  expect 2 "tile" -- "$tc" render phantom:sphere:16 --tile 12 -o a.png
+  expect 2 "levels" -- "$tc" render phantom:sphere:16 --levels 9 -o a.png
+  expect 2 "block" -- "$tc" render phantom:sphere:16 --layout blocked --block-size 1 -o a.png
+  expect 105 "scheduler" -- "$tc" render phantom:sphere:16 --scheduler fifo -o a.png
+  ;;
 load-errors)
   expect 1 "missing.nrrd" -- "$tc" info missing.nrrd
   printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > trunc.nrrd

@@ -3,7 +3,8 @@ add_executable(tilecast_cli
   cli_common.cpp
   render_command.cpp
   info_command.cpp
-  volume_commands.cpp)
+  volume_commands.cpp
+  simulate_command.cpp)
 set_target_properties(tilecast_cli PROPERTIES OUTPUT_NAME tilecast)
 target_link_libraries(tilecast_cli PRIVATE tilecast::engine CLI11::CLI11 tilecast_flags)
 install(TARGETS tilecast_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

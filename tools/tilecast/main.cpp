@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "cli_common.hpp"
+#include "simulate_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Tilecast: progressive remote volume rendering"};
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   tilecast::cli::addRenderCommand(app);
   tilecast::cli::addInfoCommand(app);
   tilecast::cli::addVolumeCommands(app);
+  tilecast::cli::addSimulateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

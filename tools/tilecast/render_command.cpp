@@ -5,6 +5,8 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "tilecast/engine.hpp"
+#include "tilecast/trace.hpp"
 
 namespace tilecast::cli {
 
@@ -25,7 +27,12 @@ struct RenderOptions {
   std::string shade = "on";
   double ert = 0.99;
   int threads = 0;
-  int tile = 16;
+  int levels = 0;  // 0: not given
+  int tile = 0;    // 0: not given
+  std::string scheduler = "flowgraph";
+  std::string layout = "linear";
+  int blockSize = 8;
+  std::string trace;
   std::string background = "0,0,0";
   std::string window;
   double mu = 0.02;
@@ -43,6 +50,36 @@ BlendMode parseMode(const std::string& m) {
   if (m == "xray") return BlendMode::Xray;
   if (m == "iso") return BlendMode::Iso;
   throw UsageError("--mode: expected composite, mip, minip, average, xray or iso, got '" + m + "'");
+}
+
+Refinement chooseRefinement(const RenderOptions& o) {
+  try {
+    if (o.levels && o.tile) {
+      Refinement r{o.levels, o.tile};
+      r.validate();
+      return r;
+    }
+    if (o.tile) return Refinement::fromTileSize(o.tile);
+    return Refinement::fromLevels(o.levels ? o.levels : 1);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--levels/--tile: ") + e.what());
+  }
+}
+
+Scheduler parseScheduler(const std::string& s) {
+  if (s == "flowgraph") return Scheduler::FlowGraph;
+  if (s == "queues") return Scheduler::Queues;
+  if (s == "levels") return Scheduler::Levels;
+  throw UsageError("--scheduler: expected flowgraph, queues or levels, got '" + s + "'");
+}
+
+const char* schedulerName(Scheduler s) {
+  switch (s) {
+    case Scheduler::FlowGraph: return "flowgraph";
+    case Scheduler::Queues: return "queues";
+    case Scheduler::Levels: return "levels";
+  }
+  return "?";
 }
 
 TransferFunction chooseTransferFunction(const RenderOptions& o, const Volume& volume) {
@@ -94,8 +131,6 @@ void run(const RenderOptions& o) {
   s.stepMm = o.stepMm;
   s.shade = o.shade == "on";
   s.ertAlpha = o.ert;
-  s.threads = o.threads;
-  s.tileSize = o.tile;
   s.background = parseVec3(o.background, "--background");
   if (!o.window.empty()) s.window = parseRange(o.window, "--window");
   s.muPerMm = o.mu;
@@ -115,22 +150,42 @@ void run(const RenderOptions& o) {
   }
   TransferFunction tf = chooseTransferFunction(o, volume);
   Camera camera = chooseCamera(o, volume);
-  RenderStats stats;
+  FrameRequest request;
+  request.camera = camera;
+  request.transferFunction = tf;
+  request.settings = s;
+  request.size = size;
+  request.refinement = chooseRefinement(o);
+  request.scheduler = parseScheduler(o.scheduler);
+  request.layout = o.layout == "blocked" ? VoxelLayout::Blocked : VoxelLayout::Linear;
+  request.blockSize = o.blockSize;
+  request.recordTrace = !o.trace.empty();
+  auto shared = std::make_shared<const Volume>(std::move(volume));
+  FrameStats stats;
   Image image;
   try {
-    image = render(volume, tf, camera, s, size, &stats);
+    Engine engine(shared, EngineOptions{o.threads});
+    auto assembler = std::make_shared<ImageAssembler>(size, request.refinement, s.background);
+    RenderHandle frame = engine.render(request, assembler);
+    frame.wait();
+    stats = frame.stats();
+    image = assembler->image();
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
   writeImage(image, o.output);
+  if (!o.trace.empty()) writeChromeTrace(stats, o.trace, o.input.input);
   if (o.stats) {
-    double seconds = stats.renderMs / 1000;
+    double seconds = stats.totalMs / 1000;
     std::printf(
-        "{\"render_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, \"threads\": %d, "
-        "\"width\": %d, \"height\": %d, \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
-        stats.renderMs, static_cast<unsigned long long>(stats.rays), static_cast<unsigned long long>(stats.samples),
-        seconds > 0 ? double(stats.samples) / seconds : 0.0, stats.threads, stats.width, stats.height,
-        jsonEscape(o.input.input).c_str(), o.mode.c_str(), jsonEscape(tf.name).c_str());
+        "{\"render_ms\": %.3f, \"level0_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
+        "\"threads\": %d, \"width\": %d, \"height\": %d, \"levels\": %d, \"tile\": %d, \"tile_levels\": %d, "
+        "\"scheduler\": \"%s\", \"layout\": \"%s\", \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
+        stats.totalMs, stats.level0Ms, static_cast<unsigned long long>(stats.rays),
+        static_cast<unsigned long long>(stats.samples), seconds > 0 ? double(stats.samples) / seconds : 0.0,
+        stats.threads, size.width, size.height, request.refinement.levels, request.refinement.tileSize,
+        stats.tileLevels, schedulerName(request.scheduler), o.layout.c_str(), jsonEscape(o.input.input).c_str(),
+        o.mode.c_str(), jsonEscape(tf.name).c_str());
   }
 }
 
@@ -167,7 +222,17 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--tile", o->tile, "Tile size in pixels (unit of parallel work)")->capture_default_str();
+  auto* prog = cmd->add_option_group("Progressive refinement", "Tiles of T = 2^(L-1) pixels refined over L levels");
+  prog->add_option("--levels", o->levels, "Refinement levels L (1: one-shot; default 1)");
+  prog->add_option("--tile", o->tile, "Tile size T in pixels, a power of two (implies L = log2 T + 1)");
+  prog->add_option("--scheduler", o->scheduler, "flowgraph, queues or levels")
+      ->check(CLI::IsMember({"flowgraph", "queues", "levels"}))
+      ->capture_default_str();
+  prog->add_option("--layout", o->layout, "Voxel layout: linear or blocked")
+      ->check(CLI::IsMember({"linear", "blocked"}))
+      ->capture_default_str();
+  prog->add_option("--block-size", o->blockSize, "Blocked layout: block edge in voxels (2..32)")->capture_default_str();
+  prog->add_option("--trace", o->trace, "Write every tile-level task to FILE.json (Chrome trace format)");
   cmd->add_option("--background", o->background, "Background colour R,G,B in 0..1")->capture_default_str();
   cmd->add_option("--window", o->window, "MIP/MinIP/average: data window LO,HI (default: data range)");
   cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
