@@ -12,8 +12,9 @@ add_executable(tilecast_tests
   engine/test_real_data.cpp
   engine/test_progressive.cpp
   engine/test_schedule_sim.cpp
+  transport/test_packet.cpp
 )
-target_link_libraries(tilecast_tests PRIVATE tilecast::engine Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb)
+target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb)
 # The engine's internals (sampler, TF tables) are tested directly through its private headers.
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE

@@ -1,0 +1,212 @@
+// The tile wire format: round trips, and every malformed message rejected without harm.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <random>
+
+#include "tilecast/transport/packet.hpp"
+
+using namespace tilecast;
+using namespace tilecast::transport;
+
+namespace {
+
+// A synthetic tile-level of `tile` in a width × height frame, with smooth (compressible) colours.
+struct FakeTileLevel {
+  std::vector<float> rgba, value;
+  TileLevel t;
+  FakeTileLevel(int width, int height, Refinement ref, int tileX, int tileY, int level, unsigned seed,
+                bool noisy = true) {
+    t.tileX = tileX;
+    t.tileY = tileY;
+    t.x0 = tileX * ref.tileSize;
+    t.y0 = tileY * ref.tileSize;
+    t.width = std::min(ref.tileSize, width - t.x0);
+    t.height = std::min(ref.tileSize, height - t.y0);
+    t.level = level;
+    t.refinement = ref;
+    t.pixelCount = ref.newPixels(t.width, t.height, level);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-0.1f, 1.1f);  // out-of-range values must clamp
+    for (int i = 0; i < t.pixelCount; ++i) {
+      float base = float(i % 7) / 7.f;
+      rgba.insert(rgba.end(), {base, base * 0.5f, noisy ? u(rng) : base, 1.f});
+      value.push_back(base);
+    }
+    t.rgba = rgba;
+    t.value = value;
+  }
+};
+
+MessageHeader headerFor(int width, int height, Refinement ref) {
+  MessageHeader h;
+  h.epoch = 42;
+  h.sequence = 7;
+  h.width = std::uint16_t(width);
+  h.height = std::uint16_t(height);
+  h.refinement = ref;
+  return h;
+}
+
+std::vector<std::uint8_t> sampleMessage(Codec codec, PixelFormat format = PixelFormat::Rgba8) {
+  const Refinement ref = Refinement::fromLevels(4);
+  MessageBuilder b({format, codec, 3});
+  b.begin(headerFor(30, 20, ref));
+  for (int level = 0; level < 4; ++level) {
+    FakeTileLevel f(30, 20, ref, 3, 2, level, unsigned(level));  // a partial edge tile (6 × 4)
+    b.add(3, 2, std::uint8_t(level), std::uint32_t(f.t.pixelCount), packPixels(f.t, format));
+  }
+  return b.finish(kFlagFrameComplete);
+}
+
+}  // namespace
+
+TEST_CASE("tile messages round-trip for every codec and pixel format", "[transport][packet]") {
+  const Refinement ref = Refinement::fromLevels(4);
+  for (Codec codec : {Codec::None, Codec::Lz4, Codec::Zstd})
+    for (PixelFormat format : {PixelFormat::Rgba8, PixelFormat::RgbaF32}) {
+      MessageBuilder b({format, codec, 5});
+      MessageHeader h = headerFor(61, 45, ref);
+      b.begin(h);
+      std::vector<FakeTileLevel> sent;
+      for (int ty = 0; ty < 6; ++ty)
+        for (int tx = 0; tx < 8; ++tx)
+          for (int level = 0; level < 4; ++level) {
+            sent.emplace_back(61, 45, ref, tx, ty, level, unsigned(tx * 100 + ty * 10 + level));
+            const TileLevel& t = sent.back().t;
+            b.add(std::uint16_t(tx), std::uint16_t(ty), std::uint8_t(level), std::uint32_t(t.pixelCount),
+                  packPixels(t, format));
+          }
+      std::vector<std::uint8_t> bytes = b.finish(kFlagFrameComplete);
+      Message m = decodeMessage(bytes);
+      INFO("codec " << toString(codec) << " format " << int(format));
+      CHECK(m.header.epoch == 42);
+      CHECK(m.header.sequence == 7);
+      CHECK(m.header.flags == kFlagFrameComplete);
+      CHECK(m.header.width == 61);
+      CHECK(m.header.refinement.levels == 4);
+      REQUIRE(m.records.size() == sent.size());
+      for (std::size_t i = 0; i < sent.size(); ++i) {
+        const TileLevel& t = sent[i].t;
+        REQUIRE(m.records[i].tileX == t.tileX);
+        REQUIRE(m.records[i].level == t.level);
+        REQUIRE(m.records[i].pixelCount == std::uint32_t(t.pixelCount));
+        REQUIRE(m.records[i].pixels == packPixels(t, format));
+      }
+      if (format == PixelFormat::RgbaF32) {
+        // Float pixels carry the engine's values exactly.
+        float first;
+        std::memcpy(&first, m.records[5].pixels.data() + 8, 4);
+        CHECK(first == sent[5].rgba[2]);
+      }
+    }
+}
+
+TEST_CASE("RGBA8 packing rounds and clamps like the PNG writer", "[transport][packet]") {
+  TileLevel t;
+  std::vector<float> rgba = {0.f, 1.f, 0.5f, 0.25f, -3.f, 7.f, NAN, 1.f / 255.f};
+  t.rgba = rgba;
+  t.pixelCount = 2;
+  std::vector<std::uint8_t> p = packPixels(t, PixelFormat::Rgba8);
+  CHECK(p == std::vector<std::uint8_t>{0, 255, 128, 64, 0, 255, 0, 1});
+}
+
+TEST_CASE("compression shrinks smooth tiles and never grows any", "[transport][packet]") {
+  const Refinement ref = Refinement::fromLevels(5);
+  auto message = [&](Codec codec, bool noisy) {
+    MessageBuilder b({PixelFormat::Rgba8, codec, 3});
+    b.begin(headerFor(64, 64, ref));
+    for (int level = 0; level < 5; ++level) {
+      FakeTileLevel f(64, 64, ref, 1, 1, level, 9, noisy);
+      b.add(1, 1, std::uint8_t(level), std::uint32_t(f.t.pixelCount), packPixels(f.t, PixelFormat::Rgba8));
+    }
+    return b.finish().size();
+  };
+  for (bool noisy : {false, true}) {
+    std::size_t none = message(Codec::None, noisy);
+    INFO("noisy " << noisy);
+    CHECK(message(Codec::Lz4, noisy) <= none);
+    CHECK(message(Codec::Zstd, noisy) <= none);
+    if (!noisy) {
+      CHECK(message(Codec::Lz4, noisy) < none * 3 / 4);
+      CHECK(message(Codec::Zstd, noisy) < none / 2);
+    }
+  }
+}
+
+TEST_CASE("truncated and corrupted messages are rejected, never crash", "[transport][packet][malformed]") {
+  for (Codec codec : {Codec::None, Codec::Lz4, Codec::Zstd}) {
+    const std::vector<std::uint8_t> good = sampleMessage(codec);
+    REQUIRE_NOTHROW(decodeMessage(good));
+    for (std::size_t n = 0; n < good.size(); ++n) {
+      std::vector<std::uint8_t> cut(good.begin(), good.begin() + std::ptrdiff_t(n));
+      REQUIRE_THROWS_AS(decodeMessage(cut), DecodeError);
+    }
+    std::vector<std::uint8_t> longer = good;
+    longer.push_back(0);
+    CHECK_THROWS_WITH(decodeMessage(longer), Catch::Contains("after the last record"));
+    // Flip every bit once: the checksums, sizes and rules must catch each.
+    for (std::size_t i = 0; i < good.size(); ++i)
+      for (int bit = 0; bit < 8; ++bit) {
+        std::vector<std::uint8_t> bad = good;
+        bad[i] ^= std::uint8_t(1u << bit);
+        INFO("codec " << toString(codec) << " byte " << i << " bit " << bit);
+        REQUIRE_THROWS_AS(decodeMessage(bad), DecodeError);
+      }
+  }
+}
+
+TEST_CASE("random garbage is rejected", "[transport][packet][malformed]") {
+  std::mt19937 rng(1234);
+  std::vector<std::uint8_t> good = sampleMessage(Codec::Lz4);
+  for (int n = 0; n < 3000; ++n) {
+    std::vector<std::uint8_t> bad = good;
+    // Keep the header valid half the time so the record decoding is exercised too.
+    std::size_t from = n % 2 ? kMessageHeaderBytes : 0;
+    for (int k = 0; k < 1 + n % 5; ++k) bad[from + rng() % (bad.size() - from)] = std::uint8_t(rng());
+    if (n % 3 == 0) bad.resize(rng() % bad.size());
+    try {
+      Message m = decodeMessage(bad);
+      CHECK(bad == good);  // only an unchanged message may decode
+    } catch (const DecodeError&) {
+    }
+  }
+}
+
+namespace {
+// A message whose header is rewritten (with a fresh checksum) to say something else.
+std::vector<std::uint8_t> withHeader(std::vector<std::uint8_t> bytes, std::size_t offset,
+                                     std::initializer_list<std::uint8_t> value) {
+  std::copy(value.begin(), value.end(), bytes.begin() + std::ptrdiff_t(offset));
+  // CRC32 (zlib's), bitwise: small, and independent of the implementation under test.
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < 36; ++i) {
+    c ^= bytes[i];
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+  }
+  c ^= 0xFFFFFFFFu;
+  for (int i = 0; i < 4; ++i) bytes[36 + std::size_t(i)] = std::uint8_t(c >> (8 * i));
+  return bytes;
+}
+}  // namespace
+
+TEST_CASE("header fields are checked and named", "[transport][packet][malformed]") {
+  const std::vector<std::uint8_t> good = sampleMessage(Codec::None);
+  CHECK_NOTHROW(decodeMessage(withHeader(good, 0, {0x54, 0x43, 0x53, 0x54})));  // same magic: fine
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 0, {'N', 'O', 'P', 'E'})), Catch::Contains("magic"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {2, 0})), Catch::Contains("version"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 6, {9})), Catch::Contains("type"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 7, {0x80})), Catch::Contains("flags"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 24, {0, 0})), Catch::Contains("width"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 28, {9})), Catch::Contains("levels"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 30, {12, 0})), Catch::Contains("tile size"));
+  // A record count that would need gigabytes is refused before anything is reserved.
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 32, {0xff, 0xff, 0xff, 0x7f})), Catch::Contains("record count"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 32, {5, 0, 0, 0})), Catch::Contains("record 4"));
+  std::vector<std::uint8_t> badCrc = good;
+  badCrc[36] ^= 1;
+  CHECK_THROWS_WITH(decodeMessage(badCrc), Catch::Contains("checksum"));
+  DecodeLimits tight;
+  tight.maxMessageBytes = 64;
+  CHECK_THROWS_WITH(decodeMessage(good, tight), Catch::Contains("limit"));
+}
