@@ -1,4 +1,5 @@
 find_package(Catch2 2 REQUIRED)
+find_package(cppzmq REQUIRED)
 include(Catch)
 
 add_executable(tilecast_tests
@@ -13,8 +14,10 @@ add_executable(tilecast_tests
   engine/test_progressive.cpp
   engine/test_schedule_sim.cpp
   transport/test_packet.cpp
+  transport/test_server.cpp
 )
-target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb)
+target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb
+  cppzmq nlohmann_json::nlohmann_json)
 # The engine's internals (sampler, TF tables) are tested directly through its private headers.
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE

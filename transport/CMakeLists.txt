@@ -1,9 +1,14 @@
-# tilecast::transport: the tile wire format (and, next, the ZeroMQ publisher and subscriber).
+# tilecast::transport: the tile wire format, the ZeroMQ publisher and render server, the subscriber.
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(cppzmq REQUIRED)
 
 add_library(tilecast_transport SHARED
-  src/packet.cpp)
+  src/packet.cpp
+  src/progressive_image.cpp
+  src/publisher.cpp
+  src/server.cpp
+  src/subscriber.cpp)
 add_library(tilecast::transport ALIAS tilecast_transport)
 set_target_properties(tilecast_transport PROPERTIES
   OUTPUT_NAME tilecast_transport
@@ -15,7 +20,8 @@ target_include_directories(tilecast_transport PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tilecast_transport
   PUBLIC tilecast_engine
-  PRIVATE $<BUILD_INTERFACE:tilecast_flags> PkgConfig::LZ4 PkgConfig::ZSTD ZLIB::ZLIB)
+  PRIVATE $<BUILD_INTERFACE:tilecast_flags> cppzmq PkgConfig::LZ4 PkgConfig::ZSTD ZLIB::ZLIB
+          nlohmann_json::nlohmann_json Threads::Threads)
 
 install(TARGETS tilecast_transport EXPORT tilecastTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

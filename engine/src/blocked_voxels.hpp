@@ -79,21 +79,12 @@ template <class T> class BlockedSampler {
     const std::int64_t y0 = m_ty[j], y1 = m_ty[j + 1];
     const std::int64_t z0 = m_tz[k], z1 = m_tz[k + 1];
     const T* p = m_data;
-    float c000 = float(p[x0 + y0 + z0]), c100 = float(p[x1 + y0 + z0]);
-    float c010 = float(p[x0 + y1 + z0]), c110 = float(p[x1 + y1 + z0]);
-    float c001 = float(p[x0 + y0 + z1]), c101 = float(p[x1 + y0 + z1]);
-    float c011 = float(p[x0 + y1 + z1]), c111 = float(p[x1 + y1 + z1]);
-    float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
-    float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
-    float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
-    return c0 + fz * (c1 - c0);
+    return trilinear(float(p[x0 + y0 + z0]), float(p[x1 + y0 + z0]), float(p[x0 + y1 + z0]),
+                     float(p[x1 + y1 + z0]), float(p[x0 + y0 + z1]), float(p[x1 + y0 + z1]),
+                     float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), fx, fy, fz);
   }
 
-  Vec3f gradient(float x, float y, float z) const {
-    return {0.5f * (sample(x + 1, y, z) - sample(x - 1, y, z)),
-            0.5f * (sample(x, y + 1, z) - sample(x, y - 1, z)),
-            0.5f * (sample(x, y, z + 1) - sample(x, y, z - 1))};
-  }
+  Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
 
  private:
   const T* m_data;

@@ -46,7 +46,7 @@ EngineCore::~EngineCore() {
 
 RenderHandle EngineCore::submit(const FrameRequest& request, std::shared_ptr<TileSink> sink) {
   if (!sink) throw std::invalid_argument("engine: the sink is null");
-  validateRequest(request);
+  detail::validateRequest(request);
   auto frame = std::make_shared<FrameState>(request, std::move(sink));
   std::shared_ptr<FrameState> superseded;
   {
@@ -103,6 +103,21 @@ void EngineCore::runLoop() {
 int EngineCore::concurrency() const { return m_arena->max_concurrency(); }
 
 }  // namespace detail
+
+const char* toString(Scheduler scheduler) {
+  switch (scheduler) {
+    case Scheduler::FlowGraph: return "flowgraph";
+    case Scheduler::Queues: return "queues";
+    case Scheduler::Levels: return "levels";
+  }
+  return "?";
+}
+
+Scheduler parseScheduler(std::string_view name) {
+  for (Scheduler s : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels})
+    if (name == toString(s)) return s;
+  throw std::invalid_argument("unknown scheduler '" + std::string(name) + "' (known: flowgraph, queues, levels)");
+}
 
 std::uint64_t RenderHandle::epoch() const { return m_state ? m_state->request.epoch : 0; }
 

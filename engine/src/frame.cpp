@@ -213,3 +213,5 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layout
 }
 
 }  // namespace tilecast::detail
+
+void tilecast::validateRequest(const FrameRequest& request) { detail::validateRequest(request); }

@@ -13,6 +13,23 @@ struct Vec3f {
   float x, y, z;
 };
 
+// The eight corner values of a cell, interpolated in x, then y, then z. Both layouts' samplers call
+// this, so they agree bit for bit.
+inline float trilinear(float c000, float c100, float c010, float c110, float c001, float c101, float c011,
+                       float c111, float fx, float fy, float fz) {
+  float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
+  float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
+  float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+  return c0 + fz * (c1 - c0);
+}
+
+// Gradient in index space (value per voxel step), by central differences one voxel apart.
+template <class S> Vec3f centralGradient(const S& s, float x, float y, float z) {
+  return {0.5f * (s.sample(x + 1, y, z) - s.sample(x - 1, y, z)),
+          0.5f * (s.sample(x, y + 1, z) - s.sample(x, y - 1, z)),
+          0.5f * (s.sample(x, y, z + 1) - s.sample(x, y, z - 1))};
+}
+
 // Samples in voxel index space: integer coordinates are voxel centres. Outside [0, n−1] the
 // edge value is repeated (clamp to edge), so the half voxel at each face of the volume's cell
 // box is well defined. An axis of size 1 is constant along that axis.
@@ -44,22 +61,11 @@ template <class T> class Sampler {
     std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_lastCellZ);
     float fx = x - float(i), fy = y - float(j), fz = z - float(k);
     const T* p = m_data + i + j * m_sy + k * m_sz;
-    float c000 = float(p[0]), c100 = float(p[m_dx]);
-    float c010 = float(p[m_dy]), c110 = float(p[m_dx + m_dy]);
-    float c001 = float(p[m_dz]), c101 = float(p[m_dx + m_dz]);
-    float c011 = float(p[m_dy + m_dz]), c111 = float(p[m_dx + m_dy + m_dz]);
-    float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
-    float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
-    float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
-    return c0 + fz * (c1 - c0);
+    return trilinear(float(p[0]), float(p[m_dx]), float(p[m_dy]), float(p[m_dx + m_dy]), float(p[m_dz]),
+                     float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), fx, fy, fz);
   }
 
-  // Gradient in index space (value per voxel step), by central differences one voxel apart.
-  Vec3f gradient(float x, float y, float z) const {
-    return {0.5f * (sample(x + 1, y, z) - sample(x - 1, y, z)),
-            0.5f * (sample(x, y + 1, z) - sample(x, y - 1, z)),
-            0.5f * (sample(x, y, z + 1) - sample(x, y, z - 1))};
-  }
+  Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
 
  private:
   const T* m_data = nullptr;

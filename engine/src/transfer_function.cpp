@@ -171,6 +171,12 @@ TransferFunction presetTransferFunction(std::string_view name, ValueRange range,
   throw TransferFunctionError("unknown transfer function preset '" + std::string(name) + "' (known: " + known + ")");
 }
 
+TransferFunction defaultTransferFunction(const Volume& volume) {
+  const bool ctLike = (volume.type() == VoxelType::I16 || volume.type() == VoxelType::U16) &&
+                      volume.range().hi - volume.range().lo > 1500;
+  return presetTransferFunction(ctLike ? "ct-bone" : "grayscale", volume.range(), guessHuOffset(volume));
+}
+
 double guessHuOffset(const Volume& volume) { return volume.range().lo < -500 ? 0.0 : 1000.0; }
 
 TransferFunction parseTransferFunction(std::string_view text, ValueRange range, const std::string& source) {

@@ -4,7 +4,10 @@ add_executable(tilecast_cli
   render_command.cpp
   info_command.cpp
   volume_commands.cpp
-  simulate_command.cpp)
+  simulate_command.cpp
+  serve_command.cpp
+  view_command.cpp)
 set_target_properties(tilecast_cli PROPERTIES OUTPUT_NAME tilecast)
-target_link_libraries(tilecast_cli PRIVATE tilecast::engine CLI11::CLI11 tilecast_flags)
+target_link_libraries(tilecast_cli PRIVATE tilecast::engine tilecast::transport CLI11::CLI11
+  nlohmann_json::nlohmann_json tilecast_flags)
 install(TARGETS tilecast_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

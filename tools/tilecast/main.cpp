@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "cli_common.hpp"
+#include "serve_command.hpp"
 #include "simulate_command.hpp"
 
 int main(int argc, char** argv) {
@@ -13,6 +14,8 @@ int main(int argc, char** argv) {
   tilecast::cli::addInfoCommand(app);
   tilecast::cli::addVolumeCommands(app);
   tilecast::cli::addSimulateCommand(app);
+  tilecast::cli::addServeCommand(app);
+  tilecast::cli::addViewCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -66,22 +66,6 @@ Refinement chooseRefinement(const RenderOptions& o) {
   }
 }
 
-Scheduler parseScheduler(const std::string& s) {
-  if (s == "flowgraph") return Scheduler::FlowGraph;
-  if (s == "queues") return Scheduler::Queues;
-  if (s == "levels") return Scheduler::Levels;
-  throw UsageError("--scheduler: expected flowgraph, queues or levels, got '" + s + "'");
-}
-
-const char* schedulerName(Scheduler s) {
-  switch (s) {
-    case Scheduler::FlowGraph: return "flowgraph";
-    case Scheduler::Queues: return "queues";
-    case Scheduler::Levels: return "levels";
-  }
-  return "?";
-}
-
 TransferFunction chooseTransferFunction(const RenderOptions& o, const Volume& volume) {
   double huOffset = guessHuOffset(volume);
   if (o.huOffset != "auto") {
@@ -89,13 +73,7 @@ TransferFunction chooseTransferFunction(const RenderOptions& o, const Volume& vo
     huOffset = std::strtod(o.huOffset.c_str(), &end);
     if (o.huOffset.empty() || *end != '\0') throw UsageError("--hu-offset: expected a number or 'auto'");
   }
-  std::string name = o.tf;
-  if (name == "auto") {
-    // Signed or 16-bit data spanning more than bone contrast is taken for CT.
-    bool ctLike = (volume.type() == VoxelType::I16 || volume.type() == VoxelType::U16) &&
-                  volume.range().hi - volume.range().lo > 1500;
-    name = ctLike ? "ct-bone" : "grayscale";
-  }
+  const std::string name = o.tf == "auto" ? defaultTransferFunction(volume).name : o.tf;
   if (std::filesystem::path(name).extension() == ".json") return loadTransferFunction(name, volume.range());
   return presetTransferFunction(name, volume.range(), huOffset);
 }
@@ -156,7 +134,7 @@ void run(const RenderOptions& o) {
   request.settings = s;
   request.size = size;
   request.refinement = chooseRefinement(o);
-  request.scheduler = parseScheduler(o.scheduler);
+  request.scheduler = parseScheduler(o.scheduler);  // CLI11 has checked the name
   request.layout = o.layout == "blocked" ? VoxelLayout::Blocked : VoxelLayout::Linear;
   request.blockSize = o.blockSize;
   request.recordTrace = !o.trace.empty();
@@ -184,7 +162,7 @@ void run(const RenderOptions& o) {
         stats.totalMs, stats.level0Ms, static_cast<unsigned long long>(stats.rays),
         static_cast<unsigned long long>(stats.samples), seconds > 0 ? double(stats.samples) / seconds : 0.0,
         stats.threads, size.width, size.height, request.refinement.levels, request.refinement.tileSize,
-        stats.tileLevels, schedulerName(request.scheduler), o.layout.c_str(), jsonEscape(o.input.input).c_str(),
+        stats.tileLevels, toString(request.scheduler), o.layout.c_str(), jsonEscape(o.input.input).c_str(),
         o.mode.c_str(), jsonEscape(tf.name).c_str());
   }
 }

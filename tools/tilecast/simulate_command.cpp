@@ -23,15 +23,6 @@ struct SimulateOptions {
   bool noOverhead = false;
 };
 
-const char* policyName(Scheduler s) {
-  switch (s) {
-    case Scheduler::Levels: return "levels";
-    case Scheduler::Queues: return "queues";
-    case Scheduler::FlowGraph: return "flowgraph";
-  }
-  return "?";
-}
-
 const char* policyTitle(Scheduler s) {
   switch (s) {
     case Scheduler::Levels: return "levels: a shared tile counter per level, barrier between levels";
@@ -69,7 +60,7 @@ void writeCsv(const std::string& file, const std::vector<SimResult>& rows) {
          "steal_attempts\n";
   char line[256];
   for (const SimResult& r : rows) {
-    std::snprintf(line, sizeof line, "%s,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%lld,%lld\n", policyName(r.policy),
+    std::snprintf(line, sizeof line, "%s,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%lld,%lld\n", toString(r.policy),
                   r.processors, r.makespanMs, r.speedup, r.efficiency, r.level0DoneMs, r.timeToFractionMs(0.25),
                   r.timeToFractionMs(0.30), r.overheadMs, static_cast<long long>(r.steals),
                   static_cast<long long>(r.stealAttempts));

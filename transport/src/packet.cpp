@@ -153,12 +153,15 @@ void MessageBuilder::add(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t 
 }
 
 std::vector<std::uint8_t> MessageBuilder::finish(std::uint8_t flags) {
+  if (m_buffer.size() < kMessageHeaderBytes) throw std::logic_error("MessageBuilder::finish() without begin()");
   std::uint8_t* p = m_buffer.data();
   p[7] = flags;
   putU32(p + 32, m_records);
   putU32(p + 36, crc(p, 36));
   std::vector<std::uint8_t> out;
   out.swap(m_buffer);
+  m_records = 0;  // empty until the next begin()
+  m_rawBytes = 0;
   return out;
 }
 

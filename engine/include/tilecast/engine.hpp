@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "tilecast/camera.hpp"
@@ -20,6 +21,10 @@ enum class Scheduler {
   Queues,     // Hancock & Hubbold: per-thread tile queues, round-robin over levels, steal 1/N
   Levels,     // a parallel_for over all tiles per level, with a barrier between levels
 };
+
+// "flowgraph", "queues", "levels"; parseScheduler throws std::invalid_argument for other names.
+const char* toString(Scheduler scheduler);
+Scheduler parseScheduler(std::string_view name);
 
 enum class VoxelLayout {
   Linear,   // x fastest, then y, then z
@@ -39,6 +44,9 @@ struct FrameRequest {
   int blockSize = 8;        // blocked layout: edge of a block in voxels (2..32)
   bool recordTrace = false; // keep a TaskRecord per tile-level in FrameStats::trace
 };
+
+// Throws std::invalid_argument naming what is wrong if the request cannot be rendered.
+void validateRequest(const FrameRequest& request);
 
 // A finished tile-level, handed to the sink. The spans are valid only during the call.
 struct TileLevel {

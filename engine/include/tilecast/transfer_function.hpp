@@ -65,6 +65,10 @@ class TransferFunction {
 TransferFunction presetTransferFunction(std::string_view name, ValueRange range, double huOffset = 0);
 std::vector<std::string> presetNames();
 
+// What to show when nobody said: ct-bone for CT-like data (16-bit, spanning more than 1500 units),
+// grayscale otherwise.
+TransferFunction defaultTransferFunction(const Volume& volume);
+
 // The stored value of 0 HU for a CT volume: 0 if the data has clearly negative values
 // (already in HU), otherwise 1000 (the common unsigned convention of HU + 1000).
 double guessHuOffset(const Volume& volume);

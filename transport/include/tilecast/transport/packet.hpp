@@ -92,7 +92,8 @@ class MessageBuilder {
   std::size_t bytes() const { return m_buffer.size(); }
   std::uint32_t records() const { return m_records; }
   std::size_t rawPixelBytes() const { return m_rawBytes; }
-  // Patches the record count and flags into the header and hands the bytes over.
+  // Patches the record count and flags into the header and hands the bytes over; the builder is
+  // then empty until the next begin().
   std::vector<std::uint8_t> finish(std::uint8_t flags = 0);
 
  private:

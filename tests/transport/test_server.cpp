@@ -1,0 +1,196 @@
+// The render server end to end over loopback: several viewers, late joiners, camera changes
+// mid-frame, forced drops repaired by snapshots, and hostile control messages.
+#include <catch2/catch.hpp>
+
+#include <future>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "tilecast/tilecast.hpp"
+#include "tilecast/transport/server.hpp"
+#include "tilecast/transport/subscriber.hpp"
+
+using namespace tilecast;
+using namespace tilecast::transport;
+using nlohmann::json;
+
+namespace {
+
+std::shared_ptr<const Volume> phantom() {
+  static const auto v = std::make_shared<const Volume>(makeSheppLogan(48));
+  return v;
+}
+
+// A server on ephemeral loopback ports, serving on its own thread for the test's lifetime.
+class RunningServer {
+ public:
+  explicit RunningServer(ServerOptions o, std::shared_ptr<const Volume> volume = phantom()) {
+    o.controlEndpoint = "tcp://127.0.0.1:*";
+    server = std::make_unique<Server>(std::move(volume), o);
+    thread = std::thread([this] { server->run(); });
+  }
+  ~RunningServer() {
+    server->stop();
+    thread.join();
+  }
+  std::string endpoint() const { return server->controlEndpoint(); }
+  std::unique_ptr<Server> server;
+  std::thread thread;
+};
+
+ServerOptions smallFrames(ImageSize size = {96, 80}) {
+  ServerOptions o;
+  o.initial.size = size;
+  o.initial.refinement = Refinement::fromLevels(4);
+  o.threads = 2;
+  return o;
+}
+
+// What `tilecast render` writes for the same request: the one-shot image quantised to RGBA8.
+std::vector<std::uint8_t> reference(const Volume& v, const ServerOptions& o, double az, double el, double zoom,
+                                    const TransferFunction* tf = nullptr) {
+  Image img = render(v, tf ? *tf : defaultTransferFunction(v), Camera::orbit(v.grid(), az, el, zoom),
+                     o.initial.settings, o.initial.size);
+  TileLevel all;
+  all.rgba = img.rgba;
+  all.pixelCount = img.width * img.height;
+  return packPixels(all, PixelFormat::Rgba8);
+}
+
+SubscriberOptions viewer(const std::string& endpoint) {
+  SubscriberOptions s;
+  s.controlEndpoint = endpoint;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("four viewers and a late joiner end with the image tilecast render makes", "[transport][server]") {
+  ServerOptions o = smallFrames();
+  RunningServer rs(o);
+  std::vector<std::unique_ptr<Subscriber>> viewers;
+  for (int i = 0; i < 4; ++i) viewers.push_back(std::make_unique<Subscriber>(viewer(rs.endpoint())));
+  const std::uint64_t epoch = viewers[0]->setCamera(30, 10, 1.2);
+  const auto expected = reference(*phantom(), o, 30, 10, 1.2);
+  for (auto& v : viewers) {
+    REQUIRE(v->waitForComplete(epoch, 20000));
+    ProgressiveImage img = v->image();
+    CHECK(img.epoch() == epoch);
+    CHECK(img.rgba8() == expected);
+  }
+  Subscriber late(viewer(rs.endpoint()));
+  REQUIRE(late.waitForComplete(epoch, 20000));
+  CHECK(late.image().rgba8() == expected);
+  CHECK(late.stats().snapshots >= 1);
+}
+
+TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and no stale tile",
+          "[transport][server]") {
+  ServerOptions o = smallFrames({256, 192});
+  auto volume = std::make_shared<const Volume>(makeSheppLogan(96));
+  TransferFunction glass = presetTransferFunction("ct-glass", volume->range(), guessHuOffset(*volume));
+  o.initial.transferFunction = glass;  // no early termination: frames take a while
+  RunningServer rs(o, volume);
+  Subscriber a(viewer(rs.endpoint())), b(viewer(rs.endpoint()));
+  const std::uint64_t first = a.setCamera(0, 0, 1.3);
+  // Change the camera once the first frame has started to arrive, not before.
+  auto started = std::make_shared<std::promise<void>>();
+  auto once = std::make_shared<std::atomic<bool>>(false);
+  b.onUpdate([=](const ProgressiveImage& img) {
+    if (img.epoch() == first && img.pixelsKnown() > 0 && !once->exchange(true)) started->set_value();
+  });
+  REQUIRE(started->get_future().wait_for(std::chrono::seconds(20)) == std::future_status::ready);
+  const std::uint64_t second = b.setCamera(60, 20, 1.3);
+  CHECK(second > first);
+  const auto expected = reference(*volume, o, 60, 20, 1.3, &glass);
+  for (Subscriber* v : {&a, &b}) {
+    REQUIRE(v->waitForComplete(second, 30000));
+    CHECK(v->image().epoch() == second);
+    CHECK(v->image().rgba8() == expected);
+  }
+}
+
+TEST_CASE("dropped messages are detected and repaired by snapshots", "[transport][server][drops]") {
+  ServerOptions o = smallFrames({128, 128});
+  o.publisher.maxBatchBytes = 0;      // one message per tile-level: 1024 for this frame
+  o.publisher.sendHighWaterMark = 4;  // PUB drops as soon as a subscriber lags
+  RunningServer rs(o);
+  SubscriberOptions so = viewer(rs.endpoint());
+  so.receiveHighWaterMark = 4;
+  Subscriber slow(so);
+  // A deliberately slow viewer (this pause only makes it lag; nothing waits on it).
+  slow.onUpdate([](const ProgressiveImage&) { std::this_thread::sleep_for(std::chrono::microseconds(300)); });
+  const std::uint64_t epoch = slow.setCamera(45, 30, 1.1);
+  REQUIRE(slow.waitForComplete(epoch, 30000));
+  CHECK(slow.stats().gaps > 0);
+  CHECK(slow.stats().snapshots > 1);
+  CHECK(slow.image().rgba8() == reference(*phantom(), o, 45, 30, 1.1));
+}
+
+TEST_CASE("malformed control messages get error replies and the server goes on", "[transport][server][malformed]") {
+  ServerOptions o = smallFrames({48, 40});
+  o.maxControlBytes = 4096;
+  RunningServer rs(o);
+  zmq::context_t ctx;
+  zmq::socket_t raw(ctx, zmq::socket_type::dealer);
+  raw.set(zmq::sockopt::linger, 0);
+  raw.connect(rs.endpoint());
+  auto ask = [&](const std::string& body) -> json {
+    raw.send(zmq::buffer(body));
+    zmq::pollitem_t items[] = {{raw.handle(), 0, ZMQ_POLLIN, 0}};
+    zmq::poll(items, 1, std::chrono::milliseconds(5000));
+    REQUIRE((items[0].revents & ZMQ_POLLIN));
+    std::vector<zmq::message_t> frames;
+    REQUIRE(zmq::recv_multipart(raw, std::back_inserter(frames)));
+    return json::parse(frames[0].to_string());
+  };
+  struct Case {
+    const char* body;
+    const char* mentions;
+  };
+  for (Case c : {Case{"not json", "JSON"}, Case{"[1, 2]", "type"}, Case{R"({"type": 5})", "type"},
+                 Case{R"({"type": "launch"})", "launch"}, Case{R"({"type": "set_params", "width": -3})", "width"},
+                 Case{R"({"type": "set_params", "mode": "hologram"})", "mode"},
+                 Case{R"({"type": "set_params", "levels": 20})", "levels"},
+                 Case{R"({"type": "set_camera", "eye": [1, 2], "lookAt": [0, 0, 0]})", "eye"},
+                 Case{R"({"type": "set_camera", "azimuth": "left"})", "azimuth"},
+                 Case{R"({"type": "set_camera", "zoom": -1})", "zoom"},
+                 Case{R"({"type": "set_transfer_function", "preset": "nope"})", "nope"},
+                 Case{R"({"type": "set_transfer_function", "tf": {"colour": 1}})", "colour"}}) {
+    json reply = ask(c.body);
+    INFO(c.body << " -> " << reply.dump());
+    CHECK(reply["type"] == "error");
+    CHECK_THAT(reply["message"].get<std::string>(), Catch::Contains(c.mentions));
+  }
+  // Oversized: the server drops that connection (ZMQ_MAXMSGSIZE) and serves everyone else.
+  zmq::socket_t big(ctx, zmq::socket_type::dealer);
+  big.set(zmq::sockopt::linger, 0);
+  big.connect(rs.endpoint());
+  big.send(zmq::buffer(std::string(100000, 'x')));
+  // A frame shape this protocol does not use: ignored.
+  raw.send(zmq::buffer(std::string("a")), zmq::send_flags::sndmore);
+  raw.send(zmq::buffer(std::string("b")), zmq::send_flags::sndmore);
+  raw.send(zmq::buffer(std::string("c")));
+  CHECK(ask(R"({"type": "hello"})")["type"] == "welcome");
+  Subscriber v(viewer(rs.endpoint()));
+  const std::uint64_t epoch = v.setCamera(10, 5, 1.2);
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  CHECK(v.image().rgba8() == reference(*phantom(), o, 10, 5, 1.2));
+  CHECK(rs.server->stats().errors >= 12);
+  CHECK(ask(R"({"type": "bye"})")["type"] == "bye");
+}
+
+TEST_CASE("bursts of camera updates are coalesced: the newest wins", "[transport][server]") {
+  ServerOptions o = smallFrames({64, 64});
+  RunningServer rs(o);
+  Subscriber v(viewer(rs.endpoint()));
+  std::vector<std::future<std::string>> replies;
+  std::uint64_t last = 0;
+  for (int i = 0; i < 20; ++i) last = std::max(last, v.setCamera(i * 3.0, 0, 1.2));
+  REQUIRE(v.waitForComplete(last, 20000));
+  CHECK(v.image().rgba8() == reference(*phantom(), o, 57, 0, 1.2));
+  CHECK(rs.server->stats().frames <= 21);
+}

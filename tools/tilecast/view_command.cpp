@@ -1,0 +1,130 @@
+// `tilecast view --headless`: a viewer without a window, for scripts, tests and benchmarks.
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_common.hpp"
+#include "serve_command.hpp"
+#include "tilecast/transport/subscriber.hpp"
+
+namespace tilecast::cli {
+
+namespace {
+
+struct ViewOptions {
+  std::string endpoint;
+  bool headless = false;
+  double azimuth = NAN, elevation = NAN, zoom = NAN;
+  std::string record, at = "100";
+  double timeoutS = 30;
+  std::string fill = "replicate";
+  int hwm = 1000;
+};
+
+Image toImage(const transport::ProgressiveImage& p, transport::Fill fill) {
+  Image img(p.width(), p.height());
+  std::vector<std::uint8_t> px = p.rgba8(fill);
+  for (std::size_t i = 0; i < px.size(); ++i) img.rgba[i] = float(px[i]) / 255.f;
+  return img;
+}
+
+std::vector<double> parsePercents(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !(v > 0 && v <= 100))
+      throw UsageError("--at: expected percentages in (0, 100] like 1,30,100, got '" + text + "'");
+    out.push_back(v);
+  }
+  return out;
+}
+
+void run(const ViewOptions& o) {
+  if (!o.headless) throw UsageError("the interactive viewer is not built yet: use --headless");
+  const transport::Fill fill = o.fill == "bilinear" ? transport::Fill::Bilinear : transport::Fill::Replicate;
+  std::vector<double> percents = parsePercents(o.at);
+  if (!o.record.empty()) std::filesystem::create_directories(o.record);
+
+  transport::SubscriberOptions so;
+  so.controlEndpoint = o.endpoint;
+  so.clientName = "tilecast view";
+  so.receiveHighWaterMark = o.hwm;
+  transport::Subscriber sub(so);
+  nlohmann::json welcome = nlohmann::json::parse(sub.welcome());
+  std::uint64_t epoch = welcome.value("epoch", std::uint64_t(0));
+
+  // Saves a PNG the first time each asked-for fraction of the target frame's pixels is known.
+  // The callback runs on the network thread only, so its own state needs no lock.
+  auto saved = std::make_shared<std::vector<bool>>(percents.size(), false);
+  auto savedEpoch = std::make_shared<std::uint64_t>(0);
+  auto target = std::make_shared<std::atomic<std::uint64_t>>(epoch);
+  if (!o.record.empty()) {
+    sub.onUpdate([=, record = o.record](const transport::ProgressiveImage& img) {
+      if (img.epoch() < target->load()) return;
+      if (img.epoch() != *savedEpoch) {
+        *savedEpoch = img.epoch();
+        saved->assign(percents.size(), false);
+      }
+      for (std::size_t i = 0; i < percents.size(); ++i) {
+        if ((*saved)[i] || img.fractionKnown() * 100 < percents[i]) continue;
+        (*saved)[i] = true;
+        char name[64];
+        std::snprintf(name, sizeof name, "frame-%llu-%03g.png", (unsigned long long)img.epoch(), percents[i]);
+        writeImage(toImage(img, fill), std::filesystem::path(record) / name);
+      }
+    });
+  }
+  if (!std::isnan(o.azimuth) || !std::isnan(o.elevation) || !std::isnan(o.zoom)) {
+    nlohmann::json req = {{"type", "set_camera"}};
+    if (!std::isnan(o.azimuth)) req["azimuth"] = o.azimuth;
+    if (!std::isnan(o.elevation)) req["elevation"] = o.elevation;
+    if (!std::isnan(o.zoom)) req["zoom"] = o.zoom;
+    target->store(UINT64_MAX);  // record nothing until we know the new frame's epoch
+    nlohmann::json reply = nlohmann::json::parse(sub.request(req.dump()), nullptr, false);
+    if (!reply.is_object() || reply.value("type", "") != "ok")
+      throw std::runtime_error("the server refused the camera: " + reply.dump());
+    epoch = reply["epoch"].get<std::uint64_t>();
+    target->store(epoch);
+  }
+  const bool complete = sub.waitForComplete(epoch, o.timeoutS * 1000);
+  transport::SubscriberStats st = sub.stats();
+  transport::ProgressiveImage img = sub.image();
+  std::printf(
+      "{\"epoch\": %llu, \"complete\": %s, \"fraction\": %.4f, \"first_pixel_ms\": %.3f, \"pixels30_ms\": %.3f, "
+      "\"complete_ms\": %.3f, \"messages\": %llu, \"bytes\": %llu, \"raw_bytes\": %llu, \"compression_ratio\": %.3f, "
+      "\"gaps\": %llu, \"snapshots\": %llu, \"malformed\": %llu}\n",
+      (unsigned long long)img.epoch(), complete ? "true" : "false", img.fractionKnown(), st.frame.firstPixelMs,
+      st.frame.pixels30Ms, st.frame.completeMs, (unsigned long long)st.frame.messages,
+      (unsigned long long)st.frame.bytes, (unsigned long long)st.frame.rawBytes, st.frame.compressionRatio(),
+      (unsigned long long)st.gaps, (unsigned long long)st.snapshots, (unsigned long long)st.malformed);
+  if (!complete) throw std::runtime_error("the frame did not complete within " + std::to_string(o.timeoutS) + " s");
+}
+
+}  // namespace
+
+void addViewCommand(CLI::App& app) {
+  auto o = std::make_shared<ViewOptions>();
+  CLI::App* cmd = app.add_subcommand("view", "Follow a server's frames as a viewer");
+  cmd->add_option("ENDPOINT", o->endpoint, "The server's control endpoint, e.g. tcp://127.0.0.1:5555")->required();
+  cmd->add_flag("--headless", o->headless, "No window: save images and print statistics");
+  cmd->add_option("--azimuth", o->azimuth, "Set the camera azimuth first");
+  cmd->add_option("--elevation", o->elevation, "Set the camera elevation first");
+  cmd->add_option("--zoom", o->zoom, "Set the zoom first");
+  cmd->add_option("--record", o->record, "Save PNGs of the frame into this folder");
+  cmd->add_option("--at", o->at, "... when these percentages of its pixels have arrived")->capture_default_str();
+  cmd->add_option("--fill", o->fill, "Missing pixels: replicate or bilinear")
+      ->check(CLI::IsMember({"replicate", "bilinear"}))
+      ->capture_default_str();
+  cmd->add_option("--timeout", o->timeoutS, "Seconds to wait for the complete frame")->capture_default_str();
+  cmd->add_option("--hwm", o->hwm, "SUB high-water mark in messages")->capture_default_str();
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace tilecast::cli

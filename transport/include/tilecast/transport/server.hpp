@@ -1,0 +1,49 @@
+// The render server: one engine, a Publisher for tiles and a ROUTER for control (docs/PROTOCOL.md).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "tilecast/engine.hpp"
+#include "tilecast/transport/publisher.hpp"
+
+namespace tilecast::transport {
+
+struct ServerOptions {
+  std::string controlEndpoint = "tcp://127.0.0.1:5555";
+  std::string pubEndpoint;  // empty: the control port + 1 (or "*" when the control port is "*")
+  PublisherOptions publisher;  // its endpoint is taken from pubEndpoint
+  std::size_t maxControlBytes = 64 * 1024;  // ZMQ_MAXMSGSIZE: a larger request drops the connection
+  int threads = 0;
+  // The first frame; later ones follow the control messages.
+  FrameRequest initial;
+  double azimuthDeg = 0, elevationDeg = 0, zoom = 1.3;
+};
+
+struct ServerStats {
+  std::uint64_t epoch = 0;
+  std::uint64_t requests = 0, errors = 0, frames = 0;
+};
+
+// Thread-safe: run() serves on the calling thread until stop() is called from any thread.
+// Throws std::runtime_error from the constructor if an endpoint cannot be bound.
+class Server {
+ public:
+  Server(std::shared_ptr<const Volume> volume, ServerOptions options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  std::string controlEndpoint() const;  // as bound
+  std::string pubEndpoint() const;
+  void run();
+  void stop();
+  ServerStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace tilecast::transport

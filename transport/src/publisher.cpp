@@ -1,0 +1,272 @@
+#include "tilecast/transport/publisher.hpp"
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <mutex>
+#include <thread>
+#include <variant>
+
+#include <zmq.hpp>
+
+#include "zmq_context.hpp"
+
+namespace tilecast::transport {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct QueuedTile {
+  std::uint64_t epoch;
+  std::uint16_t tileX, tileY;
+  std::uint8_t level;
+  std::uint32_t pixelCount;
+  std::vector<std::uint8_t> pixels;  // packed
+};
+
+struct FrameInfo {
+  std::uint64_t epoch = 0;
+  int width = 0, height = 0;
+  Refinement refinement;
+  std::int64_t tileLevels = 0;  // in the whole frame
+};
+
+struct SnapshotRequest {
+  std::promise<Publisher::Snapshot> reply;
+};
+
+}  // namespace
+
+struct Publisher::Impl {
+  PublisherOptions options;
+  zmq::socket_t socket;
+  std::string endpoint;
+
+  std::mutex mutex;
+  std::condition_variable wake;
+  std::deque<QueuedTile> queue;
+  std::deque<std::shared_ptr<SnapshotRequest>> snapshotRequests;
+  FrameInfo frame;  // the newest announced frame (guarded by mutex)
+  bool stop = false;
+  PublisherStats stats;  // guarded by mutex
+
+  // Sender-thread state.
+  FrameInfo sending;
+  std::int64_t sentTileLevels = 0;
+  std::uint64_t sequence = 0;
+  // Per tile of the frame being sent, its packed levels so far (the snapshot store).
+  std::vector<std::vector<QueuedTile>> store;
+  MessageBuilder builder;
+  Clock::time_point batchStart;
+  double linkTokens = 0;
+  Clock::time_point linkRefill = Clock::now();
+  std::thread thread;
+
+  explicit Impl(PublisherOptions o)
+      : options(std::move(o)), socket(zmqContext(), zmq::socket_type::pub), builder(options.encode) {
+    socket.set(zmq::sockopt::linger, 0);
+    socket.set(zmq::sockopt::sndhwm, options.sendHighWaterMark);
+    try {
+      socket.bind(options.endpoint);
+    } catch (const zmq::error_t& e) {
+      throw std::runtime_error("publisher: cannot bind " + options.endpoint + ": " + e.what());
+    }
+    endpoint = socket.get(zmq::sockopt::last_endpoint);
+    thread = std::thread([this] { run(); });
+  }
+
+  ~Impl() {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+    }
+    wake.notify_all();
+    thread.join();
+  }
+
+  void startMessage() {
+    MessageHeader h;
+    h.type = MessageType::Tiles;
+    h.epoch = sending.epoch;
+    h.sequence = sequence + 1;
+    h.width = std::uint16_t(sending.width);
+    h.height = std::uint16_t(sending.height);
+    h.refinement = sending.refinement;
+    builder.begin(h);
+    batchStart = Clock::now();
+  }
+
+  // Holds the sender back to the emulated link's rate (the renderer is unaffected: it only queues).
+  void throttle(std::size_t bytes) {
+    const LinkEmulation& link = options.link;
+    if (link.latencyMs > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(link.latencyMs));
+    if (link.bytesPerSecond <= 0) return;
+    auto now = Clock::now();
+    linkTokens = std::min(linkTokens + std::chrono::duration<double>(now - linkRefill).count() * link.bytesPerSecond,
+                          link.bytesPerSecond * 0.05);  // bursts of at most 50 ms worth
+    linkRefill = now;
+    linkTokens -= double(bytes);
+    if (linkTokens < 0) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(-linkTokens / link.bytesPerSecond));
+      linkRefill = Clock::now();
+      linkTokens = 0;
+    }
+  }
+
+  void flush() {
+    if (builder.records() == 0) return;
+    const bool complete = sentTileLevels == sending.tileLevels;
+    const std::size_t raw = builder.rawPixelBytes();
+    const std::uint32_t records = builder.records();
+    std::vector<std::uint8_t> bytes = builder.finish(complete ? kFlagFrameComplete : 0);
+    throttle(bytes.size());
+    // PUB never blocks: at the high-water mark it drops for that subscriber, who sees the gap.
+    socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    ++sequence;
+    std::lock_guard lock(mutex);
+    ++stats.messages;
+    stats.records += records;
+    stats.bytes += bytes.size();
+    stats.rawBytes += raw;
+  }
+
+  void add(QueuedTile&& t) {
+    if (builder.records() == 0) startMessage();
+    builder.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
+    ++sentTileLevels;
+    const int tilesX = (sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize;
+    store[std::size_t(t.tileY) * tilesX + t.tileX].push_back(std::move(t));
+    if (builder.bytes() >= options.maxBatchBytes || sentTileLevels == sending.tileLevels) flush();
+  }
+
+  Publisher::Snapshot makeSnapshot(const FrameInfo& newest) {
+    Publisher::Snapshot s;
+    s.epoch = sending.epoch;
+    s.sequence = sequence;
+    if (newest.epoch != sending.epoch) {
+      // A newer frame was announced but none of it sent yet: it is empty so far.
+      s.epoch = newest.epoch;
+      return s;
+    }
+    if (sending.width == 0) return s;
+    MessageBuilder b(options.encode);
+    auto start = [&] {
+      MessageHeader h;
+      h.type = MessageType::Snapshot;
+      h.epoch = sending.epoch;
+      h.sequence = sequence;
+      h.width = std::uint16_t(sending.width);
+      h.height = std::uint16_t(sending.height);
+      h.refinement = sending.refinement;
+      b.begin(h);
+    };
+    start();
+    for (const auto& tile : store)
+      for (const QueuedTile& t : tile) {
+        b.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
+        if (b.bytes() >= 256 * 1024) {
+          s.messages.push_back(b.finish());
+          start();
+        }
+      }
+    s.messages.push_back(b.finish(kFlagSnapshotEnd));
+    return s;
+  }
+
+  void run() {
+    for (;;) {
+      std::deque<QueuedTile> batch;
+      std::deque<std::shared_ptr<SnapshotRequest>> requests;
+      FrameInfo newest;
+      {
+        std::unique_lock lock(mutex);
+        auto deadline = batchStart + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double, std::milli>(options.maxBatchDelayMs));
+        auto ready = [&] { return stop || !queue.empty() || !snapshotRequests.empty(); };
+        if (builder.records() > 0) wake.wait_until(lock, deadline, ready);
+        else wake.wait(lock, ready);
+        if (stop) return;
+        batch.swap(queue);
+        requests.swap(snapshotRequests);
+        newest = frame;
+      }
+      for (QueuedTile& t : batch) {
+        if (t.epoch != sending.epoch) {
+          if (t.epoch != newest.epoch) {  // of a frame superseded since it was queued
+            std::lock_guard lock(mutex);
+            ++stats.droppedStale;
+            continue;
+          }
+          // The first tile-level of a new frame: finish the old frame's message, start over.
+          flush();
+          sending = newest;
+          sentTileLevels = 0;
+          store.assign(std::size_t(((sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize) *
+                                   ((sending.height + sending.refinement.tileSize - 1) / sending.refinement.tileSize)),
+                       {});
+        }
+        add(std::move(t));
+      }
+      if (builder.records() > 0 && Clock::now() - batchStart >=
+                                       std::chrono::duration<double, std::milli>(options.maxBatchDelayMs))
+        flush();
+      for (auto& r : requests) {
+        flush();  // a snapshot covers everything queued before it was asked for
+        r->reply.set_value(makeSnapshot(newest));
+      }
+    }
+  }
+};
+
+Publisher::Publisher(PublisherOptions options) : m_impl(std::make_unique<Impl>(std::move(options))) {}
+Publisher::~Publisher() = default;
+
+std::string Publisher::endpoint() const { return m_impl->endpoint; }
+
+void Publisher::beginFrame(std::uint64_t epoch, int width, int height, Refinement refinement) {
+  refinement.validate();
+  FrameInfo f;
+  f.epoch = epoch;
+  f.width = width;
+  f.height = height;
+  f.refinement = refinement;
+  const int ts = refinement.tileSize;
+  f.tileLevels = std::int64_t((width + ts - 1) / ts) * ((height + ts - 1) / ts) * refinement.levels;
+  std::lock_guard lock(m_impl->mutex);
+  // Spoil-first: whatever of an older frame is still queued will never be worth sending.
+  std::size_t before = m_impl->queue.size();
+  std::erase_if(m_impl->queue, [&](const QueuedTile& t) { return t.epoch < epoch; });
+  m_impl->stats.droppedStale += before - m_impl->queue.size();
+  m_impl->frame = f;
+}
+
+void Publisher::deliver(const TileLevel& t) {
+  QueuedTile q{t.epoch, std::uint16_t(t.tileX), std::uint16_t(t.tileY), std::uint8_t(t.level),
+               std::uint32_t(t.pixelCount), packPixels(t, m_impl->options.encode.format)};
+  {
+    std::lock_guard lock(m_impl->mutex);
+    if (t.epoch < m_impl->frame.epoch) return;  // superseded already
+    m_impl->queue.push_back(std::move(q));
+  }
+  m_impl->wake.notify_one();
+}
+
+Publisher::Snapshot Publisher::snapshot() {
+  auto request = std::make_shared<SnapshotRequest>();
+  auto future = request->reply.get_future();
+  {
+    std::lock_guard lock(m_impl->mutex);
+    m_impl->snapshotRequests.push_back(request);
+  }
+  m_impl->wake.notify_one();
+  return future.get();
+}
+
+PublisherStats Publisher::stats() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->stats;
+}
+
+}  // namespace tilecast::transport
