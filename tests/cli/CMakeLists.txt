@@ -6,3 +6,13 @@ foreach(case IN LISTS cases)
             ${CMAKE_CURRENT_BINARY_DIR}/work-${case} ${PROJECT_SOURCE_DIR}/../shared/data)
 endforeach()
 add_test(NAME readme.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_test.sh ${PROJECT_SOURCE_DIR})
+
+# The Python client, written from docs/PROTOCOL.md alone, against a real server. Debian's python3
+# (with python3-zmq from tools/install-deps.sh), not whichever python3 comes first on PATH.
+find_program(TILECAST_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(TILECAST_DEBIAN_PYTHON)
+  add_test(NAME python.client
+    COMMAND ${TILECAST_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/tests/transport/test_python_client.py
+            $<TARGET_FILE:tilecast_cli>)
+  set_tests_properties(python.client PROPERTIES TIMEOUT 120)
+endif()

@@ -24,6 +24,7 @@ struct ServeOptions {
   double batchMs = 2;
   int hwm = 1000;
   double linkBytesPerSecond = 0, linkLatencyMs = 0;
+  bool noOverlap = false;
   int threads = 0;
   double azimuth = 0, elevation = 0, zoom = 1.3;
   bool quiet = false;
@@ -63,6 +64,7 @@ void run(const ServeOptions& o) {
   s.publisher.maxBatchDelayMs = o.batchMs;
   s.publisher.sendHighWaterMark = o.hwm;
   s.publisher.link = {o.linkBytesPerSecond, o.linkLatencyMs};
+  s.publisher.holdUntilComplete = o.noOverlap;
   s.initial.size = parseSize(o.size, "--size");
   if (o.mode != "composite") {
     static const std::pair<const char*, BlendMode> kModes[] = {
@@ -136,6 +138,7 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("--hwm", o->hwm, "PUB high-water mark in messages")->capture_default_str();
   cmd->add_option("--link-bps", o->linkBytesPerSecond, "Emulate a link of this many bytes/s (0: off)");
   cmd->add_option("--link-latency-ms", o->linkLatencyMs, "Emulated delay per message");
+  cmd->add_flag("--no-overlap", o->noOverlap, "Baseline: send each frame as one message once it is rendered");
   cmd->add_option("--threads", o->threads, "Render threads (0: all cores)")->capture_default_str();
   cmd->add_option("--azimuth", o->azimuth, "Initial camera azimuth")->capture_default_str();
   cmd->add_option("--elevation", o->elevation, "Initial camera elevation")->capture_default_str();

@@ -138,7 +138,8 @@ struct Publisher::Impl {
     ++sentTileLevels;
     const int tilesX = (sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize;
     store[std::size_t(t.tileY) * tilesX + t.tileX].push_back(std::move(t));
-    if (builder.bytes() >= options.maxBatchBytes || sentTileLevels == sending.tileLevels) flush();
+    const bool frameDone = sentTileLevels == sending.tileLevels;
+    if (frameDone || (!options.holdUntilComplete && builder.bytes() >= options.maxBatchBytes)) flush();
   }
 
   Publisher::Snapshot makeSnapshot(const FrameInfo& newest) {
@@ -185,7 +186,7 @@ struct Publisher::Impl {
         auto deadline = batchStart + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double, std::milli>(options.maxBatchDelayMs));
         auto ready = [&] { return stop || !queue.empty() || !snapshotRequests.empty(); };
-        if (builder.records() > 0) wake.wait_until(lock, deadline, ready);
+        if (builder.records() > 0 && !options.holdUntilComplete) wake.wait_until(lock, deadline, ready);
         else wake.wait(lock, ready);
         if (stop) return;
         batch.swap(queue);
@@ -209,11 +210,12 @@ struct Publisher::Impl {
         }
         add(std::move(t));
       }
-      if (builder.records() > 0 && Clock::now() - batchStart >=
-                                       std::chrono::duration<double, std::milli>(options.maxBatchDelayMs))
+      if (builder.records() > 0 && !options.holdUntilComplete &&
+          Clock::now() - batchStart >= std::chrono::duration<double, std::milli>(options.maxBatchDelayMs))
         flush();
       for (auto& r : requests) {
-        flush();  // a snapshot covers everything queued before it was asked for
+        // A snapshot covers everything queued before it was asked for (held frames included).
+        if (!options.holdUntilComplete) flush();
         r->reply.set_value(makeSnapshot(newest));
       }
     }

@@ -1,5 +1,6 @@
 #include "tilecast/transport/server.hpp"
 
+#include <cerrno>
 #include <chrono>
 #include <mutex>
 
@@ -253,7 +254,12 @@ struct Server::Impl {
     startFrame();
     while (!stopping.load()) {
       zmq::pollitem_t items[] = {{control.handle(), 0, ZMQ_POLLIN, 0}};
-      zmq::poll(items, 1, std::chrono::milliseconds(20));
+      try {
+        zmq::poll(items, 1, std::chrono::milliseconds(20));
+      } catch (const zmq::error_t& e) {
+        if (e.num() == EINTR) continue;  // a signal (e.g. the one that stops us): look at the flag
+        throw;
+      }
       if (!(items[0].revents & ZMQ_POLLIN)) continue;
       // Take every waiting request before rendering: a burst of camera updates renders once.
       bool changed = false;

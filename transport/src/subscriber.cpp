@@ -1,5 +1,6 @@
 #include "tilecast/transport/subscriber.hpp"
 
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -269,7 +270,12 @@ struct Subscriber::Impl {
         }
       }
       zmq::pollitem_t items[] = {{sub.handle(), 0, ZMQ_POLLIN, 0}, {dealer.handle(), 0, ZMQ_POLLIN, 0}};
-      zmq::poll(items, 2, std::chrono::milliseconds(5));
+      try {
+        zmq::poll(items, 2, std::chrono::milliseconds(5));
+      } catch (const zmq::error_t& e) {
+        if (e.num() != EINTR) throw;
+        continue;  // interrupted by a signal: poll again
+      }
       if (items[0].revents & ZMQ_POLLIN) {
         zmq::message_t raw;
         while (sub.recv(raw, zmq::recv_flags::dontwait)) onStream(raw);

@@ -29,6 +29,9 @@ struct PublisherOptions {
   double maxBatchDelayMs = 2.0;
   int sendHighWaterMark = 1000;  // messages queued per subscriber before PUB drops
   LinkEmulation link;
+  // The baseline without overlapped output: hold every tile-level until the frame is complete,
+  // then send the whole frame as one message.
+  bool holdUntilComplete = false;
 };
 
 struct PublisherStats {

@@ -1,0 +1,563 @@
+#!/usr/bin/python3
+"""Self-test of tools/tilecast_client.py.
+
+    /usr/bin/python3 tests/transport/test_python_client.py [PATH_TO_TILECAST_BINARY]
+
+Part A needs no server: messages built here by hand from docs/PROTOCOL.md (an encoder independent
+of the client's decoder), decoding, assembly with pixel replication, rejection of malformed
+messages, and the Client against an in-process fake server (sequence gap -> snapshot).
+Part B runs only with a tilecast binary that has a `serve` sub-command: it follows a frame from
+`tilecast serve` and compares it with `tilecast render` of the same view.
+"""
+import json
+import os
+import select
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+import zlib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import tilecast_client as tc  # noqa: E402
+
+try:
+    import zmq
+except ImportError:
+    zmq = None
+
+BINARY = None  # set from argv
+
+# ---------------------------------------------------------------- an encoder, from the spec
+
+
+def new_positions(w, h, levels, level):
+    """Brute force: the pixels first rendered at `level`, rows top-down, each left to right."""
+    s = (1 << (levels - 1)) >> level
+    new = [(x, y) for y in range(h) for x in range(w)
+           if x % s == 0 and y % s == 0 and (level == 0 or x % (2 * s) or y % (2 * s))]
+    return sorted(new, key=lambda p: (p[1], p[0]))
+
+
+def colour(x, y):
+    return bytes(((x * 13 + 5) & 255, (y * 29 + 1) & 255, (x * y + 7) & 255, 200 + (x + y) % 50))
+
+
+def tile_level_pixels(w, h, levels, ts, tx, ty, level, fn=colour):
+    tw, th = min(ts, w - tx * ts), min(ts, h - ty * ts)
+    return b"".join(fn(tx * ts + x, ty * ts + y) for x, y in new_positions(tw, th, levels, level))
+
+
+def _lz4_len(n):
+    out = bytearray()
+    while n >= 255:
+        out.append(255)
+        n -= 255
+    out.append(n)
+    return bytes(out)
+
+
+def lz4_sequence(literals, offset=None, mlen=None):
+    lit, m = len(literals), (mlen - 4 if mlen is not None else 0)
+    token = (min(lit, 15) << 4) | min(m, 15)
+    out = bytes([token]) + (_lz4_len(lit - 15) if lit >= 15 else b"") + literals
+    if offset is not None:
+        out += struct.pack("<H", offset) + (_lz4_len(m - 15) if m >= 15 else b"")
+    return out
+
+
+def lz4_literals(data):
+    """A valid LZ4 block of one literal run."""
+    return lz4_sequence(data)
+
+
+def lz4_one_match(data, lit, offset):
+    """A block: `lit` literals, one match of `offset` up to the last 5 bytes, 5 literals.
+    Asserts that data really repeats that way."""
+    mlen = len(data) - lit - 5
+    assert mlen >= 4 and 0 < offset <= lit
+    out = bytearray(data[:lit])
+    for _ in range(mlen):
+        out.append(out[-offset])
+    assert bytes(out) == data[:lit + mlen], "data does not repeat with this offset"
+    return lz4_sequence(data[:lit], offset, mlen) + lz4_sequence(data[-5:])
+
+
+def record(tx, ty, level, pixels, codec=0, fmt=1, npix=None, raw=None, payload=None, crc=None, reserved=0):
+    npix = len(pixels) // (4 if fmt == 1 else 16) if npix is None else npix
+    raw = len(pixels) if raw is None else raw
+    if payload is None:
+        payload = pixels if codec == 0 else lz4_literals(pixels)
+    head = struct.pack("<HHBBBBIII", tx, ty, level, fmt, codec, reserved, npix, raw, len(payload))
+    crc = zlib.crc32(pixels, zlib.crc32(head)) if crc is None else crc
+    return head + struct.pack("<I", crc) + payload
+
+
+def message(records, w, h, levels, ts, mtype=1, flags=0, epoch=1, seq=1, magic=0x54534354,
+            version=1, count=None, reserved=0):
+    head = struct.pack("<IHBBQQHHBBHI", magic, version, mtype, flags, epoch, seq, w, h, levels, reserved, ts,
+                       len(records) if count is None else count)
+    return head + struct.pack("<I", zlib.crc32(head)) + b"".join(records)
+
+
+def refix_header_crc(msg):
+    return msg[:36] + struct.pack("<I", zlib.crc32(msg[:36])) + msg[40:]
+
+
+def frame_records(w, h, levels, ts, codec=0):
+    tiles = [(tx, ty) for ty in range(-(-h // ts)) for tx in range(-(-w // ts))]
+    return [record(tx, ty, k, tile_level_pixels(w, h, levels, ts, tx, ty, k), codec=codec)
+            for k in range(levels) for tx, ty in tiles]
+
+
+# ---------------------------------------------------------------- Part A
+
+
+class LatticeTest(unittest.TestCase):
+    def test_counts_8x8_in_4_levels(self):
+        self.assertEqual([len(tc.lattice_positions(8, 8, 4, 8, k)) for k in range(4)], [1, 3, 12, 48])
+        self.assertEqual([tc.new_pixels(8, 8, 4, k) for k in range(4)], [1, 3, 12, 48])
+
+    def test_lattice_order_matches_the_spec(self):
+        for levels, ts in ((1, 16), (3, 4), (3, 8), (4, 8), (5, 16)):
+            for w, h in ((ts, ts), (1, 1), (3, ts), (ts, min(5, ts)), (ts - 1, 2)):
+                for k in range(levels):
+                    got = tc.lattice_positions(w, h, levels, ts, k)
+                    self.assertEqual(got, new_positions(w, h, levels, k), (levels, ts, w, h, k))
+                    self.assertEqual(len(got), tc.new_pixels(w, h, levels, k))
+                covered = sorted(p for k in range(levels) for p in tc.lattice_positions(w, h, levels, ts, k))
+                self.assertEqual(covered, sorted((x, y) for x in range(w) for y in range(h)))
+
+
+class Lz4Test(unittest.TestCase):
+    def check(self, block, data):
+        self.assertEqual(tc.lz4_block_decompress(block, len(data)), data)
+        if tc._lz4 is not None:  # cross-check the hand-made blocks against liblz4
+            self.assertEqual(tc._lz4.decompress(block, uncompressed_size=len(data)), data)
+        self.assertEqual(tc._lz4_decompress(block, len(data)), data)
+
+    def test_valid_blocks(self):
+        noise = bytes((i * 73 + 11) % 251 for i in range(700))
+        self.check(lz4_literals(b""), b"")
+        self.check(lz4_literals(noise[:14]), noise[:14])
+        self.check(lz4_literals(noise[:15]), noise[:15])
+        self.check(lz4_literals(noise), noise)  # literal length with 255-extensions
+        rep = noise[:8] * 2 + noise[8:13]  # non-overlapping match (offset 8, length 8)
+        self.check(lz4_one_match(rep, 8, 8), rep)
+        run = b"\x01\x02\x03\x04" * 300 + b"tail!"  # overlapping match, length with extensions
+        self.check(lz4_one_match(run, 4, 4), run)
+
+    def test_corrupt_blocks(self):
+        data = b"abcd" * 10 + b"12345"
+        good = lz4_one_match(data, 4, 4)
+        bad = {
+            "offset 0": good[:6] + b"\0\0" + good[8:],
+            "offset past the output": good[:6] + b"\x09\0" + good[8:],
+            "truncated": good[:-1],
+            "ends after a match": good[:-6],
+            "empty": b"",
+        }
+        for name, block in bad.items():
+            with self.assertRaises(ValueError, msg=name):
+                tc.lz4_block_decompress(block, len(data))
+            with self.assertRaises(ValueError, msg=name):
+                tc._lz4_decompress(block, len(data))
+        with self.assertRaises(ValueError):  # decodes to more than rawSize
+            tc.lz4_block_decompress(good, len(data) - 1)
+        with self.assertRaises(ValueError):  # decodes to fewer than rawSize
+            tc._lz4_decompress(good, len(data) + 1)
+
+
+W, H, L, T = 19, 10, 3, 8  # 3 × 2 tiles, partial at the right (3 px) and bottom (2 px); cell 4
+
+
+class DecodeTest(unittest.TestCase):
+    def test_round_trip_none_and_lz4(self):
+        for codec in (0, 1):
+            recs = frame_records(W, H, L, T, codec)
+            msg = message(recs, W, H, L, T, flags=1, epoch=7, seq=42)
+            h, out = tc.decode_message(msg)
+            self.assertEqual((h["type"], h["flags"], h["epoch"], h["sequence"], h["width"], h["height"],
+                              h["levels"], h["tile_size"], h["record_count"]), (1, 1, 7, 42, W, H, L, T, len(recs)))
+            for r in out:
+                self.assertEqual(r["codec"], codec)
+                self.assertEqual(r["pixels"], tile_level_pixels(W, H, L, T, r["tile_x"], r["tile_y"], r["level"]))
+
+    def test_uniform_tile_with_an_lz4_match(self):
+        px = b"\x10\x20\x30\xff" * 48  # 8 × 8 tile, level 3 of 4
+        msg = message([record(0, 0, 3, px, codec=1, payload=lz4_one_match(px, 4, 4))], 8, 8, 4, 8)
+        self.assertEqual(tc.decode_message(msg)[1][0]["pixels"], px)
+
+    def test_rgba32f_record(self):
+        vals = [0.0, 0.5, 1.0, 1.0] * 1
+        px = struct.pack("<4f", *vals)
+        h, recs = tc.decode_message(message([record(0, 0, 0, px, fmt=2)], 4, 4, 3, 4))
+        self.assertEqual(recs[0]["format"], 2)
+        self.assertEqual(tc._to_rgba8(recs[0]), bytes([0, 128, 255, 255]))
+
+    def test_malformed_messages_are_rejected(self):
+        px0 = tile_level_pixels(W, H, L, T, 0, 0, 0)
+        px1 = tile_level_pixels(W, H, L, T, 2, 1, 1)  # partial tile, level 1
+        good = message([record(0, 0, 0, px0), record(2, 1, 1, px1, codec=1)], W, H, L, T)
+        tc.decode_message(good)
+        hdr = lambda **kw: message([record(0, 0, 0, px0)], kw.pop("w", W), kw.pop("h", H), kw.pop("levels", L),
+                                   kw.pop("ts", T), **kw)
+        one = lambda **kw: message([record(0, 0, kw.pop("level", 0), kw.pop("px", px0), **kw)], W, H, L, T)
+        flipped = bytearray(good)
+        flipped[-1] ^= 1
+        cases = {
+            "magic": hdr(magic=0x54534355),
+            "version": hdr(version=2),
+            "headerCrc": good[:36] + bytes([good[36] ^ 1]) + good[37:],
+            "type": hdr(mtype=3),
+            "flags": hdr(flags=4),
+            "width": hdr(w=0),
+            "levels": hdr(levels=9),
+            "reserved": hdr(reserved=1),
+            "tileSize": hdr(ts=6),
+            "recordCount": hdr(count=3),
+            "size": good[:39],
+            "payload": good[:-1],  # truncated inside the last payload
+            "tileX": message([record(3, 0, 0, px0)], W, H, L, T),
+            "level": one(level=3),
+            "pixelFormat": one(fmt=3),
+            "codec": one(codec=5),
+            "reserved \\(byte 7\\)": one(reserved=1),
+            "pixelCount": one(npix=2, px=px0 + px0),
+            "rawSize": one(raw=8),
+            "payloadSize": one(payload=px0 + b"\0"),
+            "recordCrc": refix_header_crc(bytes(flipped)),
+            "lz4": message([record(2, 1, 1, px1, codec=1, payload=lz4_literals(px1)[:-1])], W, H, L, T),
+            "trailing": good + b"\0",
+        }
+        # two records promised, room for both headers, but the second one runs past the end
+        cases["record 1: header"] = message([record(0, 0, 0, px0)], W, H, L, T, count=2) + b"\0" * 8
+        if tc._zstd is None:
+            cases["zstandard"] = one(codec=2, payload=b"\x28\xb5\x2f\xfd")
+        for field, data in cases.items():
+            with self.assertRaisesRegex(ValueError, field, msg=f"{field} not rejected"):
+                tc.decode_message(data)
+
+
+class FrameTest(unittest.TestCase):
+    def decoded(self, level, epoch=1):
+        tiles = [(tx, ty) for ty in range(2) for tx in range(3)]
+        recs = [record(tx, ty, level, tile_level_pixels(W, H, L, T, tx, ty, level)) for tx, ty in tiles]
+        return tc.decode_message(message(recs, W, H, L, T, epoch=epoch))
+
+    def expect(self, frame, level):
+        s = (1 << (L - 1)) >> level
+        want = b"".join(colour(x - x % s, y - y % s) for y in range(H) for x in range(W))
+        self.assertEqual(bytes(frame.rgba), want, f"image after level {level}")
+
+    def test_progressive_assembly_with_replication(self):
+        h, recs = self.decoded(0)
+        f = tc.Frame.from_header(h)
+        self.assertEqual(f.best, [[-1] * 3] * 2)
+        for k in range(L):
+            h, recs = self.decoded(k)
+            self.assertFalse(f.complete)
+            for r in recs:
+                f.apply(r)
+            self.expect(f, k)
+        self.assertTrue(f.complete)
+        self.assertEqual(f.pixels, W * H)
+        self.assertEqual(len(f.rgb()), W * H * 3)
+
+    def test_levels_out_of_order_wait_and_snapshot_replaces(self):
+        f = tc.Frame.from_header(self.decoded(0)[0])
+        for r in self.decoded(1)[1]:
+            f.apply(r)  # level 1 before level 0: held back
+        self.assertEqual(f.best[0][0], -1)
+        self.assertEqual(bytes(f.rgba), bytes(W * H * 4))
+        for r in self.decoded(0)[1]:
+            f.apply(r)
+        self.assertEqual(f.best, [[1] * 3] * 2)
+        self.expect(f, 1)
+        for r in self.decoded(0)[1]:  # a replacing record resets its tile
+            f.apply(r, replace_tile=True)
+        self.assertEqual(f.best, [[0] * 3] * 2)
+        self.expect(f, 0)
+
+    def test_levels_without_pixels_count_as_present(self):
+        f = tc.Frame(1, 9, 9, 4, 8)  # tiles (1, *) and (*, 1) are partial; (1, 1) is one pixel
+        self.assertEqual([tc.new_pixels(1, 1, 4, k) for k in range(4)], [1, 0, 0, 0])
+        for ty in range(2):
+            for tx in range(2):
+                for k in range(4):
+                    px = tile_level_pixels(9, 9, 4, 8, tx, ty, k)
+                    if px or (tx, ty) != (1, 1):  # a sender may leave out empty tile-levels
+                        f.apply(tc.decode_message(message([record(tx, ty, k, px)], 9, 9, 4, 8))[1][0])
+        self.assertTrue(f.complete)
+        self.assertEqual(bytes(f.rgba), b"".join(colour(x, y) for y in range(9) for x in range(9)))
+
+    def test_ppm_and_png_writers(self):
+        f = tc.Frame.from_header(self.decoded(0)[0])
+        for k in range(L):
+            for r in self.decoded(k)[1]:
+                f.apply(r)
+        with tempfile.TemporaryDirectory() as d:
+            f.write_ppm(os.path.join(d, "f.ppm"))
+            with open(os.path.join(d, "f.ppm"), "rb") as fp:
+                self.assertEqual(fp.read(), b"P6\n19 10\n255\n" + f.rgb())
+            f.write_png(os.path.join(d, "f.png"))
+            self.assertEqual(read_png(os.path.join(d, "f.png")), (W, H, 3, f.rgb()))
+
+
+class FakeServer(threading.Thread):
+    """ROUTER + XPUB speaking the protocol for one frame; publishes after the first snapshot
+    once the subscription has arrived, and drops message `skip` (as a full HWM would)."""
+
+    def __init__(self, skip_index=2):
+        super().__init__(daemon=True)
+        self.ctx = zmq.Context.instance()
+        self.router, self.xpub = self.ctx.socket(zmq.ROUTER), self.ctx.socket(zmq.XPUB)
+        for s in (self.router, self.xpub):
+            s.setsockopt(zmq.LINGER, 0)
+            s.bind("tcp://127.0.0.1:*")
+        self.control = self.router.getsockopt(zmq.LAST_ENDPOINT).decode()
+        self.pub = self.xpub.getsockopt(zmq.LAST_ENDPOINT).decode()
+        recs = frame_records(W, H, L, T, codec=1)
+        self.stream = [(recs[i], i == len(recs) - 1) for i in range(len(recs))]
+        self.skip, self.first_seq = skip_index, 100
+        self.sent = 0  # stream messages "published" so far (including the dropped one)
+        self.stop, self.error = threading.Event(), None
+
+    def snapshot_parts(self):
+        parts = [message([r for r, _ in self.stream[:self.sent]], W, H, L, T, mtype=2, flags=2, epoch=5,
+                         seq=self.first_seq + self.sent - 1)] if self.sent else []
+        return [json.dumps(dict(type="snapshot", epoch=5, sequence=self.first_seq + self.sent - 1,
+                                parts=len(parts))).encode()] + parts
+
+    def run(self):
+        try:
+            subscribed = snapshotted = False
+            poller = zmq.Poller()
+            poller.register(self.router, zmq.POLLIN)
+            poller.register(self.xpub, zmq.POLLIN)
+            while not self.stop.is_set():
+                publishing = subscribed and snapshotted and self.sent < len(self.stream)
+                if publishing:
+                    rec, last = self.stream[self.sent]
+                    if self.sent != self.skip:
+                        self.xpub.send(message([rec], W, H, L, T, flags=int(last), epoch=5,
+                                               seq=self.first_seq + self.sent))
+                    self.sent += 1
+                events = dict(poller.poll(0 if publishing else 50))
+                if self.xpub in events:
+                    subscribed |= self.xpub.recv()[:1] == b"\x01"
+                if self.router in events:
+                    ident, body = self.router.recv_multipart()
+                    req = json.loads(body)
+                    if req["type"] == "hello":
+                        reply = [json.dumps(dict(type="welcome", version=1, pub=self.pub, epoch=5, width=W,
+                                                 height=H, levels=L, tileSize=T, format="rgba8",
+                                                 codec="lz4")).encode()]
+                    elif req["type"] == "snapshot":
+                        reply, snapshotted = self.snapshot_parts(), True
+                    else:
+                        reply = [json.dumps(dict(type="error", message=f"unknown type {req['type']}")).encode()]
+                    self.router.send_multipart([ident] + reply)
+        except Exception as e:  # reported by the test
+            self.error = e
+        finally:
+            self.router.close(0)
+            self.xpub.close(0)
+
+
+@unittest.skipIf(zmq is None, "pyzmq is not installed (run with /usr/bin/python3)")
+class ClientFakeServerTest(unittest.TestCase):
+    def test_follow_frame_detect_gap_and_resnapshot(self):
+        srv = FakeServer()
+        srv.start()
+        try:
+            with tc.Client(timeout_s=5) as c:
+                w = c.connect(srv.control)
+                self.assertEqual((w["width"], w["pub"]), (W, srv.pub))
+                frame = c.wait_complete(10)
+                self.assertIsNotNone(frame, "frame did not complete")
+                self.assertEqual(bytes(frame.rgba), b"".join(colour(x, y) for y in range(H) for x in range(W)))
+                self.assertEqual(frame.epoch, 5)
+                self.assertEqual(c.stats["gaps"], 1)
+                self.assertGreaterEqual(c.stats["snapshots"], 2)
+                self.assertEqual(c.stats["rejected"], 0)
+                with self.assertRaisesRegex(RuntimeError, "unknown type"):
+                    c.request({"type": "nonsense"})
+        finally:
+            srv.stop.set()
+            srv.join(5)
+        self.assertIsNone(srv.error)
+
+
+# ---------------------------------------------------------------- Part B
+
+
+def read_png(path):
+    """Decodes an 8-bit, non-interlaced RGB or RGBA PNG: (width, height, channels, bytes)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError(f"{path}: not a PNG")
+    at, idat, ihdr = 8, b"", None
+    while at < len(data):
+        n, kind = struct.unpack(">I4s", data[at:at + 8])
+        body = data[at + 8:at + 8 + n]
+        if kind == b"IHDR":
+            ihdr = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat += body
+        at += 12 + n
+    w, h, depth, ctype, _, _, interlace = ihdr
+    if depth != 8 or ctype not in (2, 6) or interlace:
+        raise ValueError(f"{path}: only 8-bit non-interlaced RGB/RGBA PNGs are supported")
+    bpp = 3 if ctype == 2 else 4
+    raw, stride, out, prev = zlib.decompress(idat), w * bpp, bytearray(), bytearray(w * bpp)
+    for y in range(h):
+        ftype, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - bpp] if i >= bpp else 0
+            b, c = prev[i], (prev[i - bpp] if i >= bpp else 0)
+            if ftype == 1:
+                line[i] = (line[i] + a) & 255
+            elif ftype == 2:
+                line[i] = (line[i] + b) & 255
+            elif ftype == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif ftype == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+            elif ftype != 0:
+                raise ValueError(f"{path}: filter type {ftype}")
+        out += line
+        prev = line
+    return w, h, bpp, bytes(out)
+
+
+def read_line(proc, timeout_s):
+    """The first stdout line of proc, waiting at most timeout_s."""
+    buf, deadline = b"", time.monotonic() + timeout_s
+    while b"\n" not in buf:
+        left = deadline - time.monotonic()
+        if left <= 0 or proc.poll() is not None and not select.select([proc.stdout], [], [], 0)[0]:
+            break
+        if select.select([proc.stdout], [], [], left)[0]:
+            chunk = os.read(proc.stdout.fileno(), 4096)
+            if not chunk:
+                break
+            buf += chunk
+    return buf.split(b"\n", 1)[0].decode(errors="replace")
+
+
+def find_endpoint(info, *keys):
+    for k in keys:
+        v = info.get(k)
+        if isinstance(v, str) and v.startswith("tcp://"):
+            return v
+    return None
+
+
+class ServerTest(unittest.TestCase):
+    SIZE, AZ, EL = (64, 48), 30.0, 20.0
+
+    def setUp(self):
+        if not BINARY:
+            self.skipTest("no tilecast binary given")
+        if zmq is None:
+            self.skipTest("pyzmq is not installed")
+        top = subprocess.run([BINARY, "--help"], capture_output=True, text=True, timeout=10).stdout
+        if not any(line.split()[:1] == ["serve"] for line in top.splitlines()):
+            self.skipTest(f"{BINARY} has no 'serve' sub-command yet")
+        self.help = subprocess.run([BINARY, "serve", "--help"], capture_output=True, text=True, timeout=10).stdout
+
+    def test_frame_matches_render(self):
+        has = lambda opt: opt in self.help
+        cmd = [BINARY, "serve", "phantom:sphere:32", "--bind", "tcp://127.0.0.1:0"]
+        if has("--pub"):
+            cmd += ["--pub", "tcp://127.0.0.1:0"]
+        if has("--size"):
+            cmd += ["--size", "%dx%d" % self.SIZE]
+        if has("--levels"):
+            cmd += ["--levels", "4"]
+        if has("--codec"):
+            cmd += ["--codec", "lz4" if tc._zstd is None else "zstd"]
+        err = tempfile.TemporaryFile()
+        self.addCleanup(err.close)
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err)
+        stderr = lambda: (err.seek(0), err.read()[-2000:].decode(errors="replace").strip())[1]
+        try:
+            frame = self.follow(proc, cmd, stderr)
+        except Exception as e:
+            died = proc.poll()
+            self.stop(proc)
+            if died is not None:
+                self.fail(f"tilecast serve died (exit status {died}) during the test: {type(e).__name__}: {e}; "
+                          f"stderr: {stderr()!r}")
+            raise
+        rc = self.stop(proc)
+        self.assertIsNotNone(rc, "tilecast serve did not exit within 5 s of SIGTERM (killed)")
+        self.assertIn(rc, (0, -signal.SIGTERM, 128 + signal.SIGTERM),
+                      f"tilecast serve exited with {rc} on SIGTERM; stderr: {stderr()!r}")
+        self.compare_with_render(frame)
+
+    def follow(self, proc, cmd, stderr):
+        line = read_line(proc, 10)
+        try:
+            info = json.loads(line)
+        except ValueError:
+            self.fail(f"`{' '.join(cmd)}` did not print a JSON line of endpoints within 10 s; "
+                      f"got {line!r}; stderr: {stderr()!r}")
+        control, pub = find_endpoint(info, "control", "bind"), find_endpoint(info, "pub", "tiles")
+        self.assertIsNotNone(control, f"no control endpoint in {info}")
+        with tc.Client(timeout_s=5) as c:
+            w = c.connect(control)
+            if pub:
+                self.assertEqual(c.pub_endpoint, pub, "welcome's 'pub' differs from the printed endpoint")
+            epoch = c.set_camera(azimuth=self.AZ, elevation=self.EL)
+            self.assertGreater(epoch, int(w["epoch"]), "set_camera must start a newer epoch")
+            frame = c.wait_complete(12)
+            self.assertIsNotNone(frame, f"frame {epoch} not complete within 12 s; stats {c.stats}")
+            self.assertEqual(frame.epoch, epoch)
+            self.assertEqual(c.stats["rejected"], 0)
+            self.assertEqual(c.request({"type": "bye"}, expect="bye")["type"], "bye")
+        return frame
+
+    @staticmethod
+    def stop(proc):
+        """SIGTERM; the exit status, or None if it had to be killed."""
+        proc.send_signal(signal.SIGTERM)
+        try:
+            return proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            return None
+        finally:
+            proc.stdout.close()
+
+    def compare_with_render(self, frame):
+        with tempfile.TemporaryDirectory() as d:
+            ref = os.path.join(d, "ref.png")
+            subprocess.run([BINARY, "render", "phantom:sphere:32", "-o", ref, "-q",
+                            "--size", f"{frame.width}x{frame.height}", "--levels", str(frame.levels),
+                            "--azimuth", str(self.AZ), "--elevation", str(self.EL)], check=True, timeout=20)
+            rw, rh, bpp, pixels = read_png(ref)
+        self.assertEqual((rw, rh), (frame.width, frame.height))
+        mine = frame.rgb() if bpp == 3 else bytes(frame.rgba)
+        if mine != pixels:
+            diff = [abs(a - b) for a, b in zip(mine, pixels)]
+            self.fail(f"streamed frame differs from `tilecast render`: {sum(d > 0 for d in diff)} of "
+                      f"{len(diff)} channels differ, max {max(diff)}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and not sys.argv[1].startswith("-"):
+        BINARY = shutil.which(sys.argv[1]) or os.path.abspath(sys.argv[1])
+        del sys.argv[1]
+    unittest.main(verbosity=2)

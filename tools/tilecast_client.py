@@ -1,0 +1,489 @@
+#!/usr/bin/python3
+"""A Python client for the Tilecast wire protocol, version 1 (docs/PROTOCOL.md).
+
+Library:  decode_message(), lattice_positions(), Frame, Client.
+CLI:      tilecast_client.py tcp://127.0.0.1:5555 [--azimuth A] [--elevation E] [--zoom Z]
+                             [--timeout 30] [--out frame.ppm|frame.png] [--raw frame.rgba]
+Prints one JSON line of statistics; exits 0 when the frame completed, 1 on timeout, 2 on error.
+
+Needs only the standard library and pyzmq (the library part, decoding and assembly, needs no
+zmq). LZ4 uses the lz4 module when installed, else a pure-Python block decoder; zstd records
+need the zstandard module.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import sys
+import time
+import zlib
+
+try:
+    import lz4.block as _lz4
+except ImportError:
+    _lz4 = None
+try:
+    import zstandard as _zstd
+except ImportError:
+    _zstd = None
+
+MAGIC, VERSION = 0x54534354, 1
+HEADER, RECORD = struct.Struct("<IHBBQQHHBBHII"), struct.Struct("<HHBBBBIIII")
+TILES, SNAPSHOT = 1, 2
+FLAG_FRAME_COMPLETE, FLAG_SNAPSHOT_END = 1, 2
+RGBA8, RGBA32F = 1, 2
+CODEC_NONE, CODEC_LZ4, CODEC_ZSTD = 0, 1, 2
+MAX_MESSAGE_BYTES, MAX_RECORDS, MAX_SIDE = 64 << 20, 1 << 16, 16384
+
+
+def lz4_block_decompress(src: bytes, raw_size: int) -> bytes:
+    """Decodes one LZ4 block that must expand to exactly raw_size bytes (pure Python)."""
+    out, i, n = bytearray(), 0, len(src)
+
+    def length(base: int) -> int:  # a 4-bit length, 15 meaning "add the following bytes"
+        nonlocal i
+        byte = 255 if base == 15 else 0
+        while byte == 255:
+            _check(i < n, "lz4: length runs past the end of the block")
+            byte, i = src[i], i + 1
+            base += byte
+        return base
+
+    while True:
+        _check(i < n, "lz4: block ends without a final literal run")
+        token, i = src[i], i + 1
+        lit = length(token >> 4)
+        _check(i + lit <= n and len(out) + lit <= raw_size, "lz4: literals run past the block or the raw size")
+        out += src[i:i + lit]
+        i += lit
+        if i == n:
+            break  # the last sequence holds literals only
+        _check(i + 2 <= n, "lz4: match offset runs past the end of the block")
+        offset, i = src[i] | (src[i + 1] << 8), i + 2
+        mlen = length(token & 15) + 4
+        _check(0 < offset <= len(out), f"lz4: match offset {offset} is out of range")
+        _check(len(out) + mlen <= raw_size, "lz4: match runs past the raw size")
+        start = len(out) - offset
+        if offset >= mlen:
+            out += out[start:start + mlen]
+        else:  # overlapping copy: repeats the last `offset` bytes
+            out += (out[start:] * (mlen // offset + 1))[:mlen]
+    _check(len(out) == raw_size, f"lz4: block decodes to {len(out)} bytes, not {raw_size}")
+    return bytes(out)
+
+
+def _lz4_decompress(src: bytes, raw: int) -> bytes:
+    if _lz4 is None:
+        return lz4_block_decompress(src, raw)
+    try:
+        out = _lz4.decompress(src, uncompressed_size=raw)
+    except Exception as e:  # lz4.block.LZ4BlockError
+        raise ValueError(f"lz4: {e}") from None
+    _check(len(out) == raw, f"lz4: block decodes to {len(out)} bytes, not {raw}")
+    return out
+
+
+def _zstd_decompress(src: bytes, raw: int) -> bytes:
+    _check(_zstd is not None, "codec: a zstd record, but the 'zstandard' module is not installed; "
+                              "run the server with codec none or lz4")
+    try:
+        _check(_zstd.get_frame_parameters(src).content_size == raw, "zstd: frame does not declare the raw size")
+        out = _zstd.ZstdDecompressor().decompress(src, max_output_size=raw)
+    except _zstd.ZstdError as e:
+        raise ValueError(f"zstd: {e}") from None
+    _check(len(out) == raw, f"zstd: frame decodes to {len(out)} bytes, not {raw}")
+    return out
+
+
+def new_pixels(w: int, h: int, levels: int, level: int) -> int:
+    """Pixels first rendered at `level` in a (partial) tile of w × h pixels."""
+    s = (1 << (levels - 1)) >> level
+    total = -(-w // s) * -(-h // s)
+    return total if level == 0 else total - -(-w // (2 * s)) * -(-h // (2 * s))
+
+
+def lattice_positions(tile_w: int, tile_h: int, levels: int, tile_size: int, level: int):
+    """Tile-local (x, y) of the pixels new at `level`, in lattice order."""
+    if tile_w > tile_size or tile_h > tile_size:
+        raise ValueError("tile_w/tile_h: larger than the tile size")
+    s = (1 << (levels - 1)) >> level
+    out = []
+    for y in range(0, tile_h, s):
+        if level > 0 and y % (2 * s) == 0:
+            out.extend((x, y) for x in range(s, tile_w, 2 * s))
+        else:
+            out.extend((x, y) for x in range(0, tile_w, s))
+    return out
+
+
+def _check(ok: bool, message: str) -> None:
+    if not ok:
+        raise ValueError(message)
+
+
+def decode_message(data: bytes):
+    """Decodes and validates a tile message. Returns (header dict, list of record dicts);
+    raises ValueError naming the offending field."""
+    data = bytes(data)
+    size = len(data)
+    _check(size >= HEADER.size, f"size: {size} bytes is shorter than the 40-byte header")
+    _check(size <= MAX_MESSAGE_BYTES, f"size: {size} bytes exceeds the limit of {MAX_MESSAGE_BYTES}")
+    (magic, version, mtype, flags, epoch, seq, width, height, levels, reserved, tile_size, count,
+     hcrc) = HEADER.unpack_from(data)
+    _check(magic == MAGIC, f"magic: 0x{magic:08x} is not 0x{MAGIC:08x} ('TCST')")
+    _check(version == VERSION, f"version: {version} is not supported (this client reads version 1)")
+    _check(hcrc == zlib.crc32(data[:36]), "headerCrc: mismatch")
+    _check(mtype in (TILES, SNAPSHOT), f"type: {mtype} is not 1 (tiles) or 2 (snapshot)")
+    _check(not flags & ~(FLAG_FRAME_COMPLETE | FLAG_SNAPSHOT_END), f"flags: unknown bits in 0x{flags:02x}")
+    _check(1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE,
+           f"width/height: {width}x{height} is outside 1..{MAX_SIDE}")
+    _check(1 <= levels <= 8, f"levels: {levels} is outside 1..8")
+    _check(reserved == 0, "reserved (byte 29): must be 0")
+    cell = 1 << (levels - 1)
+    _check(1 <= tile_size <= 256 and tile_size % cell == 0,
+           f"tileSize: {tile_size} is not a multiple of {cell} in 1..256")
+    _check(count <= MAX_RECORDS and HEADER.size + RECORD.size * count <= size,
+           f"recordCount: {count} records cannot fit in {size} bytes")
+    header = dict(type=mtype, flags=flags, epoch=epoch, sequence=seq, width=width, height=height,
+                  levels=levels, tile_size=tile_size, record_count=count)
+    tiles_x, tiles_y = -(-width // tile_size), -(-height // tile_size)
+    records, at = [], HEADER.size
+    for r in range(count):
+        where = f"record {r}: "
+        _check(size - at >= RECORD.size, where + "header runs past the end of the message")
+        tx, ty, level, fmt, codec, res, npix, raw, payload, rcrc = RECORD.unpack_from(data, at)
+        _check(tx < tiles_x and ty < tiles_y,
+               where + f"tileX/tileY: ({tx},{ty}) is outside the {tiles_x}x{tiles_y} grid")
+        _check(level < levels, where + f"level: {level} is not < {levels}")
+        _check(fmt in (RGBA8, RGBA32F), where + f"pixelFormat: {fmt} is unknown")
+        _check(codec in (CODEC_NONE, CODEC_LZ4, CODEC_ZSTD), where + f"codec: {codec} is unknown")
+        _check(res == 0, where + "reserved (byte 7): must be 0")
+        w, h = min(tile_size, width - tx * tile_size), min(tile_size, height - ty * tile_size)
+        expected = new_pixels(w, h, levels, level)
+        _check(npix == expected, where + f"pixelCount: {npix} should be {expected} for this tile and level")
+        _check(raw == npix * (4 if fmt == RGBA8 else 16),
+               where + f"rawSize: {raw} does not match the pixel count and format")
+        body = at + RECORD.size
+        _check(payload <= size - body, where + "payloadSize: payload runs past the end of the message")
+        src = data[body:body + payload]
+        if codec == CODEC_NONE:
+            _check(payload == raw, where + f"payloadSize: {payload} != rawSize {raw} for codec none")
+            pixels = src
+        else:
+            try:
+                pixels = (_lz4_decompress if codec == CODEC_LZ4 else _zstd_decompress)(src, raw)
+            except ValueError as e:
+                raise ValueError(where + str(e)) from None
+        _check(zlib.crc32(pixels, zlib.crc32(data[at:at + 20])) == rcrc, where + "recordCrc: mismatch")
+        records.append(dict(tile_x=tx, tile_y=ty, level=level, format=fmt, codec=codec,
+                            pixel_count=npix, pixels=pixels))
+        at = body + payload
+    _check(at == size, f"size: {size - at} trailing bytes after the last record")
+    return header, records
+
+
+def _to_rgba8(record: dict) -> bytes:
+    if record["format"] == RGBA8:
+        return record["pixels"]
+    floats = struct.unpack(f"<{record['pixel_count'] * 4}f", record["pixels"])
+    return bytes(0 if not v > 0 else 255 if v >= 1 else int(v * 255 + 0.5) for v in floats)
+
+
+class Frame:
+    """One frame's RGBA8 image, assembled from tile-levels; missing pixels replicate the
+    top-left pixel of their stride cell."""
+
+    def __init__(self, epoch, width, height, levels, tile_size):
+        self.epoch, self.width, self.height = epoch, width, height
+        self.levels, self.tile_size = levels, tile_size
+        self.tiles_x, self.tiles_y = -(-width // tile_size), -(-height // tile_size)
+        self.rgba = bytearray(width * height * 4)
+        self.best = [[-1] * self.tiles_x for _ in range(self.tiles_y)]  # best contiguous level
+        self._pending = {}  # (tx, ty) -> {level: rgba8 bytes} that arrived ahead of a missing level
+        self.sequence = None  # of the newest message applied
+
+    @classmethod
+    def from_header(cls, h: dict) -> "Frame":
+        return cls(h["epoch"], h["width"], h["height"], h["levels"], h["tile_size"])
+
+    def matches(self, h: dict) -> bool:
+        return (h["epoch"], h["width"], h["height"], h["levels"], h["tile_size"]) == \
+            (self.epoch, self.width, self.height, self.levels, self.tile_size)
+
+    @property
+    def complete(self) -> bool:
+        top = self.levels - 1
+        return all(b == top for row in self.best for b in row)
+
+    @property
+    def pixels(self) -> int:
+        """Pixels delivered so far (width × height once complete)."""
+        n = 0
+        for ty, row in enumerate(self.best):
+            for tx, b in enumerate(row):
+                w, h = self._tile_dims(tx, ty)
+                n += sum(new_pixels(w, h, self.levels, k) for k in range(b + 1))
+        return n
+
+    def _tile_dims(self, tx, ty):
+        T = self.tile_size
+        return min(T, self.width - tx * T), min(T, self.height - ty * T)
+
+    def apply(self, record: dict, replace_tile: bool = False) -> None:
+        tx, ty, level = record["tile_x"], record["tile_y"], record["level"]
+        if replace_tile:
+            self.best[ty][tx] = -1
+            self._pending.pop((tx, ty), None)
+        pend = self._pending.setdefault((tx, ty), {})
+        if level > self.best[ty][tx]:
+            pend[level] = _to_rgba8(record)
+        w, h = self._tile_dims(tx, ty)
+        while (k := self.best[ty][tx] + 1) < self.levels:  # levels apply in order; later ones wait
+            if k in pend:
+                self._paint(tx, ty, k, pend.pop(k))
+            elif k == 0 or new_pixels(w, h, self.levels, k) > 0:
+                break  # (a level without pixels in this partial tile counts as present)
+            self.best[ty][tx] = k
+        if not pend:
+            del self._pending[(tx, ty)]
+
+    def _paint(self, tx, ty, level, px: bytes) -> None:
+        # Painting a new pixel over its whole stride-s cell, coarse levels first, gives every
+        # pixel the value of the top-left corner of its cell at the best level.
+        T, W, H = self.tile_size, self.width, self.height
+        s = (1 << (self.levels - 1)) >> level
+        w, h = self._tile_dims(tx, ty)
+        x0, y0, img = tx * T, ty * T, self.rgba
+        for i, (x, y) in enumerate(lattice_positions(w, h, self.levels, T, level)):
+            gx, gy = x0 + x, y0 + y
+            run = px[4 * i:4 * i + 4] * (min(gx + s, W) - gx)
+            for yy in range(gy, min(gy + s, H)):
+                o = 4 * (yy * W + gx)
+                img[o:o + len(run)] = run
+
+    def rgb(self) -> bytes:
+        out = bytearray(self.width * self.height * 3)
+        out[0::3], out[1::3], out[2::3] = self.rgba[0::4], self.rgba[1::4], self.rgba[2::4]
+        return bytes(out)
+
+    def write_ppm(self, path: str) -> None:
+        with open(path, "wb") as f:
+            f.write(b"P6\n%d %d\n255\n" % (self.width, self.height) + self.rgb())
+
+    def write_png(self, path: str) -> None:  # RGB, 8 bits, like `tilecast render`
+        rgb, stride = self.rgb(), self.width * 3
+        raw = b"".join(b"\0" + rgb[y * stride:(y + 1) * stride] for y in range(self.height))
+
+        def chunk(kind, body):
+            return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+        with open(path, "wb") as f:
+            f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
+                    + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+class Client:
+    """Follows the frames of one Tilecast server (control DEALER + tiles SUB)."""
+
+    def __init__(self, timeout_s: float = 5.0):
+        import zmq  # only the networking part needs pyzmq
+        self._zmq, self.timeout_s = zmq, timeout_s
+        self._ctx = zmq.Context.instance()
+        self.control = self.sub = None
+        self.frame: Frame | None = None
+        self.welcome: dict = {}
+        self.epoch = 0          # newest epoch seen (messages, snapshots, ok replies)
+        self.target_epoch = 0   # the frame wait_complete() waits for
+        self.last_seq = None    # sequence of the newest tiles message accounted for
+        self.stats = dict(messages=0, bytes=0, gaps=0, snapshots=0, rejected=0)
+
+    def connect(self, control_endpoint: str) -> dict:
+        zmq = self._zmq
+        self.control = self._ctx.socket(zmq.DEALER)
+        self.control.setsockopt(zmq.LINGER, 0)
+        self.control.connect(control_endpoint)
+        w = self.request({"type": "hello", "client": "tilecast_client.py"}, expect="welcome")
+        if w.get("version") != VERSION:
+            raise RuntimeError(f"server speaks protocol version {w.get('version')}, this client 1")
+        pub = str(w["pub"])
+        host = control_endpoint.rsplit(":", 1)[0]
+        for wildcard in ("tcp://*", "tcp://0.0.0.0"):  # a bound wildcard: use the control host
+            if pub.startswith(wildcard + ":"):
+                pub = host + pub[len(wildcard):]
+        self.sub = self._ctx.socket(zmq.SUB)
+        self.sub.setsockopt(zmq.LINGER, 0)
+        self.sub.setsockopt(zmq.SUBSCRIBE, b"")
+        self.sub.connect(pub)
+        self.welcome, self.pub_endpoint = w, pub
+        self.target_epoch = self.epoch = max(self.epoch, int(w.get("epoch", 0)))
+        self.snapshot()
+        return w
+
+    def close(self) -> None:
+        for s in (self.sub, self.control):
+            if s is not None:
+                s.close(0)
+        self.sub = self.control = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def request(self, obj: dict, expect: str = "ok", multipart: bool = False):
+        """Sends one control request and waits (at most timeout_s) for its one reply."""
+        self.control.send(json.dumps(obj).encode())
+        if not self.control.poll(int(self.timeout_s * 1000)):
+            raise TimeoutError(f"no reply to '{obj['type']}' within {self.timeout_s} s")
+        frames = self.control.recv_multipart()
+        try:
+            reply = json.loads(frames[0])
+        except ValueError as e:
+            raise RuntimeError(f"reply to '{obj['type']}' is not JSON: {e}") from None
+        if reply.get("type") == "error":
+            raise RuntimeError(f"server rejected '{obj['type']}': {reply.get('message')}")
+        if reply.get("type") != expect:
+            raise RuntimeError(f"expected a '{expect}' reply to '{obj['type']}', got {reply.get('type')!r}")
+        return (reply, frames[1:]) if multipart else reply
+
+    def _set(self, obj: dict) -> int:
+        epoch = int(self.request(obj)["epoch"])
+        self.epoch = max(self.epoch, epoch)
+        self.target_epoch = max(self.target_epoch, epoch)
+        return epoch
+
+    def set_camera(self, azimuth=None, elevation=None, zoom=None, eye=None, look_at=None, up=None,
+                   ortho=None) -> int:
+        """Starts a new frame; returns its epoch (which wait_complete then waits for)."""
+        fields = dict(azimuth=azimuth, elevation=elevation, zoom=zoom, eye=eye, lookAt=look_at, up=up,
+                      ortho=ortho)
+        return self._set({"type": "set_camera", **{k: v for k, v in fields.items() if v is not None}})
+
+    def set_params(self, **params) -> int:
+        return self._set({"type": "set_params", **params})
+
+    def snapshot(self) -> None:
+        """Requests the server's current frame and replaces the tiles it holds."""
+        reply, parts = self.request({"type": "snapshot"}, expect="snapshot", multipart=True)
+        self.stats["snapshots"] += 1
+        if len(parts) != int(reply.get("parts", -1)):
+            raise RuntimeError(f"snapshot: {len(parts)} tile messages, but 'parts' says {reply.get('parts')}")
+        epoch, seq = int(reply["epoch"]), int(reply["sequence"])
+        decoded = []
+        for i, part in enumerate(parts):
+            h, recs = decode_message(part)  # a malformed snapshot is rejected as a whole
+            if h["type"] != SNAPSHOT or h["epoch"] != epoch:
+                raise ValueError(f"snapshot part {i}: type {h['type']} epoch {h['epoch']}, expected 2 / {epoch}")
+            decoded.append((h, recs))
+            self.stats["bytes"] += len(part)
+        if self.last_seq is None or seq > self.last_seq:
+            self.last_seq = seq
+        if epoch < self.epoch or not decoded:
+            self.epoch = max(self.epoch, epoch)
+            return
+        if self.frame is None or self.frame.epoch < epoch:
+            self.frame = Frame.from_header(decoded[0][0])
+        self.epoch = epoch
+        replaced = set()
+        for h, recs in decoded:
+            if not self.frame.matches(h):
+                raise ValueError("snapshot: frame geometry differs from the frame of the same epoch")
+            for r in recs:
+                key = (r["tile_x"], r["tile_y"])
+                self.frame.apply(r, replace_tile=key not in replaced)
+                replaced.add(key)
+        self.frame.sequence = seq
+
+    def _on_tiles(self, data: bytes) -> None:
+        self.stats["messages"] += 1
+        self.stats["bytes"] += len(data)
+        try:
+            h, recs = decode_message(data)
+            if h["type"] != TILES:
+                raise ValueError(f"type: {h['type']} on the tile stream")
+        except ValueError as e:
+            self.stats["rejected"] += 1
+            print(f"tilecast_client: rejected a tile message: {e}", file=sys.stderr)
+            return
+        seq = h["sequence"]
+        if self.last_seq is not None and seq <= self.last_seq:
+            return  # already in a snapshot
+        gap = self.last_seq is not None and seq != self.last_seq + 1
+        self.last_seq = seq
+        if h["epoch"] >= self.epoch:
+            if self.frame is None or h["epoch"] > self.frame.epoch:
+                self.frame = Frame.from_header(h)
+                self.epoch = h["epoch"]
+            if self.frame.matches(h):
+                for r in recs:
+                    self.frame.apply(r)
+                self.frame.sequence = seq
+            else:
+                self.stats["rejected"] += 1
+        if gap:
+            self.stats["gaps"] += 1
+            self.snapshot()
+
+    def poll(self, timeout_s: float, until=lambda: False) -> int:
+        """Applies the tile messages that arrive within timeout_s (stopping early once until()
+        holds); returns how many."""
+        n, deadline = 0, time.monotonic() + timeout_s
+        while not until():
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.sub.poll(int(left * 1000)):
+                break
+            self._on_tiles(self.sub.recv())
+            n += 1
+        return n
+
+    def _done(self) -> bool:
+        return self.frame is not None and self.frame.epoch >= self.target_epoch and self.frame.complete
+
+    def wait_complete(self, timeout_s: float = 30.0, idle_s: float = 0.5) -> Frame | None:
+        """Waits for the newest requested frame to complete; returns it, or None on timeout.
+        When the stream stays silent for idle_s while incomplete (messages lost before the
+        subscription took effect), asks for a snapshot."""
+        deadline = time.monotonic() + timeout_s
+        while not self._done():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            if self.poll(min(idle_s, left), until=self._done) == 0 and not self._done():
+                self.snapshot()
+        return self.frame
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Follow one frame of a Tilecast server and save it.")
+    ap.add_argument("endpoint", help="control endpoint, e.g. tcp://127.0.0.1:5555")
+    ap.add_argument("--azimuth", type=float)
+    ap.add_argument("--elevation", type=float)
+    ap.add_argument("--zoom", type=float)
+    ap.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for the frame")
+    ap.add_argument("--out", help="write the frame as .ppm (P6) or .png (RGB; alpha dropped)")
+    ap.add_argument("--raw", help="write the frame as raw RGBA8 bytes")
+    a = ap.parse_args(argv)
+    try:
+        with Client(timeout_s=min(5.0, a.timeout)) as c:
+            c.connect(a.endpoint)
+            if a.azimuth is not None or a.elevation is not None or a.zoom is not None:
+                c.set_camera(azimuth=a.azimuth, elevation=a.elevation, zoom=a.zoom)
+            frame = c.wait_complete(a.timeout)
+            f = frame or c.frame
+            if f is not None and a.out:
+                (f.write_png if a.out.lower().endswith(".png") else f.write_ppm)(a.out)
+            if f is not None and a.raw:
+                with open(a.raw, "wb") as out:
+                    out.write(f.rgba)
+            print(json.dumps(dict(epoch=f.epoch if f else None, complete=frame is not None,
+                                  width=f.width if f else 0, height=f.height if f else 0,
+                                  pixels=f.pixels if f else 0, **c.stats)))
+            return 0 if frame is not None else 1
+    except (OSError, RuntimeError, ValueError, KeyError) as e:
+        print(f"tilecast_client: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
