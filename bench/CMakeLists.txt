@@ -12,3 +12,16 @@ target_link_libraries(tilecast_bench_render PRIVATE tilecast::engine benchmark::
 target_compile_definitions(tilecast_bench_render PRIVATE
   TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   TILECAST_BUILD_CONFIG="$<CONFIG>")
+
+# Sweeps of the progressive engine (granularity, layout, cancel); a plain program, not Google Benchmark.
+add_executable(tilecast_bench_progressive progressive_bench.cpp)
+target_link_libraries(tilecast_bench_progressive PRIVATE tilecast::engine tilecast_flags)
+target_compile_definitions(tilecast_bench_progressive PRIVATE
+  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  TILECAST_BUILD_CONFIG="$<CONFIG>")
+
+# Response time over emulated links, overlapped vs one packet; bytes per codec and batching.
+add_executable(tilecast_bench_stream stream_bench.cpp)
+target_link_libraries(tilecast_bench_stream PRIVATE tilecast::engine tilecast::transport tilecast_flags)
+target_compile_definitions(tilecast_bench_stream PRIVATE
+  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -58,6 +58,7 @@ struct Publisher::Impl {
   std::uint64_t sequence = 0;
   // Per tile of the frame being sent, its packed levels so far (the snapshot store).
   std::vector<std::vector<QueuedTile>> store;
+  std::vector<QueuedTile> unpublished;  // in the message being built
   MessageBuilder builder;
   Clock::time_point batchStart;
   double linkTokens = 0;
@@ -125,6 +126,10 @@ struct Publisher::Impl {
     // PUB never blocks: at the high-water mark it drops for that subscriber, who sees the gap.
     socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
     ++sequence;
+    // The snapshot store holds exactly what has been published, up to `sequence`.
+    const int tilesX = (sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize;
+    for (QueuedTile& t : unpublished) store[std::size_t(t.tileY) * tilesX + t.tileX].push_back(std::move(t));
+    unpublished.clear();
     std::lock_guard lock(mutex);
     ++stats.messages;
     stats.records += records;
@@ -136,8 +141,7 @@ struct Publisher::Impl {
     if (builder.records() == 0) startMessage();
     builder.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
     ++sentTileLevels;
-    const int tilesX = (sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize;
-    store[std::size_t(t.tileY) * tilesX + t.tileX].push_back(std::move(t));
+    unpublished.push_back(std::move(t));
     const bool frameDone = sentTileLevels == sending.tileLevels;
     if (frameDone || (!options.holdUntilComplete && builder.bytes() >= options.maxBatchBytes)) flush();
   }
@@ -214,7 +218,7 @@ struct Publisher::Impl {
           Clock::now() - batchStart >= std::chrono::duration<double, std::milli>(options.maxBatchDelayMs))
         flush();
       for (auto& r : requests) {
-        // A snapshot covers everything queued before it was asked for (held frames included).
+        // A snapshot covers everything queued before it was asked for; a held frame stays held.
         if (!options.holdUntilComplete) flush();
         r->reply.set_value(makeSnapshot(newest));
       }

@@ -46,6 +46,7 @@ struct Subscriber::Impl {
   std::deque<Pending> outbox;  // requests from the API, sent by the network thread
   ProgressiveImage image;
   SubscriberStats stats;
+  std::mutex callbackMutex;  // held while the callback runs, and to replace it
   std::function<void(const ProgressiveImage&)> callback;
   std::map<std::uint64_t, Clock::time_point> requestedAt;  // epoch → when a set_* asked for it
   bool stopping = false;
@@ -160,21 +161,15 @@ struct Subscriber::Impl {
     if (image.complete() && stats.frame.completeMs < 0) stats.frame.completeMs = now;
   }
   void deliver(const Message& m, bool fromSnapshot, std::size_t wireBytes) {
-    std::function<void(const ProgressiveImage&)> cb;
+    std::lock_guard calling(callbackMutex);  // onUpdate() waits for a call in progress
     {
       std::lock_guard lock(mutex);
       applyLocked(m, fromSnapshot, wireBytes);
-      cb = callback;
     }
     changed.notify_all();
-    if (cb) {
-      ProgressiveImage copy;
-      {
-        std::lock_guard lock(mutex);
-        copy = image;
-      }
-      cb(copy);
-    }
+    // Only this thread writes `image`, so the callback may read it without the lock (and
+    // without a copy per message).
+    if (callback) callback(image);
   }
 
   void onStream(zmq::message_t& raw) {
@@ -351,7 +346,7 @@ SubscriberStats Subscriber::stats() const {
 std::string Subscriber::welcome() const { return m_impl->welcomeText; }
 
 void Subscriber::onUpdate(std::function<void(const ProgressiveImage&)> callback) {
-  std::lock_guard lock(m_impl->mutex);
+  std::lock_guard lock(m_impl->callbackMutex);
   m_impl->callback = std::move(callback);
 }
 

@@ -59,8 +59,9 @@ class Subscriber {
   SubscriberStats stats() const;
   std::string welcome() const;  // the server's welcome, as JSON text
 
-  // Called on the network thread after every applied message; keep it short. Set before frames
-  // matter (it may be called at once).
+  // Called on the network thread after every applied message; keep it short, and do not call
+  // onUpdate() from inside it. Once onUpdate() returns, the previous callback is not running and
+  // will not be called again. May be called at once.
   void onUpdate(std::function<void(const ProgressiveImage&)> callback);
 
  private:
