@@ -16,7 +16,7 @@ struct ServeOptions {
   InputOptions input;
   std::string bind = "tcp://127.0.0.1:5555", pub;
   std::string size = "512x512";
-  int levels = 4;
+  int levels = 5;
   std::string tf = "auto", mode = "composite", scheduler = "flowgraph";
   std::string codec = "lz4", format = "rgba8";
   int zstdLevel = 3;

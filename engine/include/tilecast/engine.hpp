@@ -38,7 +38,7 @@ struct FrameRequest {
   TransferFunction transferFunction;
   RenderSettings settings;  // settings.threads and settings.tileSize are ignored here
   ImageSize size;
-  Refinement refinement;
+  Refinement refinement{5, 16};  // 16-pixel tiles in 5 levels: the best measured (docs/BENCHMARKS.md)
   Scheduler scheduler = Scheduler::FlowGraph;
   VoxelLayout layout = VoxelLayout::Linear;
   int blockSize = 8;        // blocked layout: edge of a block in voxels (2..32)
