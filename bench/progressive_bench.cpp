@@ -32,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_machine.hpp"
 #include "tilecast/engine.hpp"
 #include "tilecast/tilecast.hpp"
 
@@ -51,34 +52,6 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 // ---------------------------------------------------------------------------------------------
 // Data sets and machine description
 
-fs::path dataFolder() {
-  const char* env = std::getenv("TILECAST_DATA");
-  return fs::path(env && *env ? env : TILECAST_SHARED_DATA).lexically_normal();
-}
-
-std::string firstLineOf(const char* file) {
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  return line;
-}
-
-std::string cpuModel() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line)) {
-    // x86 says "model name"; some ARM kernels only say "Hardware".
-    if (line.rfind("model name", 0) == 0 || line.rfind("Hardware", 0) == 0) {
-      auto colon = line.find(':');
-      if (colon != std::string::npos) {
-        auto first = line.find_first_not_of(" \t", colon + 1);
-        if (first != std::string::npos) return line.substr(first);
-      }
-    }
-  }
-  return "unknown";
-}
-
 std::string utcNow() {
   std::time_t now = std::time(nullptr);
   char text[32];
@@ -88,8 +61,8 @@ std::string utcNow() {
 
 void printMachine(const char* mode) {
   std::printf("# %s %s\n", kProgram, mode);
-  std::printf("# cpu: %s\n# hardware threads: %u\n# date: %s\n# loadavg at start: %s\n", cpuModel().c_str(),
-              std::thread::hardware_concurrency(), utcNow().c_str(), firstLineOf("/proc/loadavg").c_str());
+  std::printf("# cpu: %s\n# hardware threads: %u\n# date: %s\n# loadavg at start: %s\n", tilecast::bench::cpuModel().c_str(),
+              std::thread::hardware_concurrency(), utcNow().c_str(), tilecast::bench::loadAverage().c_str());
   std::printf("# image: %dx%d, sink: none (engine only)\n", kImageSize.width, kImageSize.height);
 }
 
@@ -155,7 +128,7 @@ template <class F> double measureQuietly(F&& measure, const char* what) {
   return foreign;
 }
 
-void printLoadAtEnd() { std::printf("# loadavg at end: %s\n", firstLineOf("/proc/loadavg").c_str()); }
+void printLoadAtEnd() { std::printf("# loadavg at end: %s\n", tilecast::bench::loadAverage().c_str()); }
 
 struct Dataset {
   std::string key;     // short name for tables and CSV
@@ -173,7 +146,7 @@ std::string describe(const tilecast::Volume& volume) {
 // The file if it is there, the phantom (said on stderr and in the description) if it is not. A
 // file that exists but does not load is an error, not a reason to measure something else.
 Dataset loadDataset(const std::string& key, const std::string& relativePath, const std::string& preset) {
-  const fs::path file = dataFolder() / relativePath;
+  const fs::path file = tilecast::bench::dataFolder() / relativePath;
   Dataset d{key, preset, nullptr, ""};
   if (fs::exists(file)) {
     d.volume = std::make_shared<const tilecast::Volume>(tilecast::loadVolume(file));

@@ -25,6 +25,7 @@
 #include <string>
 #include <thread>
 
+#include "bench_machine.hpp"
 #include "tilecast/tilecast.hpp"
 
 namespace {
@@ -34,27 +35,6 @@ namespace fs = std::filesystem;
 constexpr const char* kCtHeadFile = "ct-head/CThead_256x256x113_int16_BE.raw.nhdr";
 constexpr const char* kFallbackSpec = "phantom:shepp-logan:256";
 constexpr tilecast::ImageSize kImageSize{512, 512};
-
-fs::path dataFolder() {
-  const char* env = std::getenv("TILECAST_DATA");
-  return fs::path(env && *env ? env : TILECAST_SHARED_DATA).lexically_normal();
-}
-
-std::string cpuModel() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line)) {
-    // x86 says "model name"; some ARM kernels only say "Hardware".
-    if (line.rfind("model name", 0) == 0 || line.rfind("Hardware", 0) == 0) {
-      auto colon = line.find(':');
-      if (colon != std::string::npos) {
-        auto first = line.find_first_not_of(" \t", colon + 1);
-        if (first != std::string::npos) return line.substr(first);
-      }
-    }
-  }
-  return "unknown";
-}
 
 std::string describe(const tilecast::Volume& volume) {
   const auto& g = volume.grid();
@@ -115,7 +95,7 @@ struct BenchVolume {
 // The CT head if it is there; the phantom (said on stderr and in the context) if it is not. A CT
 // head that exists but does not load is an error, not a reason to measure something else.
 BenchVolume loadBenchVolume() {
-  const fs::path file = dataFolder() / kCtHeadFile;
+  const fs::path file = tilecast::bench::dataFolder() / kCtHeadFile;
   if (fs::exists(file)) return {tilecast::loadVolume(file), ""};
   std::cerr << "tilecast_bench_render: " << file.string() << " not found (set TILECAST_DATA to the data folder); "
             << "measuring " << kFallbackSpec << " instead\n";
@@ -142,7 +122,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("dataset", dataset);
   benchmark::AddCustomContext("image", std::to_string(kImageSize.width) + "x" + std::to_string(kImageSize.height));
   benchmark::AddCustomContext("hardware_threads", std::to_string(std::thread::hardware_concurrency()));
-  benchmark::AddCustomContext("cpu_model", cpuModel());
+  benchmark::AddCustomContext("cpu_model", tilecast::bench::cpuModel());
   benchmark::AddCustomContext("tilecast_build", TILECAST_BUILD_CONFIG[0] ? TILECAST_BUILD_CONFIG : "unspecified");
 
   for (const char* preset : {"ct-bone", "ct-glass"})

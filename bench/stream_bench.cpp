@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_machine.hpp"
 #include "tilecast/tilecast.hpp"
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
@@ -45,24 +46,8 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown";
-}
-
-std::string loadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
-
 std::shared_ptr<const Volume> loadScene(std::string& name) {
-  const char* env = std::getenv("TILECAST_DATA");
-  fs::path file = fs::path(env && *env ? env : TILECAST_SHARED_DATA) / "ct-head/CThead_256x256x113_int16_BE.raw.nhdr";
+  fs::path file = bench::dataFolder() / "ct-head/CThead_256x256x113_int16_BE.raw.nhdr";
   if (fs::exists(file)) {
     name = "CT head " + file.string();
     return std::make_shared<const Volume>(loadVolume(file));
@@ -186,8 +171,8 @@ int main(int argc, char** argv) {
 
   std::printf("tilecast_bench_stream: %s, %dx%d, 5 levels (16-pixel tiles), ct-bone, LZ4, batches of 16 KiB / 2 ms\n",
               scene.c_str(), size.width, size.height);
-  std::printf("machine: %s, %u hardware threads; load average before: %s; %d repetitions\n", cpuModel().c_str(),
-              std::thread::hardware_concurrency(), loadAverage().c_str(), reps);
+  std::printf("machine: %s, %u hardware threads; load average before: %s; %d repetitions\n", bench::cpuModel().c_str(),
+              std::thread::hardware_concurrency(), bench::loadAverage().c_str(), reps);
 
   const double renderMs = renderOnlyMs(volume, base.initial, reps);
   std::printf("render only (engine, no network): %.1f ms per frame (median)\n\n", renderMs);
@@ -247,6 +232,6 @@ int main(int argc, char** argv) {
       bytesCsv << toString(codec) << ',' << batch << ',' << r.messages << ',' << r.bytes << ',' << r.rawBytes << ','
                << (r.bytes ? double(r.rawBytes) / double(r.bytes) : 0) << ',' << r.viewers[0].completeMs << '\n';
     }
-  std::printf("\nload average after: %s\n", loadAverage().c_str());
+  std::printf("\nload average after: %s\n", bench::loadAverage().c_str());
   return 0;
 }

@@ -12,6 +12,26 @@
 
 namespace tilecast {
 
+const char* toString(BlendMode mode) {
+  switch (mode) {
+    case BlendMode::Composite: return "composite";
+    case BlendMode::Mip: return "mip";
+    case BlendMode::MinIp: return "minip";
+    case BlendMode::Average: return "average";
+    case BlendMode::Xray: return "xray";
+    case BlendMode::Iso: return "iso";
+  }
+  return "?";
+}
+
+BlendMode parseBlendMode(std::string_view name) {
+  for (BlendMode m : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average, BlendMode::Xray,
+                      BlendMode::Iso})
+    if (name == toString(m)) return m;
+  throw std::invalid_argument("unknown mode '" + std::string(name) +
+                              "' (known: composite, mip, minip, average, xray, iso)");
+}
+
 Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera, const RenderSettings& settings,
              ImageSize size, RenderStats* stats) {
   if (volume.empty()) throw std::invalid_argument("render: the volume is empty");

@@ -42,16 +42,6 @@ struct RenderOptions {
   bool quiet = false;
 };
 
-BlendMode parseMode(const std::string& m) {
-  if (m == "composite") return BlendMode::Composite;
-  if (m == "mip") return BlendMode::Mip;
-  if (m == "minip") return BlendMode::MinIp;
-  if (m == "average") return BlendMode::Average;
-  if (m == "xray") return BlendMode::Xray;
-  if (m == "iso") return BlendMode::Iso;
-  throw UsageError("--mode: expected composite, mip, minip, average, xray or iso, got '" + m + "'");
-}
-
 Refinement chooseRefinement(const RenderOptions& o) {
   try {
     if (o.levels && o.tile) {
@@ -105,7 +95,7 @@ void run(const RenderOptions& o) {
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
   RenderSettings s;
-  s.mode = parseMode(o.mode);
+  s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
   s.stepMm = o.stepMm;
   s.shade = o.shade == "on";
   s.ertAlpha = o.ert;

@@ -66,13 +66,7 @@ void run(const ServeOptions& o) {
   s.publisher.link = {o.linkBytesPerSecond, o.linkLatencyMs};
   s.publisher.holdUntilComplete = o.noOverlap;
   s.initial.size = parseSize(o.size, "--size");
-  if (o.mode != "composite") {
-    static const std::pair<const char*, BlendMode> kModes[] = {
-        {"mip", BlendMode::Mip}, {"minip", BlendMode::MinIp}, {"average", BlendMode::Average},
-        {"xray", BlendMode::Xray}, {"iso", BlendMode::Iso}};
-    for (auto& [name, m] : kModes)
-      if (o.mode == name) s.initial.settings.mode = m;
-  }
+  s.initial.settings.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
 
   Volume volume;
   {

@@ -45,15 +45,6 @@ double number(const json& req, const char* field, double current) {
   return v;
 }
 
-BlendMode parseMode(const std::string& m) {
-  static const std::pair<const char*, BlendMode> kModes[] = {
-      {"composite", BlendMode::Composite}, {"mip", BlendMode::Mip},   {"minip", BlendMode::MinIp},
-      {"average", BlendMode::Average},     {"xray", BlendMode::Xray}, {"iso", BlendMode::Iso}};
-  for (auto& [name, mode] : kModes)
-    if (m == name) return mode;
-  throw RequestError("field 'mode': unknown mode '" + m + "'");
-}
-
 }  // namespace
 
 struct Server::Impl {
@@ -166,7 +157,11 @@ struct Server::Impl {
     RenderSettings& s = next.settings;
     if (req.contains("mode")) {
       if (!req["mode"].is_string()) throw RequestError("field 'mode': expected a string");
-      s.mode = parseMode(req["mode"].get<std::string>());
+      try {
+        s.mode = parseBlendMode(req["mode"].get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        throw RequestError(std::string("field 'mode': ") + e.what());
+      }
     }
     s.isoValue = number(req, "iso", s.isoValue);
     s.stepMm = number(req, "stepMm", s.stepMm);

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string_view>
 
 #include "tilecast/camera.hpp"
 #include "tilecast/geometry.hpp"
@@ -20,6 +21,11 @@ enum class BlendMode {
   Xray,       // transmission I = exp(−∫μ ds), drawn as 1 − I (attenuation shown bright)
   Iso,        // first crossing of isoValue, refined between samples, shaded
 };
+
+// "composite", "mip", "minip", "average", "xray", "iso"; parseBlendMode throws
+// std::invalid_argument naming the known modes for any other name.
+const char* toString(BlendMode mode);
+BlendMode parseBlendMode(std::string_view name);
 
 struct Lighting {
   double ambient = 0.25;
