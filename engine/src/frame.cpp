@@ -184,7 +184,7 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layout
   arena.execute([&] {
     switch (r.scheduler) {
       case Scheduler::Levels: runLevels(tiles, levels, task, frame.context); break;
-      case Scheduler::FlowGraph: runFlowGraph(tiles, levels, task, frame.context); break;
+      case Scheduler::FlowGraph: runFlowGraph(tiles, levels, arena.max_concurrency(), task, frame.context); break;
       case Scheduler::Queues: runQueues(tiles, levels, arena.max_concurrency(), task, frame.cancelled); break;
     }
   });

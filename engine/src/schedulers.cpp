@@ -24,23 +24,31 @@ void runLevels(int tiles, int levels, const TileLevelTask& task, tbb::task_group
   }
 }
 
-void runFlowGraph(int tiles, int levels, const TileLevelTask& task, tbb::task_group_context& context) {
-  using Node = tbb::flow::multifunction_node<int, std::tuple<int>>;
+void runFlowGraph(int tiles, int levels, int threads, const TileLevelTask& task, tbb::task_group_context& context) {
+  // Each level is a FIFO buffer feeding a node of `threads` concurrent bodies that pulls from it
+  // (rejecting policy). The buffers keep tiles in row-major order, so neighbouring tiles, which
+  // read the same voxels, run close together in time; with a body limit of one per thread, only a
+  // few tasks per level are ever spawned, so the graph's priority queue stays tiny and coarser
+  // levels (higher node priority) still run first whenever they have work.
+  using Buffer = tbb::flow::queue_node<int>;
+  using Node = tbb::flow::multifunction_node<int, std::tuple<int>, tbb::flow::rejecting>;
   tbb::flow::graph graph(context);
+  std::vector<std::unique_ptr<Buffer>> buffers;
   std::vector<std::unique_ptr<Node>> nodes;
+  const std::size_t concurrency = std::size_t(std::max(threads, 1));
   for (int level = 0; level < levels; ++level) {
-    // Coarser levels get higher priority, so level 0 of every tile tends to run before any finer
-    // work: the viewer gets the whole coarse image first. Work stealing balances the rest.
     auto priority = static_cast<tbb::flow::node_priority_t>(levels - level);
+    buffers.push_back(std::make_unique<Buffer>(graph));
     nodes.push_back(std::make_unique<Node>(
-        graph, tbb::flow::unlimited,
+        graph, concurrency,
         [&task, level](int tile, Node::output_ports_type& out) {
           if (task(tile, level)) std::get<0>(out).try_put(tile);
         },
         priority));
-    if (level > 0) tbb::flow::make_edge(tbb::flow::output_port<0>(*nodes[level - 1]), *nodes[level]);
+    tbb::flow::make_edge(*buffers[level], *nodes[level]);
+    if (level > 0) tbb::flow::make_edge(tbb::flow::output_port<0>(*nodes[level - 1]), *buffers[level]);
   }
-  for (int t = 0; t < tiles; ++t) nodes[0]->try_put(t);
+  for (int t = 0; t < tiles; ++t) buffers[0]->try_put(t);
   graph.wait_for_all();
 }
 

@@ -17,7 +17,7 @@ using TileLevelTask = std::function<bool(int tile, int level)>;
 // Each runs inside the frame's arena and returns when every task ran or the frame was cancelled.
 // Every scheduler runs a tile's level k+1 only after its level k returned.
 void runLevels(int tiles, int levels, const TileLevelTask& task, tbb::task_group_context& context);
-void runFlowGraph(int tiles, int levels, const TileLevelTask& task, tbb::task_group_context& context);
+void runFlowGraph(int tiles, int levels, int threads, const TileLevelTask& task, tbb::task_group_context& context);
 void runQueues(int tiles, int levels, int threads, const TileLevelTask& task, const std::atomic<bool>& cancelled);
 
 }  // namespace tilecast::detail

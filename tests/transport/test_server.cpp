@@ -194,3 +194,63 @@ TEST_CASE("bursts of camera updates are coalesced: the newest wins", "[transport
   CHECK(v.image().rgba8() == reference(*phantom(), o, 57, 0, 1.2));
   CHECK(rs.server->stats().frames <= 21);
 }
+
+TEST_CASE("a subscriber rejects malformed tile messages and keeps following", "[transport][server][malformed]") {
+  // A stand-in server: a ROUTER that welcomes and answers snapshots with nothing, and a PUB from
+  // which the test sends garbage, a corrupted message and then a valid one-tile frame.
+  zmq::context_t ctx;
+  zmq::socket_t router(ctx, zmq::socket_type::router), pub(ctx, zmq::socket_type::pub);
+  router.set(zmq::sockopt::linger, 0);
+  pub.set(zmq::sockopt::linger, 0);
+  router.bind("tcp://127.0.0.1:*");
+  pub.bind("tcp://127.0.0.1:*");
+  const std::string pubEndpoint = pub.get(zmq::sockopt::last_endpoint);
+  std::atomic<bool> stop{false};
+  std::thread control([&] {
+    while (!stop.load()) {
+      zmq::pollitem_t items[] = {{router.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 1, std::chrono::milliseconds(10));
+      if (!(items[0].revents & ZMQ_POLLIN)) continue;
+      std::vector<zmq::message_t> frames;
+      if (!zmq::recv_multipart(router, std::back_inserter(frames))) continue;
+      json req = json::parse(frames.back().to_string());
+      json reply = req["type"] == "hello"
+                       ? json{{"type", "welcome"}, {"version", 1}, {"pub", pubEndpoint}, {"epoch", 1}}
+                       : json{{"type", "snapshot"}, {"epoch", 0}, {"sequence", 0}, {"parts", 0}};
+      if (req.contains("id")) reply["id"] = req["id"];
+      router.send(frames[0], zmq::send_flags::sndmore);
+      router.send(zmq::buffer(reply.dump()));
+    }
+  });
+  SubscriberOptions so;
+  so.controlEndpoint = router.get(zmq::sockopt::last_endpoint);
+  Subscriber sub(so);
+
+  // A 4 × 4 frame of one tile in one level.
+  MessageBuilder b({PixelFormat::Rgba8, Codec::Lz4, 3});
+  MessageHeader h;
+  h.epoch = 1;
+  h.sequence = 1;
+  h.width = h.height = 4;
+  h.refinement = {1, 4};
+  b.begin(h);
+  std::vector<std::uint8_t> pixels(16 * 4);
+  for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = std::uint8_t(i * 3);
+  b.add(0, 0, 0, 16, pixels);
+  const std::vector<std::uint8_t> good = b.finish(kFlagFrameComplete);
+  std::vector<std::uint8_t> corrupted = good;
+  corrupted[good.size() - 3] ^= 0x40;
+  // The subscription takes a moment to reach the PUB: resend until the frame is complete.
+  bool complete = false;
+  for (int attempt = 0; attempt < 200 && !complete; ++attempt) {
+    pub.send(zmq::buffer(std::string("garbage that is no tile message at all")));
+    pub.send(zmq::buffer(corrupted));
+    pub.send(zmq::buffer(good));
+    complete = sub.waitForComplete(1, 25);
+  }
+  stop.store(true);
+  control.join();
+  REQUIRE(complete);
+  CHECK(sub.image().rgba8() == pixels);
+  CHECK(sub.stats().malformed >= 2);
+}
