@@ -6,6 +6,6 @@ root=$1
 ci=$(sed -n "s/^readonly TEST_COMMAND='\(.*\)'$/\1/p" "$root/.ci/run")
 [ -n "$ci" ] || { echo "FAIL: no TEST_COMMAND in .ci/run"; exit 1; }
 grep -qxF -- "$ci" "$root/README.md" || { echo "FAIL: README.md lacks the CI test command: $ci"; exit 1; }
-grep -qE '^bash tools/install-deps.sh && .*tilecast render phantom:' "$root/README.md" ||
+grep -qE '^bash tools/install-deps.sh && .*tilecast serve phantom:' "$root/README.md" ||
   { echo "FAIL: README.md lacks the main-job command"; exit 1; }
 echo "readme: ok"
