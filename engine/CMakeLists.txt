@@ -11,6 +11,7 @@ add_library(tilecast_engine SHARED
   src/transfer_function.cpp
   src/camera.cpp
   src/renderer.cpp
+  src/reference_render.cpp
   src/frame_setup.cpp
   src/frame.cpp
   src/schedulers.cpp
@@ -21,6 +22,7 @@ add_library(tilecast_engine SHARED
   src/schedule_sim.cpp
   src/schedule_sim_events.cpp
   src/image.cpp
+  src/image_metrics.cpp
 )
 add_library(tilecast::engine ALIAS tilecast_engine)
 set_target_properties(tilecast_engine PROPERTIES

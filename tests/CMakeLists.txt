@@ -13,6 +13,8 @@ add_executable(tilecast_tests
   engine/test_real_data.cpp
   engine/test_progressive.cpp
   engine/test_schedule_sim.cpp
+  engine/test_image_metrics.cpp
+  engine/test_reference.cpp
   transport/test_packet.cpp
   transport/test_server.cpp
 )

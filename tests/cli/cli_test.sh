@@ -97,6 +97,16 @@ render-progressive)
   expect 2 "block" -- "$tc" render phantom:sphere:16 --layout blocked --block-size 1 -o a.png
   expect 105 "scheduler" -- "$tc" render phantom:sphere:16 --scheduler fifo -o a.png
   ;;
+diff-reference)
+  "$tc" render phantom:shepp-logan:32 --size 24x20 -q -o fast.exr || fail "fast render failed"
+  expect 0 '"reference": true' -- "$tc" render phantom:shepp-logan:32 --size 24x20 --reference --stats -o ref.exr
+  expect 0 '"identical": true' -- "$tc" diff fast.exr fast.exr
+  expect 0 '"psnr_db": [0-9]' -- "$tc" diff fast.exr ref.exr --heatmap heat.png
+  [ -s heat.png ] || fail "no heat map written"
+  "$tc" render phantom:shepp-logan:32 --size 20x24 -q -o other.exr
+  expect 2 "sizes differ" -- "$tc" diff fast.exr other.exr
+  expect 1 "missing.exr" -- "$tc" diff fast.exr missing.exr
+  ;;
 load-errors)
   expect 1 "missing.nrrd" -- "$tc" info missing.nrrd
   printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > trunc.nrrd

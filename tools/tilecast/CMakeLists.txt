@@ -6,7 +6,8 @@ add_executable(tilecast_cli
   volume_commands.cpp
   simulate_command.cpp
   serve_command.cpp
-  view_command.cpp)
+  view_command.cpp
+  diff_command.cpp)
 set_target_properties(tilecast_cli PROPERTIES OUTPUT_NAME tilecast)
 target_link_libraries(tilecast_cli PRIVATE tilecast::engine tilecast::transport CLI11::CLI11
   nlohmann_json::nlohmann_json tilecast_flags)

@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "cli_common.hpp"
+#include "diff_command.hpp"
 #include "serve_command.hpp"
 #include "simulate_command.hpp"
 
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   tilecast::cli::addSimulateCommand(app);
   tilecast::cli::addServeCommand(app);
   tilecast::cli::addViewCommand(app);
+  tilecast::cli::addDiffCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

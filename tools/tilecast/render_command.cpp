@@ -1,4 +1,5 @@
 // `tilecast render`: one image of a volume.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -33,6 +34,7 @@ struct RenderOptions {
   std::string layout = "linear";
   int blockSize = 8;
   std::string trace;
+  bool reference = false;
   std::string background = "0,0,0";
   std::string window;
   double mu = 0.02;
@@ -128,6 +130,22 @@ void run(const RenderOptions& o) {
   request.layout = o.layout == "blocked" ? VoxelLayout::Blocked : VoxelLayout::Linear;
   request.blockSize = o.blockSize;
   request.recordTrace = !o.trace.empty();
+  if (o.reference) {
+    // Double precision, a step ≤ 1/16 voxel, no early termination: slow, for error measurements.
+    auto start = std::chrono::steady_clock::now();
+    Image ref;
+    try {
+      ref = renderReference(volume, tf, camera, s, size);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+    writeImage(ref, o.output, true);
+    if (o.stats)
+      std::printf("{\"render_ms\": %.3f, \"reference\": true, \"width\": %d, \"height\": %d}\n",
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
+                  size.width, size.height);
+    return;
+  }
   auto shared = std::make_shared<const Volume>(std::move(volume));
   FrameStats stats;
   Image image;
@@ -201,6 +219,8 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   prog->add_option("--block-size", o->blockSize, "Blocked layout: block edge in voxels (2..32)")->capture_default_str();
   prog->add_option("--trace", o->trace, "Write every tile-level task to FILE.json (Chrome trace format)");
+  cmd->add_flag("--reference", o->reference,
+                "Reference render: double precision, step <= 1/16 voxel, exact TF, no early termination (use .exr)");
   cmd->add_option("--background", o->background, "Background colour R,G,B in 0..1")->capture_default_str();
   cmd->add_option("--window", o->window, "MIP/MinIP/average: data window LO,HI (default: data range)");
   cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();

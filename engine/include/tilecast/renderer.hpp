@@ -71,4 +71,10 @@ struct ImageSize {
 Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
              const RenderSettings& settings, ImageSize size, RenderStats* stats = nullptr);
 
+// The reference for error measurements: the same integral in double precision with a step of at
+// most 1/16 of the smallest spacing, the exact transfer function, exact trilinear reconstruction, no
+// early termination, no skipping. Meant for EXR output and `tilecast diff`; slow by design.
+Image renderReference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                      const RenderSettings& settings, ImageSize size);
+
 }  // namespace tilecast

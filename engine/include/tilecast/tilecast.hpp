@@ -4,6 +4,7 @@
 #include "tilecast/camera.hpp"
 #include "tilecast/geometry.hpp"
 #include "tilecast/image.hpp"
+#include "tilecast/image_metrics.hpp"
 #include "tilecast/phantom.hpp"
 #include "tilecast/renderer.hpp"
 #include "tilecast/transfer_function.hpp"
