@@ -14,6 +14,7 @@ add_library(tilecast_engine SHARED
   src/reference_render.cpp
   src/frame_setup.cpp
   src/frame.cpp
+  src/macrocells.cpp
   src/schedulers.cpp
   src/engine.cpp
   src/image_assembler.cpp

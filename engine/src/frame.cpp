@@ -54,6 +54,15 @@ std::shared_ptr<const void> LayoutCache::blocked(int blockSize) {
   return data;
 }
 
+std::shared_ptr<const Macrocells> LayoutCache::macrocells(int cellSize) {
+  std::lock_guard lock(m_mutex);
+  for (auto& [size, cells] : m_macrocells)
+    if (size == cellSize) return cells;
+  auto cells = std::make_shared<const Macrocells>(m_volume, cellSize);
+  m_macrocells.emplace_back(cellSize, cells);
+  return cells;
+}
+
 void validateRequest(const FrameRequest& r) {
   validateSettings(r.settings, r.size);
   r.refinement.validate();
@@ -115,7 +124,9 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layout
     stats.cancelled = true;
     return stats;
   }
-  const FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
+  FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
+  if (r.settings.mode == BlendMode::Composite && r.settings.skipEmptySpace)
+    setup.empty = EmptyCells(*layouts.macrocells(r.settings.macrocellSize), setup.table);
   const FrameSampler fs = makeFrameSampler(r, volume, layouts);
   const Refinement ref = r.refinement;
   const int ts = ref.tileSize;

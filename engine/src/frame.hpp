@@ -12,21 +12,26 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include "macrocells.hpp"
 #include "tilecast/engine.hpp"
 
 namespace tilecast::detail {
 
-// Blocked copies of a volume, built on first use and kept by the engine (or by one render call).
+// Derived forms of a volume (blocked copies, macrocells), built on first use and kept by the engine
+// (or by one render call).
 class LayoutCache {
  public:
   explicit LayoutCache(const Volume& volume) : m_volume(volume) {}
   // A BlockedVoxels<T> for the volume's type T, type-erased.
   std::shared_ptr<const void> blocked(int blockSize);
+  // The min/max macrocell grid for empty-space skipping.
+  std::shared_ptr<const Macrocells> macrocells(int cellSize);
 
  private:
   const Volume& m_volume;
   std::mutex m_mutex;
   std::vector<std::pair<int, std::shared_ptr<const void>>> m_blocked;
+  std::vector<std::pair<int, std::shared_ptr<const Macrocells>>> m_macrocells;
 };
 
 struct FrameState {

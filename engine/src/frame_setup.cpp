@@ -1,6 +1,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "raycast.hpp"
 
@@ -14,6 +15,8 @@ void validateSettings(const RenderSettings& s, ImageSize size) {
   if (!(s.ertAlpha > 0 && s.ertAlpha <= 1)) throw std::invalid_argument("render: early termination alpha must be in (0, 1]");
   if (s.tileSize <= 0) throw std::invalid_argument("render: tile size must be positive");
   if (s.threads < 0) throw std::invalid_argument("render: thread count must not be negative");
+  if (s.macrocellSize < 2 || s.macrocellSize > 64)
+    throw std::invalid_argument("render: macrocell size must be in 2..64, got " + std::to_string(s.macrocellSize));
   if (!std::isfinite(s.isoValue)) throw std::invalid_argument("render: iso value must be finite");
   if (!(s.muPerMm >= 0) || !std::isfinite(s.muPerMm)) throw std::invalid_argument("render: mu must be a non-negative number");
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "macrocells.hpp"
 #include "sampler.hpp"
 #include "tf_table.hpp"
 #include "tilecast/camera.hpp"
@@ -43,6 +44,7 @@ struct FrameSetup {
   float stepMm = 1;
   float ertTransmission = 0;  // stop once transmission drops to this
   TfTable table;
+  EmptyCells empty;  // composite with skipping: cells of zero opacity
   Lighting lighting;
   Vec3 background;
   float windowLo = 0, windowScale = 1;
@@ -121,9 +123,29 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
 
   if constexpr (M == BlendMode::Composite) {
     float tr = 1.f, cr = 0.f, cg = 0.f, cb = 0.f;
-    std::int64_t k = 0;
-    for (; k < seg.count; ++k) {
+    std::uint32_t taken = 0;
+    const bool skipping = f.empty.enabled();
+    for (std::int64_t k = 0; k < seg.count; ++k) {
       Vec3f p = at(seg.tAt(k));
+      if (skipping) {
+        const std::int64_t cell = f.empty.cellAt(p.x, p.y, p.z);
+        if (f.empty.empty(cell)) {
+          // Jump to the last sample before the ray leaves the cell; that one is looked at again,
+          // so rounding at the boundary can never skip a sample of the next cell.
+          float lo[3], hi[3];
+          f.empty.bounds(cell, lo, hi);
+          const float o3[3] = {o.x, o.y, o.z}, d3[3] = {d.x, d.y, d.z};
+          float tExit = INFINITY;
+          for (int a = 0; a < 3; ++a) {
+            if (d3[a] > 0.f) tExit = std::fmin(tExit, (hi[a] - o3[a]) / d3[a]);
+            else if (d3[a] < 0.f) tExit = std::fmin(tExit, (lo[a] - o3[a]) / d3[a]);
+          }
+          const float next = std::ceil((tExit - seg.t0) / seg.step - 0.5f);
+          if (next - 2.f > float(k)) k = std::min<std::int64_t>(std::int64_t(next) - 2, seg.count - 1);
+          continue;  // this sample is in the empty cell too: its opacity is 0
+        }
+      }
+      ++taken;
       TfEntry e = f.table.lookup(sampler.sample(p.x, p.y, p.z));
       float a = e.alpha;
       if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
@@ -135,9 +157,9 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
       cg += w * c.y;
       cb += w * c.z;
       tr *= 1.f - a;
-      if (tr <= f.ertTransmission) { ++k; break; }
+      if (tr <= f.ertTransmission) break;
     }
-    out.samples = std::uint32_t(k);
+    out.samples = taken;
     out.r = cr; out.g = cg; out.b = cb; out.a = 1.f - tr;
     out.value = out.a;
   } else if constexpr (M == BlendMode::Mip || M == BlendMode::MinIp) {

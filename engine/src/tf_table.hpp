@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "tilecast/transfer_function.hpp"
@@ -33,6 +34,18 @@ class TfTable {
             a.alpha + f * (b.alpha - a.alpha)};
   }
   double stepMm() const { return m_stepMm; }
+  // The entry a lookup of v starts from (clamped like lookup()).
+  int indexOf(float v) const {
+    float u = std::fmin(std::fmax((v - m_lo) * m_scale, 0.f), float(kEntries - 1));
+    return int(u);
+  }
+  // prefix[i] = number of entries before i with non-zero opacity (kEntries + 2 values), so that
+  // a run of entries is fully transparent when the difference of two prefixes is 0.
+  std::vector<std::uint32_t> opaquePrefix() const {
+    std::vector<std::uint32_t> p(m_entries.size() + 1, 0);
+    for (std::size_t i = 0; i < m_entries.size(); ++i) p[i + 1] = p[i] + (m_entries[i].alpha > 0.f);
+    return p;
+  }
 
  private:
   std::vector<TfEntry> m_entries;  // kEntries + 1, the last a copy for the interpolation

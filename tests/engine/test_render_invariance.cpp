@@ -82,3 +82,33 @@ TEST_CASE("no pixel is NaN or outside [0, 1]", "[engine][render][invariance]") {
     }
   }
 }
+
+TEST_CASE("empty-space skipping changes no pixel and saves samples", "[engine][render][invariance][skip]") {
+  const Volume& v = phantom();
+  // A float copy with NaN holes: cells holding a NaN must never be skipped.
+  Volume holes(v.grid(), VoxelType::F32);
+  for (std::int64_t k = 0; k < v.grid().dims[2]; ++k)
+    for (std::int64_t j = 0; j < v.grid().dims[1]; ++j)
+      for (std::int64_t i = 0; i < v.grid().dims[0]; ++i)
+        holes.setValue(i, j, k, (i * 7 + j * 3 + k) % 97 == 0 ? NAN : v.value(i, j, k));
+  holes.updateRange();
+  for (const Volume* vol : {&v, static_cast<const Volume*>(&holes)})
+    for (const std::string& name : presetNames())
+      for (bool shade : {true, false})
+        for (int cell : {2, 5, 8, 16}) {
+          TransferFunction tf = presetTransferFunction(name, vol->range(), guessHuOffset(*vol));
+          Camera cam = Camera::orbit(vol->grid(), 35, 25, 1.3);
+          RenderSettings s;
+          s.shade = shade;
+          s.macrocellSize = cell;
+          RenderStats with, without;
+          Image a = render(*vol, tf, cam, s, {41, 33}, &with);
+          s.skipEmptySpace = false;
+          Image b = render(*vol, tf, cam, s, {41, 33}, &without);
+          INFO(name << " shade " << shade << " cell " << cell << (vol == &holes ? " (NaN holes)" : ""));
+          REQUIRE(bitEqual(a, b));
+          REQUIRE(with.samples <= without.samples);
+          // Fine cells on the 48³ phantom skip its air and brain (16-voxel cells are too coarse).
+          if (name == "ct-bone" && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
+        }
+}

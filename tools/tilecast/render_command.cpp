@@ -26,6 +26,8 @@ struct RenderOptions {
   double fovDeg = 30;
   double stepMm = 0;
   std::string shade = "on";
+  std::string skip = "on";
+  int macrocell = 8;
   double ert = 0.99;
   int threads = 0;
   int levels = 0;  // 0: not given
@@ -100,6 +102,8 @@ void run(const RenderOptions& o) {
   s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
   s.stepMm = o.stepMm;
   s.shade = o.shade == "on";
+  s.skipEmptySpace = o.skip == "on";
+  s.macrocellSize = o.macrocell;
   s.ertAlpha = o.ert;
   s.background = parseVec3(o.background, "--background");
   if (!o.window.empty()) s.window = parseRange(o.window, "--window");
@@ -206,6 +210,10 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--shade", o->shade, "Blinn-Phong shading: on or off")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  cmd->add_option("--skip", o->skip, "Empty-space skipping (exact: the image does not change): on or off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--macrocell", o->macrocell, "Empty-space skipping: cell edge in voxels (2..64)")->capture_default_str();
   cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   auto* prog = cmd->add_option_group("Progressive refinement", "Tiles of T = 2^(L-1) pixels refined over L levels");

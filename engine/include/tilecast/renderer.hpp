@@ -49,6 +49,10 @@ struct RenderSettings {
   // muZeroValue is the value of zero attenuation (NaN: the volume's minimum).
   double muPerMm = 0.02;
   double muZeroValue = NAN;
+  // Composite: skip macrocells the transfer function makes fully transparent. Exact: the samples
+  // skipped are those whose opacity would be 0, so the image is the same bit for bit.
+  bool skipEmptySpace = true;
+  int macrocellSize = 8;  // voxels per cell edge (2..64)
   int threads = 0;       // 0: all hardware threads
   int tileSize = 16;     // pixels; the unit of parallel work
 };
