@@ -15,6 +15,7 @@ add_executable(tilecast_tests
   engine/test_schedule_sim.cpp
   engine/test_image_metrics.cpp
   engine/test_reference.cpp
+  engine/test_stability.cpp
   transport/test_packet.cpp
   transport/test_server.cpp
 )

@@ -122,7 +122,10 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
   const Vec3f light{float(-ray.dir.x), float(-ray.dir.y), float(-ray.dir.z)};
 
   if constexpr (M == BlendMode::Composite) {
-    float tr = 1.f, cr = 0.f, cg = 0.f, cb = 0.f;
+    // Transmission in double: with tiny steps, 1 − α in float would round the same way at every
+    // sample and bias a long ray (10⁵ samples: 5·10⁻⁴ relative); colour sums stay in float.
+    double tr = 1.0;
+    float cr = 0.f, cg = 0.f, cb = 0.f;
     std::uint32_t taken = 0;
     const bool skipping = f.empty.enabled();
     for (std::int64_t k = 0; k < seg.count; ++k) {
@@ -152,15 +155,15 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
       if (a <= 0.f) continue;
       Vec3f c{e.r, e.g, e.b};
       if constexpr (Shade) c = shadeColour(f, c, sampler.gradient(p.x, p.y, p.z), light);
-      float w = tr * a;
+      float w = float(tr) * a;
       cr += w * c.x;
       cg += w * c.y;
       cb += w * c.z;
-      tr *= 1.f - a;
-      if (tr <= f.ertTransmission) break;
+      tr *= 1.0 - double(a);
+      if (tr <= double(f.ertTransmission)) break;
     }
     out.samples = taken;
-    out.r = cr; out.g = cg; out.b = cb; out.a = 1.f - tr;
+    out.r = cr; out.g = cg; out.b = cb; out.a = float(1.0 - tr);
     out.value = out.a;
   } else if constexpr (M == BlendMode::Mip || M == BlendMode::MinIp) {
     float best = M == BlendMode::Mip ? -INFINITY : INFINITY;
