@@ -58,30 +58,18 @@ BlockedVoxels<T>::BlockedVoxels(const Volume& volume, int blockSize) : m_blockSi
 template <class T> class BlockedSampler {
  public:
   BlockedSampler(const BlockedVoxels<T>& voxels, const Grid& grid)
-      : m_data(voxels.data()), m_tx(voxels.table(0)), m_ty(voxels.table(1)), m_tz(voxels.table(2)) {
-    m_maxX = float(grid.dims[0] - 1);
-    m_maxY = float(grid.dims[1] - 1);
-    m_maxZ = float(grid.dims[2] - 1);
-    m_lastCellX = std::max<std::int64_t>(grid.dims[0] - 2, 0);
-    m_lastCellY = std::max<std::int64_t>(grid.dims[1] - 2, 0);
-    m_lastCellZ = std::max<std::int64_t>(grid.dims[2] - 2, 0);
-  }
+      : m_data(voxels.data()), m_tx(voxels.table(0)), m_ty(voxels.table(1)), m_tz(voxels.table(2)),
+        m_cells(grid.dims) {}
 
   float sample(float x, float y, float z) const {
-    x = std::clamp(x, 0.f, m_maxX);
-    y = std::clamp(y, 0.f, m_maxY);
-    z = std::clamp(z, 0.f, m_maxZ);
-    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_lastCellX);
-    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_lastCellY);
-    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_lastCellZ);
-    float fx = x - float(i), fy = y - float(j), fz = z - float(k);
-    const std::int64_t x0 = m_tx[i], x1 = m_tx[i + 1];
-    const std::int64_t y0 = m_ty[j], y1 = m_ty[j + 1];
-    const std::int64_t z0 = m_tz[k], z1 = m_tz[k + 1];
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const std::int64_t x0 = m_tx[c.i], x1 = m_tx[c.i + 1];
+    const std::int64_t y0 = m_ty[c.j], y1 = m_ty[c.j + 1];
+    const std::int64_t z0 = m_tz[c.k], z1 = m_tz[c.k + 1];
     const T* p = m_data;
     return trilinear(float(p[x0 + y0 + z0]), float(p[x1 + y0 + z0]), float(p[x0 + y1 + z0]),
                      float(p[x1 + y1 + z0]), float(p[x0 + y0 + z1]), float(p[x1 + y0 + z1]),
-                     float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), fx, fy, fz);
+                     float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), c.fx, c.fy, c.fz);
   }
 
   Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
@@ -89,8 +77,7 @@ template <class T> class BlockedSampler {
  private:
   const T* m_data;
   const std::int64_t *m_tx, *m_ty, *m_tz;
-  std::int64_t m_lastCellX = 0, m_lastCellY = 0, m_lastCellZ = 0;
-  float m_maxX = 0, m_maxY = 0, m_maxZ = 0;
+  CellLocator m_cells;
 };
 
 }  // namespace tilecast::detail

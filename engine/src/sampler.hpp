@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 
 #include "tilecast/volume.hpp"
@@ -30,6 +31,34 @@ template <class S> Vec3f centralGradient(const S& s, float x, float y, float z) 
           0.5f * (s.sample(x, y, z + 1) - s.sample(x, y, z - 1))};
 }
 
+// Finds the cell of a sample and its fractions, clamping to the edge the same way for every
+// layout: integer coordinates are voxel centres, an axis of one voxel has a single cell.
+class CellLocator {
+ public:
+  struct Cell {
+    std::int64_t i, j, k;
+    float fx, fy, fz;
+  };
+  CellLocator() = default;
+  explicit CellLocator(const std::array<std::int64_t, 3>& dims)
+      : m_max{float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1)},
+        m_last{std::max<std::int64_t>(dims[0] - 2, 0), std::max<std::int64_t>(dims[1] - 2, 0),
+               std::max<std::int64_t>(dims[2] - 2, 0)} {}
+  Cell locate(float x, float y, float z) const {
+    x = std::clamp(x, 0.f, m_max[0]);
+    y = std::clamp(y, 0.f, m_max[1]);
+    z = std::clamp(z, 0.f, m_max[2]);
+    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_last[0]);
+    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_last[1]);
+    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_last[2]);
+    return {i, j, k, x - float(i), y - float(j), z - float(k)};
+  }
+
+ private:
+  float m_max[3] = {0, 0, 0};
+  std::int64_t m_last[3] = {0, 0, 0};
+};
+
 // Samples in voxel index space: integer coordinates are voxel centres. Outside [0, n−1] the
 // edge value is repeated (clamp to edge), so the half voxel at each face of the volume's cell
 // box is well defined. An axis of size 1 is constant along that axis.
@@ -37,43 +66,30 @@ template <class T> class Sampler {
  public:
   Sampler() = default;
   explicit Sampler(const Volume& volume)
-      : m_data(volume.voxels<T>().data()),
+      : m_data(volume.voxels<T>().data()), m_cells(volume.grid().dims),
         m_nx(volume.grid().dims[0]), m_ny(volume.grid().dims[1]), m_nz(volume.grid().dims[2]) {
     m_sy = m_nx;
     m_sz = m_nx * m_ny;
-    m_maxX = float(m_nx - 1);
-    m_maxY = float(m_ny - 1);
-    m_maxZ = float(m_nz - 1);
-    m_lastCellX = std::max<std::int64_t>(m_nx - 2, 0);
-    m_lastCellY = std::max<std::int64_t>(m_ny - 2, 0);
-    m_lastCellZ = std::max<std::int64_t>(m_nz - 2, 0);
     m_dx = m_nx > 1 ? 1 : 0;
     m_dy = m_ny > 1 ? m_sy : 0;
     m_dz = m_nz > 1 ? m_sz : 0;
   }
 
   float sample(float x, float y, float z) const {
-    x = std::clamp(x, 0.f, m_maxX);
-    y = std::clamp(y, 0.f, m_maxY);
-    z = std::clamp(z, 0.f, m_maxZ);
-    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_lastCellX);
-    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_lastCellY);
-    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_lastCellZ);
-    float fx = x - float(i), fy = y - float(j), fz = z - float(k);
-    const T* p = m_data + i + j * m_sy + k * m_sz;
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const T* p = m_data + c.i + c.j * m_sy + c.k * m_sz;
     return trilinear(float(p[0]), float(p[m_dx]), float(p[m_dy]), float(p[m_dx + m_dy]), float(p[m_dz]),
-                     float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), fx, fy, fz);
+                     float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), c.fx, c.fy, c.fz);
   }
 
   Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
 
  private:
   const T* m_data = nullptr;
+  CellLocator m_cells;
   std::int64_t m_nx = 0, m_ny = 0, m_nz = 0;
   std::int64_t m_sy = 0, m_sz = 0;
   std::int64_t m_dx = 0, m_dy = 0, m_dz = 0;
-  std::int64_t m_lastCellX = 0, m_lastCellY = 0, m_lastCellZ = 0;
-  float m_maxX = 0, m_maxY = 0, m_maxZ = 0;
 };
 
 }  // namespace tilecast::detail
