@@ -46,6 +46,17 @@ TEST_CASE("tiny steps stay bounded and meet the closed form and the reference", 
     INFO("step " << step);
     CHECK(render(ramp, tf, orthoAlongZ(2), s, {1, 1}).pixel(0, 0)[0] == Approx(reference).margin(5e-6));
   }
+  // Below the voxel spacing the error falls at (at least) second order, the midpoint rule's,
+  // until float round-off (a few 1e-6) takes over. Above the spacing, on this exactly linear
+  // field, it levels off near 1.4e-4.
+  auto errorAt = [&](double step) {
+    s.stepMm = step;
+    return std::abs(render(ramp, tf, orthoAlongZ(2), s, {1, 1}).pixel(0, 0)[0] - reference);
+  };
+  const double coarse = errorAt(0.8), half = errorAt(0.4);
+  INFO("error at 0.8 mm " << coarse << ", at 0.4 mm " << half);
+  CHECK(half < coarse / 3.5);
+  CHECK(errorAt(0.2) < 1e-5);
 }
 
 TEST_CASE("opacity near 0 and near 1 everywhere, and steep ramps", "[stability]") {
