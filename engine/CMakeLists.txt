@@ -1,6 +1,7 @@
 add_library(tilecast_engine SHARED
   src/geometry.cpp
   src/volume.cpp
+  src/volume_cache.cpp
   src/io/io_util.cpp
   src/io/volume_io.cpp
   src/io/nrrd.cpp

@@ -17,18 +17,15 @@ namespace tilecast {
 namespace detail {
 
 EngineCore::EngineCore(std::shared_ptr<const Volume> volume, int threads, tbb::task_arena* external)
-    : m_volume(std::move(volume)), m_layouts(*m_volume) {
+    : m_volume(std::move(volume)) {
   if (!m_volume || m_volume->empty()) throw std::invalid_argument("engine: the volume is empty");
   if (threads < 0) throw std::invalid_argument("engine: thread count must not be negative");
   if (external) {
     m_arena = external;
   } else {
-    int n = threads > 0 ? threads : tbb::info::default_concurrency();
     // The runner thread joins the arena as its one external thread; the rest are TBB workers.
-    if (n > tbb::info::default_concurrency())
-      m_allowMoreThreads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(n));
-    m_ownArena = std::make_unique<tbb::task_arena>(n);
-    m_arena = m_ownArena.get();
+    m_ownArena = std::make_unique<OwnedArena>(threads);
+    m_arena = &m_ownArena->arena;
   }
   m_runner = std::thread([this] { runLoop(); });
 }
@@ -85,7 +82,7 @@ void EngineCore::runLoop() {
     }
     FrameStats stats;
     try {
-      stats = runFrame(*frame, *m_volume, m_layouts, *m_arena);
+      stats = runFrame(*frame, *m_volume, *m_arena);
     } catch (...) {
       // validateRequest() ran at submit, so this is a fault (e.g. out of memory): end the frame
       // as cancelled rather than letting the runner thread die.

@@ -8,10 +8,10 @@
 #include <optional>
 #include <thread>
 
-#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include "frame.hpp"
+#include "owned_arena.hpp"
 
 namespace tilecast::detail {
 
@@ -34,9 +34,7 @@ class EngineCore {
   void runLoop();
 
   std::shared_ptr<const Volume> m_volume;
-  LayoutCache m_layouts;
-  std::optional<tbb::global_control> m_allowMoreThreads;
-  std::unique_ptr<tbb::task_arena> m_ownArena;
+  std::unique_ptr<OwnedArena> m_ownArena;
   tbb::task_arena* m_arena = nullptr;
 
   std::mutex m_mutex;

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "blocked_voxels.hpp"
+#include "volume_cache.hpp"
 #include "schedulers.hpp"
 #include "tile_render.hpp"
 
@@ -39,30 +40,6 @@ void FrameState::finish(FrameStats final) {
   doneCv.notify_all();
 }
 
-std::shared_ptr<const void> LayoutCache::blocked(int blockSize) {
-  std::lock_guard lock(m_mutex);
-  for (auto& [size, data] : m_blocked)
-    if (size == blockSize) return data;
-  std::shared_ptr<const void> data;
-  switch (m_volume.type()) {
-    case VoxelType::U8: data = std::make_shared<BlockedVoxels<std::uint8_t>>(m_volume, blockSize); break;
-    case VoxelType::I16: data = std::make_shared<BlockedVoxels<std::int16_t>>(m_volume, blockSize); break;
-    case VoxelType::U16: data = std::make_shared<BlockedVoxels<std::uint16_t>>(m_volume, blockSize); break;
-    case VoxelType::F32: data = std::make_shared<BlockedVoxels<float>>(m_volume, blockSize); break;
-  }
-  m_blocked.emplace_back(blockSize, data);
-  return data;
-}
-
-std::shared_ptr<const Macrocells> LayoutCache::macrocells(int cellSize) {
-  std::lock_guard lock(m_mutex);
-  for (auto& [size, cells] : m_macrocells)
-    if (size == cellSize) return cells;
-  auto cells = std::make_shared<const Macrocells>(m_volume, cellSize);
-  m_macrocells.emplace_back(cellSize, cells);
-  return cells;
-}
-
 void validateRequest(const FrameRequest& r) {
   validateSettings(r.settings, r.size);
   r.refinement.validate();
@@ -82,10 +59,10 @@ struct FrameSampler {
   TileLevelFn fn = nullptr;
 };
 
-template <class T> FrameSampler makeSampler(const FrameRequest& r, const Volume& volume, LayoutCache& layouts) {
+template <class T> FrameSampler makeSampler(const FrameRequest& r, const Volume& volume, VolumeCache& cache) {
   FrameSampler fs;
   if (r.layout == VoxelLayout::Blocked) {
-    auto voxels = std::static_pointer_cast<const BlockedVoxels<T>>(layouts.blocked(r.blockSize));
+    auto voxels = std::static_pointer_cast<const BlockedVoxels<T>>(cache.blocked(volume, r.blockSize));
     struct Holder {
       std::shared_ptr<const BlockedVoxels<T>> voxels;
       BlockedSampler<T> sampler;
@@ -103,19 +80,19 @@ template <class T> FrameSampler makeSampler(const FrameRequest& r, const Volume&
   return fs;
 }
 
-FrameSampler makeFrameSampler(const FrameRequest& r, const Volume& volume, LayoutCache& layouts) {
+FrameSampler makeFrameSampler(const FrameRequest& r, const Volume& volume, VolumeCache& cache) {
   switch (volume.type()) {
-    case VoxelType::U8: return makeSampler<std::uint8_t>(r, volume, layouts);
-    case VoxelType::I16: return makeSampler<std::int16_t>(r, volume, layouts);
-    case VoxelType::U16: return makeSampler<std::uint16_t>(r, volume, layouts);
-    case VoxelType::F32: return makeSampler<float>(r, volume, layouts);
+    case VoxelType::U8: return makeSampler<std::uint8_t>(r, volume, cache);
+    case VoxelType::I16: return makeSampler<std::int16_t>(r, volume, cache);
+    case VoxelType::U16: return makeSampler<std::uint16_t>(r, volume, cache);
+    case VoxelType::F32: return makeSampler<float>(r, volume, cache);
   }
   return {};
 }
 
 }  // namespace
 
-FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layouts, tbb::task_arena& arena) {
+FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& arena) {
   const FrameRequest& r = frame.request;
   FrameStats stats;
   stats.epoch = r.epoch;
@@ -126,8 +103,8 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layout
   }
   FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
   if (r.settings.mode == BlendMode::Composite && r.settings.skipEmptySpace)
-    setup.empty = EmptyCells(*layouts.macrocells(r.settings.macrocellSize), setup.table);
-  const FrameSampler fs = makeFrameSampler(r, volume, layouts);
+    setup.empty = EmptyCells(*volume.cache().macrocells(volume, r.settings.macrocellSize), setup.table);
+  const FrameSampler fs = makeFrameSampler(r, volume, volume.cache());
   const Refinement ref = r.refinement;
   const int ts = ref.tileSize;
   const int tilesX = (r.size.width + ts - 1) / ts, tilesY = (r.size.height + ts - 1) / ts;

@@ -12,27 +12,9 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
-#include "macrocells.hpp"
 #include "tilecast/engine.hpp"
 
 namespace tilecast::detail {
-
-// Derived forms of a volume (blocked copies, macrocells), built on first use and kept by the engine
-// (or by one render call).
-class LayoutCache {
- public:
-  explicit LayoutCache(const Volume& volume) : m_volume(volume) {}
-  // A BlockedVoxels<T> for the volume's type T, type-erased.
-  std::shared_ptr<const void> blocked(int blockSize);
-  // The min/max macrocell grid for empty-space skipping.
-  std::shared_ptr<const Macrocells> macrocells(int cellSize);
-
- private:
-  const Volume& m_volume;
-  std::mutex m_mutex;
-  std::vector<std::pair<int, std::shared_ptr<const void>>> m_blocked;
-  std::vector<std::pair<int, std::shared_ptr<const Macrocells>>> m_macrocells;
-};
 
 struct FrameState {
   using Clock = std::chrono::steady_clock;
@@ -67,7 +49,8 @@ struct FrameState {
 
 // Renders the whole frame inside `arena` and returns when it is done or cancelled, filling the
 // frame's stats (but not marking it finished). Throws nothing for a cancelled frame.
-FrameStats runFrame(FrameState& frame, const Volume& volume, LayoutCache& layouts, tbb::task_arena& arena);
+// Derived data (macrocells, blocked copies) comes from the volume's own cache.
+FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& arena);
 
 // Throws std::invalid_argument for a request that cannot be rendered.
 void validateRequest(const FrameRequest& request);

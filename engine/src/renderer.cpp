@@ -1,13 +1,9 @@
 #include "tilecast/renderer.hpp"
 
-#include <optional>
 #include <stdexcept>
 
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-#include <tbb/task_arena.h>
-
 #include "frame.hpp"
+#include "owned_arena.hpp"
 #include "raycast.hpp"
 
 namespace tilecast {
@@ -46,23 +42,16 @@ Image render(const Volume& volume, const TransferFunction& tf, const Camera& cam
   request.scheduler = Scheduler::Levels;
   detail::validateRequest(request);
 
-  const int threads = settings.threads > 0 ? settings.threads : tbb::info::default_concurrency();
-  // More threads than cores is allowed (thread-count sweeps need it); TBB caps its workers at
-  // the core count unless told otherwise.
-  std::optional<tbb::global_control> allow;
-  if (threads > tbb::info::default_concurrency())
-    allow.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-  tbb::task_arena arena(threads);
+  detail::OwnedArena owned(settings.threads);
 
   auto assembler = std::make_shared<ImageAssembler>(size, request.refinement, settings.background);
   detail::FrameState frame(request, assembler);
-  detail::LayoutCache layouts(volume);
-  FrameStats fs = detail::runFrame(frame, volume, layouts, arena);
+  FrameStats fs = detail::runFrame(frame, volume, owned.arena);
   if (stats) {
     stats->renderMs = frame.msSinceStart();
     stats->rays = fs.rays;
     stats->samples = fs.samples;
-    stats->threads = threads;
+    stats->threads = owned.concurrency;
     stats->width = size.width;
     stats->height = size.height;
   }

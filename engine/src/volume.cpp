@@ -3,8 +3,11 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <type_traits>
 #include <utility>
+
+#include "volume_cache.hpp"
 
 namespace tilecast {
 
@@ -99,7 +102,16 @@ double Volume::value(std::int64_t i, std::int64_t j, std::int64_t k) const {
   return 0;
 }
 
+detail::VolumeCache& Volume::cache() const {
+  // Creation is rare; one lock for all volumes keeps concurrent first renders safe.
+  static std::mutex creating;
+  std::lock_guard lock(creating);
+  if (!m_cache) m_cache = std::make_shared<detail::VolumeCache>();
+  return *m_cache;
+}
+
 void Volume::setValue(std::int64_t i, std::int64_t j, std::int64_t k, double v) {
+  m_cache.reset();
   std::byte* p = m_data.data() + std::size_t(index(i, j, k)) * voxelBytes(m_type);
   switch (m_type) {
     case VoxelType::U8: store<std::uint8_t>(p, v); break;

@@ -112,3 +112,21 @@ TEST_CASE("empty-space skipping changes no pixel and saves samples", "[engine][r
           if (name == "ct-bone" && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
         }
 }
+
+TEST_CASE("mutating a volume drops its derived data (no stale macrocells)", "[engine][render][skip]") {
+  Volume v = makeBox({16, 16, 16}, {1, 1, 1}, 0.0);
+  TransferFunction tf({{0, {1, 1, 1}}}, {{0, 0.0}, {100, 0.0}, {101, 1.0}});
+  Camera cam = Camera::orbit(v.grid(), 0, 0, 1);
+  RenderSettings s;
+  s.shade = false;
+  CHECK(render(v, tf, cam, s, {9, 9}).pixel(4, 4)[3] == 0.f);  // builds the macrocells: all empty
+  for (std::int64_t k = 6; k < 10; ++k)
+    for (std::int64_t j = 6; j < 10; ++j)
+      for (std::int64_t i = 6; i < 10; ++i) v.setValue(i, j, k, 1000);
+  v.updateRange();
+  CHECK(render(v, tf, cam, s, {9, 9}).pixel(4, 4)[3] > 0.9f);
+  // The same through the typed span.
+  for (float& x : v.voxels<float>()) x = 0;
+  v.updateRange();
+  CHECK(render(v, tf, cam, s, {9, 9}).pixel(4, 4)[3] == 0.f);
+}

@@ -110,6 +110,25 @@ Volume InputOptions::open(const LoadOptions& load) const {
   return loadRaw(input, raw, load);
 }
 
+Volume InputOptions::load(bool quiet) const {
+  Progress progress("loading " + input, quiet);
+  LoadOptions options;
+  options.progress = progress.callback();
+  return open(options);
+}
+
+TransferFunction chooseTransferFunction(const std::string& tf, const std::string& huOffsetText, const Volume& volume) {
+  double huOffset = guessHuOffset(volume);
+  if (huOffsetText != "auto") {
+    char* end = nullptr;
+    huOffset = std::strtod(huOffsetText.c_str(), &end);
+    if (huOffsetText.empty() || *end != '\0') throw UsageError("--hu-offset: expected a number or 'auto'");
+  }
+  const std::string name = tf == "auto" ? defaultTransferFunction(volume).name : tf;
+  if (std::filesystem::path(name).extension() == ".json") return loadTransferFunction(name, volume.range());
+  return presetTransferFunction(name, volume.range(), huOffset);
+}
+
 Progress::Progress(std::string label, bool quiet)
     : m_label(std::move(label)), m_enabled(!quiet && isatty(fileno(stderr))), m_start(std::chrono::steady_clock::now()) {}
 

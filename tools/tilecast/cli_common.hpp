@@ -28,7 +28,14 @@ struct InputOptions {
 
   void addTo(CLI::App& app);
   Volume open(const LoadOptions& load) const;
+  // open(), with progress on the terminal unless quiet.
+  Volume load(bool quiet) const;
 };
+
+// --tf (a preset, a .json file or "auto") with --hu-offset ("auto" or a number) for this volume.
+TransferFunction chooseTransferFunction(const std::string& tf, const std::string& huOffset, const Volume& volume);
+// Without --iso: a level halfway through the data's range.
+inline double defaultIsoValue(const Volume& v) { return 0.5 * (v.range().lo + v.range().hi); }
 
 // Progress on stderr for work that outlasts a second or two, and only on a terminal.
 class Progress {

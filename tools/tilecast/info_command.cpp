@@ -30,13 +30,7 @@ template <class T> std::vector<std::uint64_t> histogram(std::span<const T> v, Va
 
 void run(const InfoOptions& o) {
   if (o.bins < 1 || o.bins > 256) throw UsageError("--bins: expected 1..256");
-  Volume v;
-  {
-    Progress progress("loading " + o.input.input, o.quiet);
-    LoadOptions load;
-    load.progress = progress.callback();
-    v = o.input.open(load);
-  }
+  Volume v = o.input.load(o.quiet);
   const Grid& g = v.grid();
   ValueRange r = v.range();
   std::printf("file:       %s\n", v.name.c_str());

@@ -60,18 +60,6 @@ Refinement chooseRefinement(const RenderOptions& o) {
   }
 }
 
-TransferFunction chooseTransferFunction(const RenderOptions& o, const Volume& volume) {
-  double huOffset = guessHuOffset(volume);
-  if (o.huOffset != "auto") {
-    char* end = nullptr;
-    huOffset = std::strtod(o.huOffset.c_str(), &end);
-    if (o.huOffset.empty() || *end != '\0') throw UsageError("--hu-offset: expected a number or 'auto'");
-  }
-  const std::string name = o.tf == "auto" ? defaultTransferFunction(volume).name : o.tf;
-  if (std::filesystem::path(name).extension() == ".json") return loadTransferFunction(name, volume.range());
-  return presetTransferFunction(name, volume.range(), huOffset);
-}
-
 Camera chooseCamera(const RenderOptions& o, const Volume& volume) {
   Projection projection = o.ortho ? Projection::Orthographic : Projection::Perspective;
   bool lookAtGiven = !o.eye.empty() || !o.lookAt.empty() || !o.up.empty();
@@ -111,18 +99,9 @@ void run(const RenderOptions& o) {
   s.muZeroValue = o.muZero;
   ImageSize size = parseSize(o.size, "--size");
 
-  Volume volume;
-  {
-    Progress progress("loading " + o.input.input, o.quiet);
-    LoadOptions load;
-    load.progress = progress.callback();
-    volume = o.input.open(load);
-  }
-  if (s.mode == BlendMode::Iso) {
-    // Without --iso, a level halfway through the data's range.
-    s.isoValue = std::isnan(o.iso) ? 0.5 * (volume.range().lo + volume.range().hi) : o.iso;
-  }
-  TransferFunction tf = chooseTransferFunction(o, volume);
+  Volume volume = o.input.load(o.quiet);
+  if (s.mode == BlendMode::Iso) s.isoValue = std::isnan(o.iso) ? defaultIsoValue(volume) : o.iso;
+  TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, volume);
   Camera camera = chooseCamera(o, volume);
   FrameRequest request;
   request.camera = camera;

@@ -68,19 +68,9 @@ void run(const ServeOptions& o) {
   s.initial.size = parseSize(o.size, "--size");
   s.initial.settings.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
 
-  Volume volume;
-  {
-    Progress progress("loading " + o.input.input, o.quiet);
-    LoadOptions load;
-    load.progress = progress.callback();
-    volume = o.input.open(load);
-  }
-  if (o.tf != "auto") {
-    s.initial.transferFunction = std::filesystem::path(o.tf).extension() == ".json"
-                                     ? loadTransferFunction(o.tf, volume.range())
-                                     : presetTransferFunction(o.tf, volume.range(), guessHuOffset(volume));
-  }
-  if (s.initial.settings.mode == BlendMode::Iso) s.initial.settings.isoValue = 0.5 * (volume.range().lo + volume.range().hi);
+  Volume volume = o.input.load(o.quiet);
+  s.initial.transferFunction = chooseTransferFunction(o.tf, "auto", volume);
+  if (s.initial.settings.mode == BlendMode::Iso) s.initial.settings.isoValue = defaultIsoValue(volume);
   std::unique_ptr<transport::Server> server;
   try {
     server = std::make_unique<transport::Server>(std::make_shared<const Volume>(std::move(volume)), s);

@@ -87,13 +87,7 @@ void runPhantom(const PhantomOptions& o) {
 
 void runConvert(const ConvertOptions& o) {
   NrrdWriteOptions w = writeOptionsFor(o.output, o.gzip);
-  Volume v;
-  {
-    Progress progress("loading " + o.input.input, o.quiet);
-    LoadOptions load;
-    load.progress = progress.callback();
-    v = o.input.open(load);
-  }
+  Volume v = o.input.load(o.quiet);
   if (!o.type.empty()) {
     VoxelType t = parseVoxelType(o.type, "--type");
     if (t != v.type() || o.rescale) {

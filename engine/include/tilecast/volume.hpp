@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,10 @@
 #include "tilecast/geometry.hpp"
 
 namespace tilecast {
+
+namespace detail {
+class VolumeCache;
+}
 
 enum class VoxelType : std::uint8_t { U8, I16, U16, F32 };
 
@@ -63,12 +68,18 @@ class Volume {
   Volume(const Grid& grid, VoxelType type);
 
   const Grid& grid() const { return m_grid; }
-  Grid& grid() { return m_grid; }
+  Grid& grid() {
+    m_cache.reset();
+    return m_grid;
+  }
   VoxelType type() const { return m_type; }
   bool empty() const { return m_data.empty(); }
 
   std::span<const std::byte> bytes() const { return m_data; }
-  std::span<std::byte> bytes() { return m_data; }
+  std::span<std::byte> bytes() {
+    m_cache.reset();
+    return m_data;
+  }
 
   // Typed access; throws std::logic_error if T is not the stored type.
   template <class T> std::span<const T> voxels() const {
@@ -77,6 +88,7 @@ class Volume {
   }
   template <class T> std::span<T> voxels() {
     checkType(voxelTypeOf<T>());
+    m_cache.reset();
     return {reinterpret_cast<T*>(m_data.data()), m_data.size() / sizeof(T)};
   }
 
@@ -93,6 +105,10 @@ class Volume {
 
   std::string name;  // where the volume came from, for messages
 
+  // Internal to the renderers: data derived from the voxels, built once and shared by every frame.
+  // Any mutable access above drops it, so never mutate a volume while it is being rendered.
+  detail::VolumeCache& cache() const;
+
  private:
   void checkType(VoxelType t) const;
 
@@ -100,6 +116,8 @@ class Volume {
   VoxelType m_type = VoxelType::U8;
   std::vector<std::byte> m_data;
   ValueRange m_range;
+  // Copies share it: they hold the same voxels until one of them is mutated.
+  mutable std::shared_ptr<detail::VolumeCache> m_cache;
 };
 
 }  // namespace tilecast

@@ -1,0 +1,31 @@
+#include "volume_cache.hpp"
+
+#include "blocked_voxels.hpp"
+
+namespace tilecast::detail {
+
+std::shared_ptr<const void> VolumeCache::blocked(const Volume& volume, int blockSize) {
+  std::lock_guard lock(m_mutex);
+  for (auto& [size, data] : m_blocked)
+    if (size == blockSize) return data;
+  std::shared_ptr<const void> data;
+  switch (volume.type()) {
+    case VoxelType::U8: data = std::make_shared<BlockedVoxels<std::uint8_t>>(volume, blockSize); break;
+    case VoxelType::I16: data = std::make_shared<BlockedVoxels<std::int16_t>>(volume, blockSize); break;
+    case VoxelType::U16: data = std::make_shared<BlockedVoxels<std::uint16_t>>(volume, blockSize); break;
+    case VoxelType::F32: data = std::make_shared<BlockedVoxels<float>>(volume, blockSize); break;
+  }
+  m_blocked.emplace_back(blockSize, data);
+  return data;
+}
+
+std::shared_ptr<const Macrocells> VolumeCache::macrocells(const Volume& volume, int cellSize) {
+  std::lock_guard lock(m_mutex);
+  for (auto& [size, cells] : m_macrocells)
+    if (size == cellSize) return cells;
+  auto cells = std::make_shared<const Macrocells>(volume, cellSize);
+  m_macrocells.emplace_back(cellSize, cells);
+  return cells;
+}
+
+}  // namespace tilecast::detail
