@@ -61,14 +61,20 @@ Vec3 shade(const RenderSettings& s, const Mat3& gradientToWorld, Vec3 rgb, Vec3 
 }  // namespace
 
 Image renderReference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-                      const RenderSettings& settings, ImageSize size) {
+                      const RenderSettings& settings, ImageSize size, const ReferenceOptions& options) {
   if (volume.empty()) throw std::invalid_argument("render: the volume is empty");
   detail::validateSettings(settings, size);
   // The fast path's frame geometry (pixel rays, voxel transforms), then everything else in double.
   const detail::FrameSetup f = detail::makeFrameSetup(volume, tf, camera, settings, size);
   const Grid& grid = volume.grid();
   const double fastStep = settings.stepMm > 0 ? settings.stepMm : 0.5 * minComponent(grid.spacingMm);
-  const double step = std::min(fastStep, minComponent(grid.spacingMm) / 16);
+  if (!(options.stepMm >= 0) || !std::isfinite(options.stepMm))
+    throw std::invalid_argument("render: reference step must be a finite length >= 0 mm");
+  if (!(options.ertAlpha > 0 && options.ertAlpha <= 1))
+    throw std::invalid_argument("render: reference early-termination opacity must be in (0, 1]");
+  const double step =
+      options.stepMm > 0 ? options.stepMm : std::min(fastStep, minComponent(grid.spacingMm) / 16);
+  const double ertTransmission = options.ertAlpha < 1 ? 1 - options.ertAlpha : -1;
   const Mat3 gradientToWorld =
       grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
   const DoubleVolume dv{volume, {grid.dims[0], grid.dims[1], grid.dims[2]}};
@@ -92,8 +98,8 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
       const Vec3 light = -ray.dir;
       double tr = 1, best = mode == BlendMode::Mip ? -INFINITY : INFINITY, sum = 0, integral = 0;
       double tPrev = in.t0;
-      bool hit = false;
-      for (std::int64_t k = 0; k < count && !hit; ++k) {
+      bool done = false;
+      for (std::int64_t k = 0; k < count && !done; ++k) {
         const double segLen = k + 1 < count ? step : len - double(count - 1) * step;
         const double t = in.t0 + double(k) * step + 0.5 * segLen;
         const Vec3 p = vray.origin + vray.dir * t;
@@ -109,6 +115,7 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
             g += tr * alpha * c.y;
             b += tr * alpha * c.z;
             tr *= 1 - alpha;
+            if (tr <= ertTransmission) done = true;
             break;
           }
           case BlendMode::Mip: best = std::max(best, v); break;
@@ -126,7 +133,7 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
               const Vec3 ph = vray.origin + vray.dir * hi;
               if (settings.shade) c = shade(settings, gradientToWorld, c, dv.gradient(ph), light);
               r = c.x, g = c.y, b = c.z, a = 1, value = hi;
-              hit = true;
+              done = true;
             }
             tPrev = t;
             break;

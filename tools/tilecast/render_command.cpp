@@ -28,6 +28,7 @@ struct RenderOptions {
   std::string shade = "on";
   std::string skip = "on";
   int macrocell = 8;
+  std::string preintegrate = "off";
   double ert = 0.99;
   int threads = 0;
   int levels = 0;  // 0: not given
@@ -92,6 +93,7 @@ void run(const RenderOptions& o) {
   s.shade = o.shade == "on";
   s.skipEmptySpace = o.skip == "on";
   s.macrocellSize = o.macrocell;
+  s.preIntegrate = o.preintegrate == "on";
   s.ertAlpha = o.ert;
   s.background = parseVec3(o.background, "--background");
   if (!o.window.empty()) s.window = parseRange(o.window, "--window");
@@ -193,6 +195,10 @@ void addRenderCommand(CLI::App& app) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--macrocell", o->macrocell, "Empty-space skipping: cell edge in voxels (2..64)")->capture_default_str();
+  cmd->add_option("--preintegrate", o->preintegrate,
+                  "Composite: pre-integrated transfer function, classifying each segment by both ends: on or off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   auto* prog = cmd->add_option_group("Progressive refinement", "Tiles of T = 2^(L-1) pixels refined over L levels");

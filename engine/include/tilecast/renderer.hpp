@@ -51,8 +51,13 @@ struct RenderSettings {
   double muZeroValue = NAN;
   // Composite: skip macrocells the transfer function makes fully transparent. Exact: the samples
   // skipped are those whose opacity would be 0, so the image is the same bit for bit.
+  // MIP, MinIP and iso skip cells by their value range in the same way (also exact).
   bool skipEmptySpace = true;
   int macrocellSize = 8;  // voxels per cell edge (2..64)
+  // Composite: classify each segment between two samples by the values at both ends (Engel et al.
+  // 2001) rather than by its midpoint, with the value taken as linear along the segment. Keeps
+  // thin features and steep ramps of the transfer function at large steps.
+  bool preIntegrate = false;
   int threads = 0;       // 0: all hardware threads
   int tileSize = 16;     // pixels; the unit of parallel work
 };
@@ -78,7 +83,13 @@ Image render(const Volume& volume, const TransferFunction& tf, const Camera& cam
 // The reference for error measurements: the same integral in double precision with a step of at
 // most 1/16 of the smallest spacing, the exact transfer function, exact trilinear reconstruction, no
 // early termination, no skipping. Meant for EXR output and `tilecast diff`; slow by design.
+struct ReferenceOptions {
+  double stepMm = 0;    // 0: 1/16 of the smallest spacing (or settings.stepMm if smaller)
+  double ertAlpha = 1;  // 1: no early termination
+};
+// With options other than the defaults this is the double-precision path at the given step, the
+// "double" side of float-versus-double comparisons, not a reference.
 Image renderReference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-                      const RenderSettings& settings, ImageSize size);
+                      const RenderSettings& settings, ImageSize size, const ReferenceOptions& options = {});
 
 }  // namespace tilecast
