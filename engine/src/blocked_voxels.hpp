@@ -61,7 +61,7 @@ template <class T> class BlockedSampler {
       : m_data(voxels.data()), m_tx(voxels.table(0)), m_ty(voxels.table(1)), m_tz(voxels.table(2)),
         m_cells(grid.dims) {}
 
-  float sample(float x, float y, float z) const {
+  TILECAST_HOT float sample(float x, float y, float z) const {
     const CellLocator::Cell c = m_cells.locate(x, y, z);
     const std::int64_t x0 = m_tx[c.i], x1 = m_tx[c.i + 1];
     const std::int64_t y0 = m_ty[c.j], y1 = m_ty[c.j + 1];

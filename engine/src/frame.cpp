@@ -102,8 +102,7 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
     return stats;
   }
   FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
-  if (r.settings.mode == BlendMode::Composite && r.settings.skipEmptySpace)
-    setup.empty = EmptyCells(*volume.cache().macrocells(volume, r.settings.macrocellSize), setup.table);
+  attachSkipping(setup, volume, r.settings);
   const FrameSampler fs = makeFrameSampler(r, volume, volume.cache());
   const Refinement ref = r.refinement;
   const int ts = ref.tileSize;

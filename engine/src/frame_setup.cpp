@@ -4,6 +4,7 @@
 #include <string>
 
 #include "raycast.hpp"
+#include "volume_cache.hpp"
 
 namespace tilecast::detail {
 
@@ -57,6 +58,7 @@ FrameSetup makeFrameSetup(const Volume& volume, const TransferFunction& tf, cons
   if (s.mode == BlendMode::Composite && (tf.colourPoints().empty() || tf.opacityPoints().empty()))
     throw std::invalid_argument("render: composite mode needs a transfer function");
   if (s.mode == BlendMode::Composite) f.table = TfTable(tf, range, step);
+  if (s.mode == BlendMode::Composite && s.preIntegrate) f.preint = PreIntegratedTable(f.table);
   ValueRange w = s.window.hi > s.window.lo ? s.window : range;
   f.windowLo = float(w.lo);
   f.windowScale = w.hi > w.lo ? float(1.0 / (w.hi - w.lo)) : 0.f;
@@ -66,6 +68,29 @@ FrameSetup makeFrameSetup(const Volume& volume, const TransferFunction& tf, cons
   Vec3 ic = tf.colourPoints().empty() ? Vec3{1, 1, 1} : tf.colour(s.isoValue);
   f.isoColour = {float(ic.x), float(ic.y), float(ic.z)};
   return f;
+}
+
+void attachSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
+  if (!s.skipEmptySpace) return;
+  switch (s.mode) {
+    case BlendMode::Composite:
+      f.empty = EmptyCells(*volume.cache().macrocells(volume, s.macrocellSize), f.table);
+      break;
+    case BlendMode::Mip:
+    case BlendMode::MinIp:
+    case BlendMode::Iso: f.ranges = volume.cache().macrocells(volume, s.macrocellSize); break;
+    case BlendMode::Xray: {
+      // Only cells at or below the value of zero attenuation skip, often none (the default zero
+      // is the volume's minimum); walking cells for nothing costs about 6%, so walk only when a
+      // twentieth of them or more can be skipped.
+      auto cells = volume.cache().macrocells(volume, s.macrocellSize);
+      std::int64_t skippable = 0;
+      for (std::int64_t c = 0; c < cells->cellCount(); ++c) skippable += double(cells->maxOf(c)) <= f.muZero;
+      if (skippable * 20 >= cells->cellCount()) f.ranges = std::move(cells);
+      break;
+    }
+    case BlendMode::Average: break;  // every sample counts
+  }
 }
 
 }  // namespace tilecast::detail

@@ -8,16 +8,19 @@
 
 namespace tilecast::detail {
 
-Macrocells::Macrocells(const Volume& volume, int cellSize) : m_cellSize(cellSize) {
+Macrocells::Macrocells(const Volume& volume, int cellSize) {
   const auto& d = volume.grid().dims;
-  for (int a = 0; a < 3; ++a) m_cells[a] = (d[a] + cellSize - 1) / cellSize;
-  const std::size_t n = std::size_t(m_cells[0] * m_cells[1] * m_cells[2]);
+  m_grid.size = cellSize;
+  m_grid.invSize = 1.f / float(cellSize);
+  for (int a = 0; a < 3; ++a) m_grid.n[a] = (d[a] + cellSize - 1) / cellSize;
+  const std::int64_t* cells = m_grid.n;
+  const std::size_t n = std::size_t(m_grid.count());
   m_min.assign(n, std::numeric_limits<float>::infinity());
   m_max.assign(n, -std::numeric_limits<float>::infinity());
   // One slab of cells per task: cells of different slabs never share an entry.
-  tbb::parallel_for(std::int64_t(0), m_cells[2], [&](std::int64_t cz) {
-    for (std::int64_t cy = 0; cy < m_cells[1]; ++cy)
-      for (std::int64_t cx = 0; cx < m_cells[0]; ++cx) {
+  tbb::parallel_for(std::int64_t(0), cells[2], [&](std::int64_t cz) {
+    for (std::int64_t cy = 0; cy < cells[1]; ++cy)
+      for (std::int64_t cx = 0; cx < cells[0]; ++cx) {
         const std::int64_t c[3] = {cx, cy, cz};
         std::int64_t lo[3], hi[3];
         for (int a = 0; a < 3; ++a) {
@@ -37,18 +40,22 @@ Macrocells::Macrocells(const Volume& volume, int cellSize) : m_cellSize(cellSize
                 mx = std::max(mx, v);
               }
             }
-        const std::size_t idx = std::size_t(cx + m_cells[0] * (cy + m_cells[1] * cz));
-        m_min[idx] = mn;
-        m_max[idx] = mx;
+        // A trilinear sample in float can land a few ulps outside its corners' range (three
+        // rounded lerps); widen by more than that so the range bounds every sample. A constant
+        // cell interpolates exactly.
+        const float slack = mn < mx ? 4e-6f * std::max(std::fabs(mn), std::fabs(mx)) : 0.f;
+        const std::size_t idx = std::size_t(cx + cells[0] * (cy + cells[1] * cz));
+        m_min[idx] = mn - slack;
+        m_max[idx] = mx + slack;
       }
   });
 }
 
-EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table)
-    : m_cellSize(cells.cellSize()), m_invCellSize(1.f / float(cells.cellSize())) {
-  for (int a = 0; a < 3; ++a) m_cells[a] = cells.cells()[a];
-  const std::vector<std::uint32_t> prefix = table.opaquePrefix();
+EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table) : m_grid(cells.grid()) {
+  m_prefix = table.opaquePrefix();
   m_empty.assign(std::size_t(cells.cellCount()), 0);
+  // A cell with an unknown range reads every entry.
+  m_entries.assign(std::size_t(cells.cellCount()), Entries{0, std::uint16_t(TfTable::kEntries)});
   for (std::int64_t c = 0; c < cells.cellCount(); ++c) {
     const float lo = cells.minOf(c), hi = cells.maxOf(c);
     if (!(lo <= hi) || std::isinf(lo) || std::isinf(hi)) continue;
@@ -56,7 +63,8 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table)
     // on each side absorbs float rounding in the index computation.
     const int i0 = std::max(table.indexOf(lo) - 1, 0);
     const int i1 = std::min(table.indexOf(hi) + 2, TfTable::kEntries);
-    m_empty[std::size_t(c)] = prefix[std::size_t(i1) + 1] - prefix[std::size_t(i0)] == 0;
+    m_entries[std::size_t(c)] = {std::uint16_t(i0), std::uint16_t(i1)};
+    m_empty[std::size_t(c)] = m_prefix[std::size_t(i1) + 1] - m_prefix[std::size_t(i0)] == 0;
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 
 #include "macrocells.hpp"
 #include "sampler.hpp"
@@ -44,7 +45,11 @@ struct FrameSetup {
   float stepMm = 1;
   float ertTransmission = 0;  // stop once transmission drops to this
   TfTable table;
-  EmptyCells empty;  // composite with skipping: cells of zero opacity
+  PreIntegratedTable preint;  // composite with pre-integration (else disabled)
+  // Skipping: composite reads which cells are transparent, MIP, MinIP, iso and X-ray the cells'
+  // value ranges. Both empty when skipping is off.
+  EmptyCells empty;
+  std::shared_ptr<const Macrocells> ranges;
   Lighting lighting;
   Vec3 background;
   float windowLo = 0, windowScale = 1;
@@ -65,7 +70,7 @@ inline Ray pixelRay(const FrameSetup& f, int px, int py) {
 
 // Blinn–Phong with a headlight (light and viewer both along −dir, so the half vector is the light).
 // Two-sided: a volume's gradient may face either way.
-inline Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lightDir) {
+TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lightDir) {
   Vec3f g = f.worldGradientFromVoxel * gVoxel;
   float len2 = g.x * g.x + g.y * g.y + g.z * g.z;
   float ka = float(f.lighting.ambient), kd = float(f.lighting.diffuse), ks = float(f.lighting.specular);
@@ -73,24 +78,38 @@ inline Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lig
   if (len2 > 1e-20f) {
     float inv = 1.f / std::sqrt(len2);
     ndl = std::fabs((g.x * lightDir.x + g.y * lightDir.y + g.z * lightDir.z) * inv);
-    ndl = std::fmin(ndl, 1.f);
+    ndl = minOf(ndl, 1.f);
     spec = ks * std::pow(ndl, float(f.lighting.shininess));
   }
   float diff = ka + kd * ndl;
-  return {std::fmin(rgb.x * diff + spec, 1.f), std::fmin(rgb.y * diff + spec, 1.f),
-          std::fmin(rgb.z * diff + spec, 1.f)};
+  return {minOf(rgb.x * diff + spec, 1.f), minOf(rgb.y * diff + spec, 1.f), minOf(rgb.z * diff + spec, 1.f)};
 }
 
 // The samples of a ray are the midpoints of segments of stepMm from the entry point; the last
 // segment is shorter so the segments cover [t0, t1] exactly (a homogeneous slab then integrates
-// to its closed form whatever the step).
+// to its closed form whatever the step). Pre-integration reads the segments' end points instead:
+// point p is at t0 + p·step, point `count` at t1.
 struct Segments {
-  float t0 = 0, step = 1, lastLen = 1;
+  float t0 = 0, step = 1, invStep = 1, lastLen = 1;
   std::int64_t count = 0;
-  float tAt(std::int64_t k) const {
+  TILECAST_HOT float tAt(std::int64_t k) const {
     return k + 1 < count ? t0 + (float(k) + 0.5f) * step : t0 + float(count - 1) * step + 0.5f * lastLen;
   }
   float lenAt(std::int64_t k) const { return k + 1 < count ? step : lastLen; }
+  float pointAt(std::int64_t p) const { return p < count ? t0 + float(p) * step : t0 + float(count - 1) * step + lastLen; }
+  // The first sample (midpoint) at or after t, or count. Rounding may put a sample next to a cell
+  // face in the neighbouring cell; the macrocells' apron covers it either way.
+  TILECAST_HOT std::int64_t firstSampleFrom(float t) const {
+    const float k = std::ceil((t - t0) * invStep - 0.5f);
+    if (!(k < float(count - 1))) return tAt(count - 1) >= t ? count - 1 : count;
+    return k > 0.f ? std::int64_t(k) : 0;
+  }
+  // The first end point at or after t, or count + 1.
+  TILECAST_HOT std::int64_t firstPointFrom(float t) const {
+    const float p = std::ceil((t - t0) * invStep);
+    if (!(p < float(count))) return pointAt(count) >= t ? count : count + 1;
+    return p > 0.f ? std::int64_t(p) : 0;
+  }
 };
 
 inline Segments makeSegments(Interval in, float stepMm) {
@@ -98,11 +117,35 @@ inline Segments makeSegments(Interval in, float stepMm) {
   double len = in.t1 - in.t0;
   s.t0 = float(in.t0);
   s.step = stepMm;
+  s.invStep = 1.f / stepMm;
   s.count = std::max<std::int64_t>(1, std::int64_t(std::ceil(len / stepMm - 1e-6)));
   s.lastLen = float(len - double(s.count - 1) * stepMm);
   if (s.lastLen <= 0) s.lastLen = 0;
   return s;
 }
+
+// The grid a ray walks for skipping, or nullptr for one run of all samples.
+inline const CellGrid* skipGrid(const FrameSetup& f) {
+  if (f.empty.enabled()) return &f.empty.grid();
+  return f.ranges ? &f.ranges->grid() : nullptr;
+}
+
+// Front-to-back compositing. Transmission in double: with tiny steps, 1 − α in float would round
+// the same way at every sample and bias a long ray (10⁵ samples: 5·10⁻⁴ relative); colour sums
+// stay in float.
+struct Accumulator {
+  double tr = 1.0;
+  float r = 0.f, g = 0.f, b = 0.f;
+  // Adds a sample of opacity a and colour c; false once the ray is opaque enough to stop.
+  bool add(float a, Vec3f c, double ertTransmission) {
+    const float w = float(tr) * a;
+    r += w * c.x;
+    g += w * c.y;
+    b += w * c.z;
+    tr *= 1.0 - double(a);
+    return tr > ertTransmission;
+  }
+};
 
 // S is a sampler (Sampler<T> or BlockedSampler<T>): anything with sample() and gradient().
 template <class S, BlendMode M, bool Shade>
@@ -115,131 +158,176 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
     return out;
   }
   out.hit = true;
-  Segments seg = makeSegments(in, f.stepMm);
+  const Segments seg = makeSegments(in, f.stepMm);
   const Vec3f o{float(vray.origin.x), float(vray.origin.y), float(vray.origin.z)};
   const Vec3f d{float(vray.dir.x), float(vray.dir.y), float(vray.dir.z)};
   auto at = [&](float t) { return Vec3f{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z}; };
+  auto valueAt = [&](float t) {
+    const Vec3f p = at(t);
+    return sampler.sample(p.x, p.y, p.z);
+  };
   const Vec3f light{float(-ray.dir.x), float(-ray.dir.y), float(-ray.dir.z)};
+  const CellGrid* grid = skipGrid(f);
+  auto bySample = [&](float t) { return seg.firstSampleFrom(t); };
+  std::uint32_t taken = 0;
 
   if constexpr (M == BlendMode::Composite) {
-    // Transmission in double: with tiny steps, 1 − α in float would round the same way at every
-    // sample and bias a long ray (10⁵ samples: 5·10⁻⁴ relative); colour sums stay in float.
-    double tr = 1.0;
-    float cr = 0.f, cg = 0.f, cb = 0.f;
-    std::uint32_t taken = 0;
-    const bool skipping = f.empty.enabled();
-    for (std::int64_t k = 0; k < seg.count; ++k) {
-      Vec3f p = at(seg.tAt(k));
-      if (skipping) {
-        const std::int64_t cell = f.empty.cellAt(p.x, p.y, p.z);
-        if (f.empty.empty(cell)) {
-          // Jump to the last sample before the ray leaves the cell; that one is looked at again,
-          // so rounding at the boundary can never skip a sample of the next cell.
-          float lo[3], hi[3];
-          f.empty.bounds(cell, lo, hi);
-          const float o3[3] = {o.x, o.y, o.z}, d3[3] = {d.x, d.y, d.z};
-          float tExit = INFINITY;
-          for (int a = 0; a < 3; ++a) {
-            if (d3[a] > 0.f) tExit = std::fmin(tExit, (hi[a] - o3[a]) / d3[a]);
-            else if (d3[a] < 0.f) tExit = std::fmin(tExit, (lo[a] - o3[a]) / d3[a]);
-          }
-          const float next = std::ceil((tExit - seg.t0) / seg.step - 0.5f);
-          if (next - 2.f > float(k)) k = std::min<std::int64_t>(std::int64_t(next) - 2, seg.count - 1);
-          continue;  // this sample is in the empty cell too: its opacity is 0
-        }
+    Accumulator acc;
+    const double ert = double(f.ertTransmission);
+    auto shaded = [&](Vec3f c, float t) {
+      if constexpr (Shade) {
+        const Vec3f p = at(t);
+        return shadeColour(f, c, sampler.gradient(p.x, p.y, p.z), light);
       }
-      ++taken;
-      TfEntry e = f.table.lookup(sampler.sample(p.x, p.y, p.z));
-      float a = e.alpha;
-      if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
-      if (a <= 0.f) continue;
-      Vec3f c{e.r, e.g, e.b};
-      if constexpr (Shade) c = shadeColour(f, c, sampler.gradient(p.x, p.y, p.z), light);
-      float w = float(tr) * a;
-      cr += w * c.x;
-      cg += w * c.y;
-      cb += w * c.z;
-      tr *= 1.0 - double(a);
-      if (tr <= double(f.ertTransmission)) break;
+      return c;
+    };
+    if (!f.preint.enabled()) {
+      // One sample per segment, at its midpoint. A cell the transfer function makes transparent
+      // holds only samples of opacity 0: skipping them changes nothing.
+      forEachCellRun(grid, o, d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+        if (cell >= 0 && f.empty.empty(cell)) return true;
+        for (std::int64_t k = b; k < e; ++k) {
+          ++taken;
+          const float t = seg.tAt(k);
+          const TfEntry te = f.table.lookup(valueAt(t));
+          float a = te.alpha;
+          if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
+          if (a <= 0.f) continue;
+          if (!acc.add(a, shaded({te.r, te.g, te.b}, t), ert)) return false;
+        }
+        return true;
+      });
+    } else {
+      // Segment j runs from point j to point j + 1 and is shaded at its midpoint. A segment with
+      // both ends in one transparent cell is transparent (its values stay in the cell's range);
+      // one that crosses a face is always integrated.
+      std::int64_t known = -1;  // the point whose value is in `last`
+      float last = 0.f;
+      auto pointValue = [&](std::int64_t p) {
+        if (p != known) {
+          ++taken;
+          last = valueAt(seg.pointAt(p));
+          known = p;
+        }
+        return last;
+      };
+      auto segment = [&](std::int64_t j) {
+        const float front = pointValue(j), back = pointValue(j + 1);
+        const TfEntry te = f.preint.segment(front, back, seg.lenAt(j));
+        if (te.alpha <= 0.f) return true;
+        return acc.add(te.alpha, shaded({te.r, te.g, te.b}, seg.tAt(j)), ert);
+      };
+      auto byPoint = [&](float t) { return seg.firstPointFrom(t); };
+      std::int64_t lastCell = -1;  // the cell of point b − 1
+      forEachCellRun(grid, o, d, seg.t0, seg.count + 1, byPoint, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+        if (b == e) return true;
+        // The segments ending at points [b, e); the first starts in lastCell and needs no
+        // integration when both ends' cells are transparent over their joint range.
+        std::int64_t p = std::max<std::int64_t>(b, 1), stop = e;
+        if (cell >= 0 && f.empty.empty(cell)) {
+          stop = std::min(b + 1, e);
+          if (lastCell >= 0 && f.empty.emptyTogether(lastCell, cell)) p = stop;
+        }
+        lastCell = cell;
+        for (; p < stop; ++p)
+          if (!segment(p - 1)) return false;
+        return true;
+      });
     }
-    out.samples = taken;
-    out.r = cr; out.g = cg; out.b = cb; out.a = float(1.0 - tr);
+    out.r = acc.r; out.g = acc.g; out.b = acc.b; out.a = float(1.0 - acc.tr);
     out.value = out.a;
   } else if constexpr (M == BlendMode::Mip || M == BlendMode::MinIp) {
+    // A cell whose range cannot beat the best so far changes nothing.
     float best = M == BlendMode::Mip ? -INFINITY : INFINITY;
-    for (std::int64_t k = 0; k < seg.count; ++k) {
-      Vec3f p = at(seg.tAt(k));
-      float v = sampler.sample(p.x, p.y, p.z);
-      if constexpr (M == BlendMode::Mip) best = v > best ? v : best;
-      else best = v < best ? v : best;
-    }
-    out.samples = std::uint32_t(seg.count);
+    forEachCellRun(grid, o, d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+      if (cell >= 0 && (M == BlendMode::Mip ? f.ranges->maxOf(cell) <= best : f.ranges->minOf(cell) >= best))
+        return true;
+      for (std::int64_t k = b; k < e; ++k) {
+        const float v = valueAt(seg.tAt(k));
+        if constexpr (M == BlendMode::Mip) best = v > best ? v : best;
+        else best = v < best ? v : best;
+      }
+      taken += std::uint32_t(e - b);
+      return true;
+    });
     out.value = best;
-    float gray = std::fmin(std::fmax((best - f.windowLo) * f.windowScale, 0.f), 1.f);
+    float gray = clampLow((best - f.windowLo) * f.windowScale, 0.f, 1.f);
     out.r = out.g = out.b = gray;
     out.a = 1.f;
   } else if constexpr (M == BlendMode::Average) {
     double sum = 0, len = 0;
     for (std::int64_t k = 0; k < seg.count; ++k) {
-      Vec3f p = at(seg.tAt(k));
       double l = seg.lenAt(k);
-      sum += double(sampler.sample(p.x, p.y, p.z)) * l;
+      sum += double(valueAt(seg.tAt(k))) * l;
       len += l;
     }
-    out.samples = std::uint32_t(seg.count);
+    taken = std::uint32_t(seg.count);
     out.value = len > 0 ? float(sum / len) : 0.f;
-    float gray = std::fmin(std::fmax((out.value - f.windowLo) * f.windowScale, 0.f), 1.f);
+    float gray = clampLow((out.value - f.windowLo) * f.windowScale, 0.f, 1.f);
     out.r = out.g = out.b = gray;
     out.a = 1.f;
   } else if constexpr (M == BlendMode::Xray) {
+    // A cell at or below the value of zero attenuation adds exactly 0 to the integral.
     double integral = 0;  // double: hundreds of terms must stay within 1e-6 relative
-    for (std::int64_t k = 0; k < seg.count; ++k) {
-      Vec3f p = at(seg.tAt(k));
-      double mu = std::fmax(double(sampler.sample(p.x, p.y, p.z)) - f.muZero, 0.0) * f.muPerUnit;
-      integral += mu * seg.lenAt(k);
-    }
-    out.samples = std::uint32_t(seg.count);
+    forEachCellRun(grid, o, d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+      if (cell >= 0 && double(f.ranges->maxOf(cell)) <= f.muZero) return true;
+      for (std::int64_t k = b; k < e; ++k) {
+        const double excess = double(valueAt(seg.tAt(k))) - f.muZero;
+        const double mu = (excess > 0 ? excess : 0.0) * f.muPerUnit;  // NaN attenuates nothing
+        integral += mu * seg.lenAt(k);
+      }
+      taken += std::uint32_t(e - b);
+      return true;
+    });
     double transmission = std::exp(-integral);
     out.value = float(transmission);
     out.r = out.g = out.b = out.a = float(1.0 - transmission);
   } else if constexpr (M == BlendMode::Iso) {
+    // The first sample at or above the iso value; a cell entirely below it holds none.
     const float iso = f.isoValue;
-    float tPrev = seg.t0, vPrev = 0;
-    std::int64_t k = 0;
-    bool found = false;
-    float tHit = 0;
-    for (; k < seg.count; ++k) {
-      float t = seg.tAt(k);
-      Vec3f p = at(t);
-      float v = sampler.sample(p.x, p.y, p.z);
-      if (v >= iso) {
-        found = true;
-        tHit = t;
-        if (k > 0) {
-          // Bisection on the trilinear field between the two samples, then a final secant.
-          float lo = tPrev, hi = t, vlo = vPrev, vhi = v;
-          for (int it = 0; it < 6; ++it) {
-            float mid = 0.5f * (lo + hi);
-            Vec3f pm = at(mid);
-            float vm = sampler.sample(pm.x, pm.y, pm.z);
-            if (vm >= iso) { hi = mid; vhi = vm; } else { lo = mid; vlo = vm; }
-          }
-          tHit = vhi > vlo ? lo + (hi - lo) * (iso - vlo) / (vhi - vlo) : hi;
+    std::int64_t hitK = -1, prevK = -1;
+    float vPrev = 0.f, vHit = 0.f;
+    forEachCellRun(grid, o, d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+      if (cell >= 0 && f.ranges->maxOf(cell) < iso) return true;
+      for (std::int64_t k = b; k < e; ++k) {
+        ++taken;
+        const float v = valueAt(seg.tAt(k));
+        if (v >= iso) {
+          hitK = k;
+          vHit = v;
+          return false;
         }
-        ++k;
-        break;
+        prevK = k;
+        vPrev = v;
       }
-      tPrev = t;
-      vPrev = v;
+      return true;
+    });
+    if (hitK < 0) {
+      out.samples = taken;
+      return out;
     }
-    out.samples = std::uint32_t(k);
-    if (!found) return out;
+    float tHit = seg.tAt(hitK);
+    if (hitK > 0) {
+      if (prevK != hitK - 1) {  // the sample before the crossing was in a skipped cell
+        vPrev = valueAt(seg.tAt(hitK - 1));
+        ++taken;
+      }
+      // Bisection on the trilinear field between the two samples, then a final secant.
+      float lo = seg.tAt(hitK - 1), hi = tHit, vlo = vPrev, vhi = vHit;
+      for (int it = 0; it < 6; ++it) {
+        float mid = 0.5f * (lo + hi);
+        float vm = valueAt(mid);
+        if (vm >= iso) { hi = mid; vhi = vm; } else { lo = mid; vlo = vm; }
+      }
+      tHit = vhi > vlo ? lo + (hi - lo) * (iso - vlo) / (vhi - vlo) : hi;
+    }
     Vec3f p = at(tHit);
     Vec3f c = f.isoColour;
     if constexpr (Shade) c = shadeColour(f, c, sampler.gradient(p.x, p.y, p.z), light);
     out.r = c.x; out.g = c.y; out.b = c.z; out.a = 1.f;
     out.value = tHit;
   }
+  out.samples = taken;
   return out;
 }
 
@@ -248,5 +336,8 @@ void validateSettings(const RenderSettings& settings, ImageSize size);
 // Everything per frame that does not depend on the pixel.
 FrameSetup makeFrameSetup(const Volume& volume, const TransferFunction& tf, const Camera& camera,
                           const RenderSettings& settings, ImageSize size);
+// The macrocells the frame skips with (none if skipping is off or the mode cannot skip), from the
+// volume's cache.
+void attachSkipping(FrameSetup& setup, const Volume& volume, const RenderSettings& settings);
 
 }  // namespace tilecast::detail

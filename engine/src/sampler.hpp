@@ -10,13 +10,25 @@
 
 namespace tilecast::detail {
 
+// The sample loop's small functions must inline even where GCC's heuristics give up (the
+// sampler is called from many places); a call per sample costs more than the sample.
+#define TILECAST_HOT [[gnu::always_inline]] inline
+
 struct Vec3f {
   float x, y, z;
 };
 
+// min, max and clamp as single instructions (std::fmin and std::fmax are library calls unless
+// finite math is assumed). clampLow sends NaN to lo, as std::fmax(NaN, lo) does.
+TILECAST_HOT float minOf(float a, float b) { return a < b ? a : b; }
+TILECAST_HOT float clampLow(float v, float lo, float hi) {
+  v = v > lo ? v : lo;
+  return v < hi ? v : hi;
+}
+
 // The eight corner values of a cell, interpolated in x, then y, then z. Both layouts' samplers call
 // this, so they agree bit for bit.
-inline float trilinear(float c000, float c100, float c010, float c110, float c001, float c101, float c011,
+TILECAST_HOT float trilinear(float c000, float c100, float c010, float c110, float c001, float c101, float c011,
                        float c111, float fx, float fy, float fz) {
   float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
   float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
@@ -25,7 +37,7 @@ inline float trilinear(float c000, float c100, float c010, float c110, float c00
 }
 
 // Gradient in index space (value per voxel step), by central differences one voxel apart.
-template <class S> Vec3f centralGradient(const S& s, float x, float y, float z) {
+template <class S> TILECAST_HOT Vec3f centralGradient(const S& s, float x, float y, float z) {
   return {0.5f * (s.sample(x + 1, y, z) - s.sample(x - 1, y, z)),
           0.5f * (s.sample(x, y + 1, z) - s.sample(x, y - 1, z)),
           0.5f * (s.sample(x, y, z + 1) - s.sample(x, y, z - 1))};
@@ -44,10 +56,10 @@ class CellLocator {
       : m_max{float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1)},
         m_last{std::max<std::int64_t>(dims[0] - 2, 0), std::max<std::int64_t>(dims[1] - 2, 0),
                std::max<std::int64_t>(dims[2] - 2, 0)} {}
-  Cell locate(float x, float y, float z) const {
-    x = std::clamp(x, 0.f, m_max[0]);
-    y = std::clamp(y, 0.f, m_max[1]);
-    z = std::clamp(z, 0.f, m_max[2]);
+  TILECAST_HOT Cell locate(float x, float y, float z) const {
+    x = clampLow(x, 0.f, m_max[0]);
+    y = clampLow(y, 0.f, m_max[1]);
+    z = clampLow(z, 0.f, m_max[2]);
     std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_last[0]);
     std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_last[1]);
     std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_last[2]);
@@ -75,7 +87,7 @@ template <class T> class Sampler {
     m_dz = m_nz > 1 ? m_sz : 0;
   }
 
-  float sample(float x, float y, float z) const {
+  TILECAST_HOT float sample(float x, float y, float z) const {
     const CellLocator::Cell c = m_cells.locate(x, y, z);
     const T* p = m_data + c.i + c.j * m_sy + c.k * m_sz;
     return trilinear(float(p[0]), float(p[m_dx]), float(p[m_dy]), float(p[m_dx + m_dy]), float(p[m_dz]),

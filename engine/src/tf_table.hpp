@@ -1,10 +1,12 @@
 // A transfer function tabulated for one sample step: colour and per-step opacity.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "sampler.hpp"
 #include "tilecast/transfer_function.hpp"
 
 namespace tilecast::detail {
@@ -23,9 +25,8 @@ class TfTable {
   // function is constant, so clamping the lookup is exact.
   TfTable(const TransferFunction& tf, ValueRange dataRange, double stepMm);
 
-  TfEntry lookup(float v) const {
-    float u = (v - m_lo) * m_scale;
-    u = std::fmin(std::fmax(u, 0.f), float(kEntries - 1));  // also maps NaN to 0
+  TILECAST_HOT TfEntry lookup(float v) const {
+    const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));  // NaN reads entry 0
     int i = int(u);
     float f = u - float(i);
     const TfEntry& a = m_entries[i];
@@ -34,9 +35,12 @@ class TfTable {
             a.alpha + f * (b.alpha - a.alpha)};
   }
   double stepMm() const { return m_stepMm; }
+  float lo() const { return m_lo; }
+  float scale() const { return m_scale; }
+  const TfEntry& entry(int i) const { return m_entries[std::size_t(i)]; }
   // The entry a lookup of v starts from (clamped like lookup()).
   int indexOf(float v) const {
-    float u = std::fmin(std::fmax((v - m_lo) * m_scale, 0.f), float(kEntries - 1));
+    const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));
     return int(u);
   }
   // prefix[i] = number of entries before i with non-zero opacity (kEntries + 2 values), so that
@@ -60,5 +64,106 @@ inline float rescaleAlpha(float alphaStep, float lenOverStep) {
   if (alphaStep >= 1.f) return 1.f;
   return float(-std::expm1(std::log1p(-double(alphaStep)) * double(lenOverStep)));
 }
+
+// Pre-integrated classification (Engel, Kraus & Ertl 2001) of a segment whose value runs linearly
+// from vFront to vBack, built from a TfTable so that it is transparent exactly where the table is.
+// Extinction σ and colour are taken as linear between the table's entries; with integrals of σ and
+// σ·c over the value, any segment length works without a 2D table:
+//   optical depth  D = len · (S(ub) − S(uf)) / (ub − uf),   S(u) = ∫₀ᵘ σ,
+//   colour         c = (K(ub) − K(uf)) / (S(ub) − S(uf)),   K(u) = ∫₀ᵘ σ·c,
+// i.e. the segment's opacity is exact and its colour is the extinction-weighted mean over the
+// values it crosses (exact for a colour constant over them, and for a homogeneous segment).
+// Outside the table the function is constant, so the integrals continue linearly.
+class PreIntegratedTable {
+ public:
+  PreIntegratedTable() = default;
+  explicit PreIntegratedTable(const TfTable& table);
+
+  bool enabled() const { return !m_nodes.empty(); }
+  TfEntry segment(float vFront, float vBack, float lenMm) const {
+    const double uf = indexCoordinate(vFront), ub = indexCoordinate(vBack);
+    const double du = ub - uf;
+    double sigma, r, g, b;
+    if (std::fabs(du) < 1e-4) {  // a constant value: the integrals' quotients become point values
+      const Integrand m = integrandAt(0.5 * (uf + ub));
+      sigma = m.sigma;
+      const double w = sigma > 0 ? 1 / sigma : 0;
+      r = m.sc[0] * w, g = m.sc[1] * w, b = m.sc[2] * w;
+      if (!(sigma > 0)) colourAt(0.5 * (uf + ub), r, g, b);
+    } else {
+      const Integrals f = integralsAt(uf), k = integralsAt(ub);
+      const double dS = k.s - f.s;
+      sigma = dS / du;
+      if (dS != 0) {
+        r = (k.k[0] - f.k[0]) / dS, g = (k.k[1] - f.k[1]) / dS, b = (k.k[2] - f.k[2]) / dS;
+      } else {
+        colourAt(0.5 * (uf + ub), r, g, b);
+      }
+    }
+    const float alpha = sigma > 0 ? float(-std::expm1(-sigma * double(lenMm))) : 0.f;
+    return {float(r), float(g), float(b), alpha};
+  }
+
+ private:
+  struct Node {
+    double s, k[3];     // integrals from entry 0 to this entry
+    double sigma, sc[3]; // σ and σ·c at this entry
+    float r, g, b;       // colour, for segments of zero extinction
+  };
+  struct Integrand { double sigma, sc[3]; };
+  struct Integrals { double s, k[3]; };
+
+  // The value's position in table entries, unclamped (NaN reads entry 0, like TfTable::lookup).
+  double indexCoordinate(float v) const {
+    const double u = (double(v) - m_lo) * m_scale;
+    return std::isnan(u) ? 0.0 : std::clamp(u, -kFar, kLast + kFar);
+  }
+  // Entry i and the fraction within [i, i+1], with the function constant outside the table.
+  void locate(double u, int& i, double& f) const {
+    const double c = std::clamp(u, 0.0, kLast);
+    i = std::min(int(c), int(kLast) - 1);
+    f = c - double(i);
+  }
+  Integrand integrandAt(double u) const {
+    int i;
+    double f;
+    locate(u, i, f);
+    const Node &a = m_nodes[std::size_t(i)], &b = m_nodes[std::size_t(i) + 1];
+    return {a.sigma + f * (b.sigma - a.sigma),
+            {a.sc[0] + f * (b.sc[0] - a.sc[0]), a.sc[1] + f * (b.sc[1] - a.sc[1]), a.sc[2] + f * (b.sc[2] - a.sc[2])}};
+  }
+  void colourAt(double u, double& r, double& g, double& b) const {
+    int i;
+    double f;
+    locate(u, i, f);
+    const Node &p = m_nodes[std::size_t(i)], &q = m_nodes[std::size_t(i) + 1];
+    r = p.r + f * (q.r - p.r), g = p.g + f * (q.g - p.g), b = p.b + f * (q.b - p.b);
+  }
+  Integrals integralsAt(double u) const {
+    if (u <= 0) {  // constant below the table
+      const Node& a = m_nodes.front();
+      return {u * a.sigma, {u * a.sc[0], u * a.sc[1], u * a.sc[2]}};
+    }
+    if (u >= kLast) {  // constant above it
+      const Node& a = m_nodes[std::size_t(kLast)];
+      const double x = u - kLast;
+      return {a.s + x * a.sigma, {a.k[0] + x * a.sc[0], a.k[1] + x * a.sc[1], a.k[2] + x * a.sc[2]}};
+    }
+    int i;
+    double f;
+    locate(u, i, f);
+    const Node &a = m_nodes[std::size_t(i)], &b = m_nodes[std::size_t(i) + 1];
+    // ∫₀ᶠ of the linear interpolant between the entries: the trapezoid up to f.
+    const double h = 0.5 * f * f;
+    auto part = [&](double ya, double yb) { return ya * f + (yb - ya) * h; };
+    return {a.s + part(a.sigma, b.sigma),
+            {a.k[0] + part(a.sc[0], b.sc[0]), a.k[1] + part(a.sc[1], b.sc[1]), a.k[2] + part(a.sc[2], b.sc[2])}};
+  }
+
+  static constexpr double kLast = TfTable::kEntries - 1;
+  static constexpr double kFar = 1e12;  // far enough that a longer run changes nothing
+  std::vector<Node> m_nodes;  // one per table entry
+  double m_lo = 0, m_scale = 0;
+};
 
 }  // namespace tilecast::detail

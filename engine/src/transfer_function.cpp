@@ -103,6 +103,28 @@ TfTable::TfTable(const TransferFunction& tf, ValueRange dataRange, double stepMm
   m_entries[kEntries] = m_entries[kEntries - 1];
 }
 
+PreIntegratedTable::PreIntegratedTable(const TfTable& table)
+    : m_lo(table.lo()), m_scale(table.scale()) {
+  // σ from the table's per-step opacity, so an entry is transparent here exactly when it is
+  // there; an opacity of 1 becomes an extinction that leaves 1e-30 after one step.
+  const double step = table.stepMm();
+  m_nodes.resize(TfTable::kEntries);
+  for (int i = 0; i < TfTable::kEntries; ++i) {
+    const TfEntry& e = table.entry(i);
+    Node& n = m_nodes[std::size_t(i)];
+    n.sigma = e.alpha <= 0.f ? 0.0 : e.alpha >= 1.f ? 69.0 / step : -std::log1p(-double(e.alpha)) / step;
+    n.sc[0] = n.sigma * e.r, n.sc[1] = n.sigma * e.g, n.sc[2] = n.sigma * e.b;
+    n.r = e.r, n.g = e.g, n.b = e.b;
+    if (i == 0) {
+      n.s = 0, n.k[0] = n.k[1] = n.k[2] = 0;
+    } else {
+      const Node& p = m_nodes[std::size_t(i) - 1];
+      n.s = p.s + 0.5 * (p.sigma + n.sigma);
+      for (int c = 0; c < 3; ++c) n.k[c] = p.k[c] + 0.5 * (p.sc[c] + n.sc[c]);
+    }
+  }
+}
+
 }  // namespace detail
 
 namespace {

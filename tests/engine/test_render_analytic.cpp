@@ -71,17 +71,48 @@ TEST_CASE("composite through an emission-absorption slab is c(1 - exp(-sigma L))
   s.shade = false;
   s.ertAlpha = 1;
   s.background = bg;
+  for (bool preint : {false, true})
   for (double step : {0.1, 0.37, 0.5, 1.3, 5.0}) {
     s.stepMm = step;
+    s.preIntegrate = preint;
     Image img = render(slab, tf, orthoAlongZ(6), s, {5, 5});
     for (int i = 0; i < 25; ++i) {
-      INFO("step " << step);
+      INFO("step " << step << " preint " << preint);
       REQUIRE(img.rgba[i * 4 + 0] == Approx(c.x * (1 - tr) + bg.x * tr).margin(2e-5));
       REQUIRE(img.rgba[i * 4 + 1] == Approx(c.y * (1 - tr) + bg.y * tr).margin(2e-5));
       REQUIRE(img.rgba[i * 4 + 2] == Approx(c.z * (1 - tr) + bg.z * tr).margin(2e-5));
       REQUIRE(img.rgba[i * 4 + 3] == Approx(1 - tr).margin(2e-5));
     }
   }
+}
+
+TEST_CASE("pre-integration integrates a thin opacity peak on a ramp exactly at any step", "[engine][render][analytic]") {
+  // v = z index along the ray, one unit per mm; the opacity is a triangle 0.8 units wide, so
+  // D = ∫σ(v(t)) dt = ∫σ(v) dv and the white pixel's opacity is 1 − exp(−D).
+  Volume ramp = makeRamp({8, 8, 64}, {1, 1, 1}, {0, 0, 1}, 0);
+  TransferFunction tf({{0, {1, 1, 1}}}, {{0, 0}, {29.9, 0}, {30.3, 0.5}, {30.7, 0}, {63, 0}});
+  double depth = 0;  // Simpson's rule over the peak
+  const int n = 20000;
+  for (int i = 0; i <= n; ++i) {
+    const double w = i == 0 || i == n ? 1 : i % 2 ? 4 : 2;
+    depth += w * tf.sigmaPerMm(29.9 + 0.8 * i / n);
+  }
+  depth *= 0.8 / n / 3;
+  const double expected = -std::expm1(-depth);
+  REQUIRE(expected > 0.2);
+  RenderSettings s;
+  s.shade = false;
+  s.ertAlpha = 1;
+  for (double step : {0.3, 1.0, 2.5, 4.0, 7.0}) {
+    s.stepMm = step;
+    s.preIntegrate = true;
+    INFO("step " << step);
+    CHECK(render(ramp, tf, orthoAlongZ(2), s, {1, 1}).pixel(0, 0)[3] == Approx(expected).margin(1e-3));
+  }
+  // Midpoint samples 4 mm apart at v = …, 29.5, 33.5, … never see the peak.
+  s.stepMm = 4;
+  s.preIntegrate = false;
+  CHECK(render(ramp, tf, orthoAlongZ(2), s, {1, 1}).pixel(0, 0)[3] < 0.01f);
 }
 
 TEST_CASE("early ray termination stops at the threshold and saves samples", "[engine][render][analytic]") {

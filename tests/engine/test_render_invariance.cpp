@@ -74,11 +74,15 @@ TEST_CASE("no pixel is NaN or outside [0, 1]", "[engine][render][invariance]") {
   Camera cam = Camera::orbit(v.grid(), 45, 30, 1);
   for (const auto& name : presetNames()) {
     TransferFunction tf = presetTransferFunction(name, v.range(), guessHuOffset(v));
-    Image img = render(v, tf, cam, RenderSettings{}, {32, 32});
-    for (float c : img.rgba) {
-      INFO(name);
-      REQUIRE(c >= 0.f);
-      REQUIRE(c <= 1.f);
+    for (bool preint : {false, true}) {
+      RenderSettings s;
+      s.preIntegrate = preint;
+      Image img = render(v, tf, cam, s, {32, 32});
+      for (float c : img.rgba) {
+        INFO(name << " preint " << preint);
+        REQUIRE(c >= 0.f);
+        REQUIRE(c <= 1.f);
+      }
     }
   }
 }
@@ -95,22 +99,59 @@ TEST_CASE("empty-space skipping changes no pixel and saves samples", "[engine][r
   for (const Volume* vol : {&v, static_cast<const Volume*>(&holes)})
     for (const std::string& name : presetNames())
       for (bool shade : {true, false})
-        for (int cell : {2, 5, 8, 16}) {
-          TransferFunction tf = presetTransferFunction(name, vol->range(), guessHuOffset(*vol));
-          Camera cam = Camera::orbit(vol->grid(), 35, 25, 1.3);
-          RenderSettings s;
-          s.shade = shade;
-          s.macrocellSize = cell;
-          RenderStats with, without;
-          Image a = render(*vol, tf, cam, s, {41, 33}, &with);
-          s.skipEmptySpace = false;
-          Image b = render(*vol, tf, cam, s, {41, 33}, &without);
-          INFO(name << " shade " << shade << " cell " << cell << (vol == &holes ? " (NaN holes)" : ""));
-          REQUIRE(bitEqual(a, b));
-          REQUIRE(with.samples <= without.samples);
-          // Fine cells on the 48³ phantom skip its air and brain (16-voxel cells are too coarse).
-          if (name == "ct-bone" && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
-        }
+        for (bool preint : {false, true})
+          for (int cell : {2, 5, 8, 16}) {
+            TransferFunction tf = presetTransferFunction(name, vol->range(), guessHuOffset(*vol));
+            Camera cam = Camera::orbit(vol->grid(), 35, 25, 1.3);
+            RenderSettings s;
+            s.shade = shade;
+            s.preIntegrate = preint;
+            s.macrocellSize = cell;
+            RenderStats with, without;
+            Image a = render(*vol, tf, cam, s, {41, 33}, &with);
+            s.skipEmptySpace = false;
+            Image b = render(*vol, tf, cam, s, {41, 33}, &without);
+            INFO(name << " shade " << shade << " preint " << preint << " cell " << cell
+                      << (vol == &holes ? " (NaN holes)" : ""));
+            REQUIRE(bitEqual(a, b));
+            REQUIRE(with.samples <= without.samples);
+            // Fine cells on the 48³ phantom skip its air and brain (16-voxel cells are too coarse).
+            if (name == "ct-bone" && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
+          }
+}
+
+TEST_CASE("MIP, MinIP, iso and X-ray skip cells by their value range, changing no pixel", "[engine][render][invariance][skip]") {
+  const Volume& v = phantom();
+  // NaN and infinities in a float copy: their cells must never be skipped wrongly.
+  Volume odd(v.grid(), VoxelType::F32);
+  for (std::int64_t k = 0; k < v.grid().dims[2]; ++k)
+    for (std::int64_t j = 0; j < v.grid().dims[1]; ++j)
+      for (std::int64_t i = 0; i < v.grid().dims[0]; ++i) {
+        const std::int64_t h = (i * 7 + j * 3 + k) % 101;
+        odd.setValue(i, j, k, h == 0 ? NAN : h == 1 ? INFINITY : h == 2 ? -INFINITY : v.value(i, j, k));
+      }
+  odd.updateRange();
+  const TransferFunction tf = presetTransferFunction("grayscale", v.range());
+  for (const Volume* vol : {&v, static_cast<const Volume*>(&odd)})
+    for (BlendMode mode : {BlendMode::Mip, BlendMode::MinIp, BlendMode::Iso, BlendMode::Xray, BlendMode::Average})
+      for (int cell : {2, 5, 8}) {
+        const Camera cam = Camera::orbit(vol->grid(), 35, 25, 1.3);
+        RenderSettings s;
+        s.mode = mode;
+        s.macrocellSize = cell;
+        s.isoValue = 400;  // bone of the HU phantom
+        RenderStats with, without;
+        Image a = render(*vol, tf, cam, s, {41, 33}, &with);
+        s.skipEmptySpace = false;
+        Image b = render(*vol, tf, cam, s, {41, 33}, &without);
+        INFO(toString(mode) << " cell " << cell << (vol == &odd ? " (NaN and infinities)" : ""));
+        REQUIRE(bitEqual(a, b));
+        REQUIRE(with.samples <= without.samples);
+        // The phantom's air lies at its minimum (X-ray's zero) and below the iso value; a MIP
+        // that has met the skull passes over the darker brain.
+        if (vol == &v && mode != BlendMode::MinIp && mode != BlendMode::Average)
+          CHECK(with.samples < without.samples * 9 / 10);
+      }
 }
 
 TEST_CASE("mutating a volume drops its derived data (no stale macrocells)", "[engine][render][skip]") {

@@ -65,13 +65,16 @@ TEST_CASE("opacity near 0 and near 1 everywhere, and steep ramps", "[stability]"
   for (double alpha : {0.0, 1e-9, 1e-4, 0.5, 1 - 1e-9, 1.0}) {
     TransferFunction tf({{v.range().lo, {1, 1, 1}}}, {{v.range().lo, alpha}});
     for (double step : {0.01, 1.0, 50.0}) {
-      RenderSettings s;
-      s.stepMm = step;
-      Image img = render(v, tf, cam, s, {16, 16});
-      INFO("alpha " << alpha << " step " << step);
-      requireFiniteUnit(img);
-      if (alpha == 0.0) CHECK(img.pixel(8, 8)[3] == 0.f);
-      if (alpha == 1.0) CHECK(img.pixel(8, 8)[3] == 1.f);
+      for (bool preint : {false, true}) {
+        RenderSettings s;
+        s.stepMm = step;
+        s.preIntegrate = preint;
+        Image img = render(v, tf, cam, s, {16, 16});
+        INFO("alpha " << alpha << " step " << step << " preint " << preint);
+        requireFiniteUnit(img);
+        if (alpha == 0.0) CHECK(img.pixel(8, 8)[3] == 0.f);
+        if (alpha == 1.0) CHECK(img.pixel(8, 8)[3] == 1.f);
+      }
     }
   }
   // A step from transparent to opaque within one HU.
@@ -91,15 +94,17 @@ TEST_CASE("float volumes with NaN, infinities and extreme values render defined 
   CHECK(std::isfinite(v.range().hi));
   Camera cam = Camera::orbit(v.grid(), 10, 10, 1);
   for (BlendMode mode : allModes())
-    for (bool skip : {true, false}) {
-      RenderSettings s;
-      s.mode = mode;
-      s.isoValue = 50;
-      s.skipEmptySpace = skip;
-      TransferFunction tf = presetTransferFunction("grayscale", v.range());
-      INFO("mode " << toString(mode));
-      requireFiniteUnit(render(v, tf, cam, s, {24, 24}));
-    }
+    for (bool skip : {true, false})
+      for (bool preint : {false, true}) {
+        RenderSettings s;
+        s.mode = mode;
+        s.isoValue = 50;
+        s.skipEmptySpace = skip;
+        s.preIntegrate = preint;
+        TransferFunction tf = presetTransferFunction("grayscale", v.range());
+        INFO("mode " << toString(mode) << " skip " << skip << " preint " << preint);
+        requireFiniteUnit(render(v, tf, cam, s, {24, 24}));
+      }
 }
 
 TEST_CASE("16-bit full range and anisotropic spacing up to 1:100", "[stability]") {
