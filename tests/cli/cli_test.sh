@@ -33,7 +33,7 @@ case $case_name in
 help)
   expect 0 "render" -- "$tc" --help
   for sub in render info phantom convert; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
-  expect 106 "subcommand is required" -- "$tc"   # CLI11 RequiredError
+  expect 2 "subcommand is required" -- "$tc"
   ;;
 render-default)
   expect 0 '"render_ms"' -- "$tc" render phantom:shepp-logan --size 96x64 --stats -o default.png
@@ -61,7 +61,7 @@ render-errors)
   expect 2 "eye" -- "$tc" render phantom:sphere:16 --eye 1,2 --look-at 0,0,0 -o a.png
   expect 2 "parallel|coincide" -- "$tc" render phantom:sphere:16 --eye 0,0,5 --look-at 0,0,0 --up 0,0,1 -o a.png
   expect 2 "png" -- "$tc" render phantom:sphere:16 -o a.bmpx
-  expect 105 "mode" -- "$tc" render phantom:sphere:16 --mode nonsense -o a.png
+  expect 2 "mode" -- "$tc" render phantom:sphere:16 --mode nonsense -o a.png
   expect 1 "unknown phantom" -- "$tc" render phantom:teapot -o a.png
   expect 1 "nope.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
   echo '{"colour": 3}' > bad.json
@@ -95,7 +95,7 @@ render-progressive)
   expect 2 "tile" -- "$tc" render phantom:sphere:16 --tile 12 -o a.png
   expect 2 "levels" -- "$tc" render phantom:sphere:16 --levels 9 -o a.png
   expect 2 "block" -- "$tc" render phantom:sphere:16 --layout blocked --block-size 1 -o a.png
-  expect 105 "scheduler" -- "$tc" render phantom:sphere:16 --scheduler fifo -o a.png
+  expect 2 "scheduler" -- "$tc" render phantom:sphere:16 --scheduler fifo -o a.png
   ;;
 diff-reference)
   "$tc" render phantom:shepp-logan:32 --size 24x20 -q -o fast.exr || fail "fast render failed"
@@ -106,6 +106,11 @@ diff-reference)
   "$tc" render phantom:shepp-logan:32 --size 20x24 -q -o other.exr
   expect 2 "sizes differ" -- "$tc" diff fast.exr other.exr
   expect 1 "missing.exr" -- "$tc" diff fast.exr missing.exr
+  # Pre-integration renders and differs from point sampling at a coarse step; bad values are usage errors.
+  "$tc" render phantom:shepp-logan:32 --size 24x20 -q --step 8 -o coarse.exr || fail "coarse render failed"
+  "$tc" render phantom:shepp-logan:32 --size 24x20 -q --step 8 --preintegrate on -o coarse_pi.exr || fail "pre-integrated render failed"
+  expect 0 '"identical": false' -- "$tc" diff coarse.exr coarse_pi.exr
+  expect 2 "preintegrate" -- "$tc" render phantom:shepp-logan:32 --preintegrate maybe -o x.png
   ;;
 load-errors)
   expect 1 "missing.nrrd" -- "$tc" info missing.nrrd

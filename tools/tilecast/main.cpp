@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every parse error is a usage error, 2, whatever CLI11's code.
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const tilecast::cli::UsageError& e) {
     std::fprintf(stderr, "tilecast: %s\n", e.what());
     return 2;
