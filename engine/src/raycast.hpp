@@ -201,18 +201,18 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
       // Segment j runs from point j to point j + 1 and is shaded at its midpoint. A segment with
       // both ends in one transparent cell is transparent (its values stay in the cell's range);
       // one that crosses a face is always integrated.
-      std::int64_t known = -1;  // the point whose value is in `last`
-      float last = 0.f;
-      auto pointValue = [&](std::int64_t p) {
+      std::int64_t known = -1;  // the point held in `last`
+      PreIntegratedTable::Point last{};
+      auto point = [&](std::int64_t p) {
         if (p != known) {
           ++taken;
-          last = valueAt(seg.pointAt(p));
+          last = f.preint.point(valueAt(seg.pointAt(p)));
           known = p;
         }
         return last;
       };
       auto segment = [&](std::int64_t j) {
-        const float front = pointValue(j), back = pointValue(j + 1);
+        const PreIntegratedTable::Point front = point(j), back = point(j + 1);
         const TfEntry te = f.preint.segment(front, back, seg.lenAt(j));
         if (te.alpha <= 0.f) return true;
         return acc.add(te.alpha, shaded({te.r, te.g, te.b}, seg.tAt(j)), ert);

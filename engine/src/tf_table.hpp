@@ -80,35 +80,42 @@ class PreIntegratedTable {
   explicit PreIntegratedTable(const TfTable& table);
 
   bool enabled() const { return !m_nodes.empty(); }
-  TfEntry segment(float vFront, float vBack, float lenMm) const {
-    const double uf = indexCoordinate(vFront), ub = indexCoordinate(vBack);
-    const double du = ub - uf;
-    double sigma, r, g, b;
+
+  // A value with its integrals, computed once per point and shared by the two segments that meet
+  // there.
+  struct Point {
+    double u;        // position in table entries, unclamped
+    double s, k[3];  // S(u), K(u)
+  };
+  TILECAST_HOT Point point(float v) const {
+    const double u = indexCoordinate(v);
+    const Integrals i = integralsAt(u);
+    return {u, i.s, {i.k[0], i.k[1], i.k[2]}};
+  }
+  // Opacity 0 means the colour is not computed (it would not be used).
+  TILECAST_HOT TfEntry segment(const Point& f, const Point& b, float lenMm) const {
+    const double du = b.u - f.u;
+    double sigma, cr, cg, cb;
     if (std::fabs(du) < 1e-4) {  // a constant value: the integrals' quotients become point values
-      const Integrand m = integrandAt(0.5 * (uf + ub));
+      const Integrand m = integrandAt(0.5 * (f.u + b.u));
+      if (!(m.sigma > 0)) return {0.f, 0.f, 0.f, 0.f};
       sigma = m.sigma;
-      const double w = sigma > 0 ? 1 / sigma : 0;
-      r = m.sc[0] * w, g = m.sc[1] * w, b = m.sc[2] * w;
-      if (!(sigma > 0)) colourAt(0.5 * (uf + ub), r, g, b);
+      cr = m.sc[0] / sigma, cg = m.sc[1] / sigma, cb = m.sc[2] / sigma;
     } else {
-      const Integrals f = integralsAt(uf), k = integralsAt(ub);
-      const double dS = k.s - f.s;
+      const double dS = b.s - f.s;
+      if (dS == 0) return {0.f, 0.f, 0.f, 0.f};
       sigma = dS / du;
-      if (dS != 0) {
-        r = (k.k[0] - f.k[0]) / dS, g = (k.k[1] - f.k[1]) / dS, b = (k.k[2] - f.k[2]) / dS;
-      } else {
-        colourAt(0.5 * (uf + ub), r, g, b);
-      }
+      cr = (b.k[0] - f.k[0]) / dS, cg = (b.k[1] - f.k[1]) / dS, cb = (b.k[2] - f.k[2]) / dS;
     }
-    const float alpha = sigma > 0 ? float(-std::expm1(-sigma * double(lenMm))) : 0.f;
-    return {float(r), float(g), float(b), alpha};
+    // Float is enough here: the opacity is used in float, the transmission kept in double.
+    const float alpha = -std::expm1(-float(sigma) * lenMm);
+    return {float(cr), float(cg), float(cb), alpha};
   }
 
  private:
   struct Node {
-    double s, k[3];     // integrals from entry 0 to this entry
-    double sigma, sc[3]; // σ and σ·c at this entry
-    float r, g, b;       // colour, for segments of zero extinction
+    double s, k[3];       // integrals from entry 0 to this entry
+    double sigma, sc[3];  // σ and σ·c at this entry
   };
   struct Integrand { double sigma, sc[3]; };
   struct Integrals { double s, k[3]; };
@@ -131,13 +138,6 @@ class PreIntegratedTable {
     const Node &a = m_nodes[std::size_t(i)], &b = m_nodes[std::size_t(i) + 1];
     return {a.sigma + f * (b.sigma - a.sigma),
             {a.sc[0] + f * (b.sc[0] - a.sc[0]), a.sc[1] + f * (b.sc[1] - a.sc[1]), a.sc[2] + f * (b.sc[2] - a.sc[2])}};
-  }
-  void colourAt(double u, double& r, double& g, double& b) const {
-    int i;
-    double f;
-    locate(u, i, f);
-    const Node &p = m_nodes[std::size_t(i)], &q = m_nodes[std::size_t(i) + 1];
-    r = p.r + f * (q.r - p.r), g = p.g + f * (q.g - p.g), b = p.b + f * (q.b - p.b);
   }
   Integrals integralsAt(double u) const {
     if (u <= 0) {  // constant below the table

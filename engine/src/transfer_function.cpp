@@ -114,7 +114,6 @@ PreIntegratedTable::PreIntegratedTable(const TfTable& table)
     Node& n = m_nodes[std::size_t(i)];
     n.sigma = e.alpha <= 0.f ? 0.0 : e.alpha >= 1.f ? 69.0 / step : -std::log1p(-double(e.alpha)) / step;
     n.sc[0] = n.sigma * e.r, n.sc[1] = n.sigma * e.g, n.sc[2] = n.sigma * e.b;
-    n.r = e.r, n.g = e.g, n.b = e.b;
     if (i == 0) {
       n.s = 0, n.k[0] = n.k[1] = n.k[2] = 0;
     } else {
