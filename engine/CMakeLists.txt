@@ -15,6 +15,7 @@ add_library(tilecast_engine SHARED
   src/reference_render.cpp
   src/frame_setup.cpp
   src/frame.cpp
+  src/empty_tiles.cpp
   src/macrocells.cpp
   src/schedulers.cpp
   src/engine.cpp

@@ -12,11 +12,14 @@ add_executable(tilecast_tests
   engine/test_render_invariance.cpp
   engine/test_real_data.cpp
   engine/test_progressive.cpp
+  engine/test_empty_tiles.cpp
   engine/test_schedule_sim.cpp
   engine/test_image_metrics.cpp
   engine/test_reference.cpp
   engine/test_stability.cpp
   transport/test_packet.cpp
+  transport/test_progressive_image.cpp
+  transport/test_publisher.cpp
   transport/test_server.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""A Python client for the Tilecast wire protocol, version 1 (docs/PROTOCOL.md).
+"""A Python client for the Tilecast wire protocol, version 2 (docs/PROTOCOL.md).
 
 Library:  decode_message(), lattice_positions(), Frame, Client.
 CLI:      tilecast_client.py tcp://127.0.0.1:5555 [--azimuth A] [--elevation E] [--zoom Z]
@@ -28,12 +28,12 @@ try:
 except ImportError:
     _zstd = None
 
-MAGIC, VERSION = 0x54534354, 1
+MAGIC, VERSION = 0x54534354, 2
 HEADER, RECORD = struct.Struct("<IHBBQQHHBBHII"), struct.Struct("<HHBBBBIIII")
 TILES, SNAPSHOT = 1, 2
 FLAG_FRAME_COMPLETE, FLAG_SNAPSHOT_END = 1, 2
 RGBA8, RGBA32F = 1, 2
-CODEC_NONE, CODEC_LZ4, CODEC_ZSTD = 0, 1, 2
+CODEC_NONE, CODEC_LZ4, CODEC_ZSTD, CODEC_FILL = 0, 1, 2, 3
 MAX_MESSAGE_BYTES, MAX_RECORDS, MAX_SIDE = 64 << 20, 1 << 16, 16384
 
 
@@ -124,7 +124,8 @@ def _check(ok: bool, message: str) -> None:
 
 def decode_message(data: bytes):
     """Decodes and validates a tile message. Returns (header dict, list of record dicts);
-    raises ValueError naming the offending field."""
+    raises ValueError naming the offending field. A fill record (codec 3) has its tile's
+    pixel_count and the one pixel that all of them equal in pixels."""
     data = bytes(data)
     size = len(data)
     _check(size >= HEADER.size, f"size: {size} bytes is shorter than the 40-byte header")
@@ -132,7 +133,7 @@ def decode_message(data: bytes):
     (magic, version, mtype, flags, epoch, seq, width, height, levels, reserved, tile_size, count,
      hcrc) = HEADER.unpack_from(data)
     _check(magic == MAGIC, f"magic: 0x{magic:08x} is not 0x{MAGIC:08x} ('TCST')")
-    _check(version == VERSION, f"version: {version} is not supported (this client reads version 1)")
+    _check(version == VERSION, f"version: {version} is not supported (this client reads version {VERSION})")
     _check(hcrc == zlib.crc32(data[:36]), "headerCrc: mismatch")
     _check(mtype in (TILES, SNAPSHOT), f"type: {mtype} is not 1 (tiles) or 2 (snapshot)")
     _check(not flags & ~(FLAG_FRAME_COMPLETE | FLAG_SNAPSHOT_END), f"flags: unknown bits in 0x{flags:02x}")
@@ -157,17 +158,24 @@ def decode_message(data: bytes):
                where + f"tileX/tileY: ({tx},{ty}) is outside the {tiles_x}x{tiles_y} grid")
         _check(level < levels, where + f"level: {level} is not < {levels}")
         _check(fmt in (RGBA8, RGBA32F), where + f"pixelFormat: {fmt} is unknown")
-        _check(codec in (CODEC_NONE, CODEC_LZ4, CODEC_ZSTD), where + f"codec: {codec} is unknown")
+        _check(codec in (CODEC_NONE, CODEC_LZ4, CODEC_ZSTD, CODEC_FILL), where + f"codec: {codec} is unknown")
         _check(res == 0, where + "reserved (byte 7): must be 0")
+        fill = codec == CODEC_FILL
+        _check(not fill or level == 0, where + f"level: {level} is not 0, as a fill's must be")
         w, h = min(tile_size, width - tx * tile_size), min(tile_size, height - ty * tile_size)
-        expected = new_pixels(w, h, levels, level)
-        _check(npix == expected, where + f"pixelCount: {npix} should be {expected} for this tile and level")
-        _check(raw == npix * (4 if fmt == RGBA8 else 16),
-               where + f"rawSize: {raw} does not match the pixel count and format")
+        # A fill stands for every pixel of its tile, a tile-level for the level's new ones.
+        expected = w * h if fill else new_pixels(w, h, levels, level)
+        _check(npix == expected, where + f"pixelCount: {npix} should be {expected} for " +
+               ("a fill of this tile" if fill else "this tile and level"))
+        bpp = 4 if fmt == RGBA8 else 16
+        _check(raw == npix * bpp, where + f"rawSize: {raw} does not match the pixel count and format")
         body = at + RECORD.size
         _check(payload <= size - body, where + "payloadSize: payload runs past the end of the message")
         src = data[body:body + payload]
-        if codec == CODEC_NONE:
+        if fill:
+            _check(payload == bpp, where + f"payloadSize: {payload} is not one pixel ({bpp} bytes) for a fill")
+            pixels = src  # the one pixel; recordCrc covers just it
+        elif codec == CODEC_NONE:
             _check(payload == raw, where + f"payloadSize: {payload} != rawSize {raw} for codec none")
             pixels = src
         else:
@@ -186,13 +194,13 @@ def decode_message(data: bytes):
 def _to_rgba8(record: dict) -> bytes:
     if record["format"] == RGBA8:
         return record["pixels"]
-    floats = struct.unpack(f"<{record['pixel_count'] * 4}f", record["pixels"])
+    floats = struct.unpack(f"<{len(record['pixels']) // 4}f", record["pixels"])  # a fill holds one pixel
     return bytes(0 if not v > 0 else 255 if v >= 1 else int(v * 255 + 0.5) for v in floats)
 
 
 class Frame:
-    """One frame's RGBA8 image, assembled from tile-levels; missing pixels replicate the
-    top-left pixel of their stride cell."""
+    """One frame's RGBA8 image, assembled from tile-levels and fills; missing pixels replicate
+    the top-left pixel of their stride cell."""
 
     def __init__(self, epoch, width, height, levels, tile_size):
         self.epoch, self.width, self.height = epoch, width, height
@@ -235,6 +243,12 @@ class Frame:
         if replace_tile:
             self.best[ty][tx] = -1
             self._pending.pop((tx, ty), None)
+        if record["codec"] == CODEC_FILL:
+            if self.best[ty][tx] < 0:  # else a repeat: the tile is complete already
+                self._paint_tile(tx, ty, _to_rgba8(record))
+                self.best[ty][tx] = self.levels - 1
+                self._pending.pop((tx, ty), None)
+            return
         pend = self._pending.setdefault((tx, ty), {})
         if level > self.best[ty][tx]:
             pend[level] = _to_rgba8(record)
@@ -261,6 +275,15 @@ class Frame:
             for yy in range(gy, min(gy + s, H)):
                 o = 4 * (yy * W + gx)
                 img[o:o + len(run)] = run
+
+    def _paint_tile(self, tx, ty, px: bytes) -> None:
+        """Every pixel of the tile is px (a fill)."""
+        T, W = self.tile_size, self.width
+        w, h = self._tile_dims(tx, ty)
+        run = px * w
+        for y in range(ty * T, ty * T + h):
+            o = 4 * (y * W + tx * T)
+            self.rgba[o:o + len(run)] = run
 
     def rgb(self) -> bytes:
         out = bytearray(self.width * self.height * 3)
@@ -295,7 +318,7 @@ class Client:
         self.epoch = 0          # newest epoch seen (messages, snapshots, ok replies)
         self.target_epoch = 0   # the frame wait_complete() waits for
         self.last_seq = None    # sequence of the newest tiles message accounted for
-        self.stats = dict(messages=0, bytes=0, gaps=0, snapshots=0, rejected=0)
+        self.stats = dict(messages=0, bytes=0, gaps=0, snapshots=0, rejected=0, fills=0)
 
     def connect(self, control_endpoint: str) -> dict:
         zmq = self._zmq
@@ -304,7 +327,7 @@ class Client:
         self.control.connect(control_endpoint)
         w = self.request({"type": "hello", "client": "tilecast_client.py"}, expect="welcome")
         if w.get("version") != VERSION:
-            raise RuntimeError(f"server speaks protocol version {w.get('version')}, this client 1")
+            raise RuntimeError(f"server speaks protocol version {w.get('version')}, this client {VERSION}")
         pub = str(w["pub"])
         host = control_endpoint.rsplit(":", 1)[0]
         for wildcard in ("tcp://*", "tcp://0.0.0.0"):  # a bound wildcard: use the control host
@@ -391,9 +414,13 @@ class Client:
                 raise ValueError("snapshot: frame geometry differs from the frame of the same epoch")
             for r in recs:
                 key = (r["tile_x"], r["tile_y"])
-                self.frame.apply(r, replace_tile=key not in replaced)
+                self._apply(r, replace_tile=key not in replaced)
                 replaced.add(key)
         self.frame.sequence = seq
+
+    def _apply(self, record: dict, replace_tile: bool = False) -> None:
+        self.stats["fills"] += record["codec"] == CODEC_FILL  # fill records applied, snapshots included
+        self.frame.apply(record, replace_tile)
 
     def _on_tiles(self, data: bytes) -> None:
         self.stats["messages"] += 1
@@ -417,7 +444,7 @@ class Client:
                 self.epoch = h["epoch"]
             if self.frame.matches(h):
                 for r in recs:
-                    self.frame.apply(r)
+                    self._apply(r)
                 self.frame.sequence = seq
             else:
                 self.stats["rejected"] += 1

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "blocked_voxels.hpp"
+#include "empty_tiles.hpp"
 #include "volume_cache.hpp"
 #include "schedulers.hpp"
 #include "tile_render.hpp"
@@ -110,6 +111,13 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
   const int tiles = tilesX * tilesY;
   const int levels = ref.levels;
 
+  // An empty tile is rendered as its top-left pixel alone and delivered as a fill; its finer
+  // levels are never scheduled.
+  const std::vector<std::uint8_t> emptyTile =
+      r.emptyTiles ? findEmptyTiles(setup, ts) : std::vector<std::uint8_t>(std::size_t(tiles), 0);
+  std::vector<int> tileLevels(emptyTile.size());
+  for (std::size_t t = 0; t < tileLevels.size(); ++t) tileLevels[t] = emptyTile[t] ? 1 : levels;
+
   // One scratch buffer per arena slot: a worker renders one tile-level at a time.
   const int slots = arena.max_concurrency() + 1;
   std::vector<std::vector<float>> rgbaScratch(std::size_t(slots), std::vector<float>(std::size_t(ts) * ts * 4));
@@ -121,11 +129,24 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
   TileLevelTask task = [&](int tile, int level) -> bool {
     if (frame.cancelled.load(std::memory_order_relaxed)) return false;
     int slot = std::clamp(tbb::this_task_arena::current_thread_index(), 0, slots - 1);
+    TileLevel out;
+    out.epoch = r.epoch;
+    out.tileX = tile % tilesX;
+    out.tileY = tile / tilesX;
+    out.x0 = out.tileX * ts;
+    out.y0 = out.tileY * ts;
+    out.width = std::min(ts, r.size.width - out.x0);
+    out.height = std::min(ts, r.size.height - out.y0);
+    out.level = level;
+    out.refinement = ref;
+    out.fill = emptyTile[std::size_t(tile)] != 0;
     TileJob job;
-    job.x0 = (tile % tilesX) * ts;
-    job.y0 = (tile / tilesX) * ts;
-    job.width = std::min(ts, r.size.width - job.x0);
-    job.height = std::min(ts, r.size.height - job.y0);
+    job.x0 = out.x0;
+    job.y0 = out.y0;
+    // A fill's pixel is traced like any other pixel, so it is exactly what each of the tile's
+    // pixels would have been.
+    job.width = out.fill ? 1 : out.width;
+    job.height = out.fill ? 1 : out.height;
     job.level = level;
     job.refinement = ref;
     job.rgba = rgbaScratch[std::size_t(slot)].data();
@@ -136,43 +157,34 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
     rays.fetch_add(res.rays, std::memory_order_relaxed);
     samples.fetch_add(res.samples, std::memory_order_relaxed);
 
-    TileLevel out;
-    out.epoch = r.epoch;
-    out.tileX = tile % tilesX;
-    out.tileY = tile / tilesX;
-    out.x0 = job.x0;
-    out.y0 = job.y0;
-    out.width = job.width;
-    out.height = job.height;
-    out.level = level;
-    out.refinement = ref;
     out.rgba = {job.rgba, std::size_t(res.pixels) * 4};
     out.value = {job.value, std::size_t(res.pixels)};
     out.pixelCount = res.pixels;
     out.startMs = t0;
     out.thread = slot;
     out.samples = res.samples;
+    const int completed = out.fill ? out.width * out.height : res.pixels;  // pixels of the image
     {
       std::shared_lock lock(frame.deliveryMutex);
       if (frame.cancelled.load(std::memory_order_relaxed)) return false;
       out.endMs = frame.msSinceStart();
       TaskRecord& rec = records[std::size_t(tile) * levels + level];
-      rec = {out.tileX, out.tileY, level, slot, t0, out.endMs, res.samples, res.pixels,
-             frame.sequence.fetch_add(1, std::memory_order_relaxed)};
+      rec = {out.tileX, out.tileY, level, slot, t0, out.endMs, res.samples, completed,
+             frame.sequence.fetch_add(1, std::memory_order_relaxed), out.fill};
       delivered[std::size_t(tile) * levels + level] = 1;
       tDelivering = &frame;
       frame.sink->deliver(out);
       tDelivering = nullptr;
     }
-    frame.pixelsDelivered.fetch_add(res.pixels, std::memory_order_relaxed);
+    frame.pixelsDelivered.fetch_add(completed, std::memory_order_relaxed);
     return true;
   };
 
   arena.execute([&] {
     switch (r.scheduler) {
-      case Scheduler::Levels: runLevels(tiles, levels, task, frame.context); break;
-      case Scheduler::FlowGraph: runFlowGraph(tiles, levels, arena.max_concurrency(), task, frame.context); break;
-      case Scheduler::Queues: runQueues(tiles, levels, arena.max_concurrency(), task, frame.cancelled); break;
+      case Scheduler::Levels: runLevels(tileLevels, levels, task, frame.context); break;
+      case Scheduler::FlowGraph: runFlowGraph(tileLevels, levels, arena.max_concurrency(), task, frame.context); break;
+      case Scheduler::Queues: runQueues(tileLevels, arena.max_concurrency(), task, frame.cancelled); break;
     }
   });
 
@@ -191,6 +203,7 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
   for (std::size_t i = 0; i < records.size(); ++i) {
     if (!delivered[i]) continue;
     ++stats.tileLevels;
+    stats.emptyTiles += records[i].fill;
     stats.totalMs = std::max(stats.totalMs, records[i].endMs);
     if (r.recordTrace) stats.trace.push_back(records[i]);
   }

@@ -40,22 +40,34 @@ void ImageAssembler::deliver(const TileLevel& t) {
   if (t.refinement.levels != s.refinement.levels || t.refinement.tileSize != sz || t.tileX < 0 ||
       t.tileY < 0 || t.tileX >= s.tilesX || t.tileY >= s.tilesY || t.level < 0 || t.level >= s.refinement.levels)
     throw std::invalid_argument("assembler: tile-level does not fit this image");
+  if (t.fill && (t.level != 0 || t.pixelCount != 1 || t.rgba.size() < 4 || t.value.empty()))
+    throw std::invalid_argument("assembler: a fill must be level 0 with one pixel");
   // Tiles are disjoint, so concurrent deliveries never write the same pixel.
-  const int stride = s.refinement.stride(t.level);
-  int n = 0;
-  for (int ty = 0; ty < t.height; ty += stride) {
-    const bool coarseRow = t.level > 0 && ty % (2 * stride) == 0;
-    for (int tx = coarseRow ? stride : 0; tx < t.width; tx += coarseRow ? 2 * stride : stride) {
-      if (n >= t.pixelCount) throw std::invalid_argument("assembler: tile-level has too few pixels");
-      float* px = s.image.pixel(t.x0 + tx, t.y0 + ty);
-      std::copy_n(t.rgba.data() + 4 * n, 4, px);
-      s.image.valueAt(t.x0 + tx, t.y0 + ty) = t.value[std::size_t(n)];
-      ++n;
+  std::int64_t n = 0;
+  if (t.fill) {
+    for (int ty = 0; ty < t.height; ++ty)
+      for (int tx = 0; tx < t.width; ++tx) {
+        std::copy_n(t.rgba.data(), 4, s.image.pixel(t.x0 + tx, t.y0 + ty));
+        s.image.valueAt(t.x0 + tx, t.y0 + ty) = t.value[0];
+      }
+    n = std::int64_t(t.width) * t.height;
+  } else {
+    const int stride = s.refinement.stride(t.level);
+    for (int ty = 0; ty < t.height; ty += stride) {
+      const bool coarseRow = t.level > 0 && ty % (2 * stride) == 0;
+      for (int tx = coarseRow ? stride : 0; tx < t.width; tx += coarseRow ? 2 * stride : stride) {
+        if (n >= t.pixelCount) throw std::invalid_argument("assembler: tile-level has too few pixels");
+        std::copy_n(t.rgba.data() + 4 * n, 4, s.image.pixel(t.x0 + tx, t.y0 + ty));
+        s.image.valueAt(t.x0 + tx, t.y0 + ty) = t.value[std::size_t(n)];
+        ++n;
+      }
     }
   }
+  // A fill leaves nothing to replicate: the tile is as complete as after its last level.
+  const int level = t.fill ? s.refinement.levels - 1 : t.level;
   std::atomic<int>& best = s.best[std::size_t(t.tileY) * s.tilesX + t.tileX];
   int prev = best.load();
-  while (prev < t.level && !best.compare_exchange_weak(prev, t.level)) {
+  while (prev < level && !best.compare_exchange_weak(prev, level)) {
   }
   s.pixels.fetch_add(n);
 }

@@ -29,21 +29,34 @@ SimWorkload SimWorkload::fromTrace(std::span<const TaskRecord> trace) {
     w.tilesY = std::max(w.tilesY, r.tileY + 1);
     w.levels = std::max(w.levels, r.level + 1);
   }
+  auto tileOf = [&](const TaskRecord& r) {
+    return std::size_t(r.tileY) * std::size_t(w.tilesX) + std::size_t(r.tileX);
+  };
+  w.tileLevels.assign(std::size_t(w.tiles()), w.levels);
+  for (const TaskRecord& r : trace)
+    if (r.fill) w.tileLevels[tileOf(r)] = 1;
+  for (const TaskRecord& r : trace)
+    if (r.level >= w.tileLevels[tileOf(r)])
+      throw std::invalid_argument("simulator: the trace holds level " + std::to_string(r.level) + " of tile (" +
+                                  std::to_string(r.tileX) + "," + std::to_string(r.tileY) +
+                                  "), which was delivered as a fill");
   const std::size_t n = std::size_t(w.tilesX) * std::size_t(w.tilesY) * std::size_t(w.levels);
-  if (n != trace.size())
+  const std::size_t expected = std::size_t(w.tasks());
+  if (expected != trace.size())
     throw std::invalid_argument("simulator: the trace holds " + std::to_string(trace.size()) + " tile-levels but a " +
                                 std::to_string(w.tilesX) + "x" + std::to_string(w.tilesY) + " grid of " +
-                                std::to_string(w.levels) + " levels has " + std::to_string(n) +
+                                std::to_string(w.levels) + " levels has " + std::to_string(expected) +
                                 " (was the frame cancelled?)");
-  w.costMs.assign(n, -1.0);
+  // The levels a filled tile lacks stay at cost 0 and no pixels.
+  w.costMs.assign(n, 0.0);
   w.pixels.assign(n, 0);
+  std::vector<char> seen(n, 0);
   for (const TaskRecord& r : trace) {
-    const std::size_t i = (std::size_t(r.tileY) * std::size_t(w.tilesX) + std::size_t(r.tileX)) * std::size_t(w.levels) +
-                          std::size_t(r.level);
+    const std::size_t i = tileOf(r) * std::size_t(w.levels) + std::size_t(r.level);
     // Appended piecewise: `"L" + std::to_string(...)` trips g++ 12's -Wrestrict at -O3.
     std::string where = "L";
     where += std::to_string(r.level) + " (" + std::to_string(r.tileX) + "," + std::to_string(r.tileY) + ")";
-    if (w.costMs[i] >= 0) throw std::invalid_argument("simulator: tile-level " + where + " appears twice in the trace");
+    if (seen[i]++) throw std::invalid_argument("simulator: tile-level " + where + " appears twice in the trace");
     if (!(r.endMs >= r.startMs) || !std::isfinite(r.endMs - r.startMs))
       throw std::invalid_argument("simulator: tile-level " + where + " ends before it starts");
     w.costMs[i] = r.endMs - r.startMs;
@@ -60,6 +73,7 @@ SimWorkload SimWorkload::uniform(int tilesX, int tilesY, std::span<const double>
   w.tilesX = tilesX;
   w.tilesY = tilesY;
   w.levels = static_cast<int>(levelCostMs.size());
+  w.tileLevels.assign(std::size_t(w.tiles()), w.levels);
   for (int t = 0; t < w.tiles(); ++t) {
     w.costMs.insert(w.costMs.end(), levelCostMs.begin(), levelCostMs.end());
     w.pixels.insert(w.pixels.end(), levelPixels.begin(), levelPixels.end());
@@ -67,6 +81,8 @@ SimWorkload SimWorkload::uniform(int tilesX, int tilesY, std::span<const double>
   w.validate();
   return w;
 }
+
+int SimWorkload::tasks() const { return std::accumulate(tileLevels.begin(), tileLevels.end(), 0); }
 
 double SimWorkload::totalCostMs() const { return std::accumulate(costMs.begin(), costMs.end(), 0.0); }
 
@@ -86,9 +102,13 @@ std::int64_t SimWorkload::totalPixels() const {
 void SimWorkload::validate() const {
   if (tilesX < 1 || tilesY < 1 || levels < 1)
     throw std::invalid_argument("simulator: the workload needs at least one tile and one level");
-  const std::size_t n = std::size_t(tasks());
+  const std::size_t n = std::size_t(tiles()) * std::size_t(levels);
   if (costMs.size() != n || pixels.size() != n)
     throw std::invalid_argument("simulator: the workload needs " + std::to_string(n) + " costs and pixel counts");
+  if (tileLevels.size() != std::size_t(tiles()))
+    throw std::invalid_argument("simulator: the workload needs a level count per tile");
+  for (int l : tileLevels)
+    if (l < 1 || l > levels) throw std::invalid_argument("simulator: a tile's level count is outside 1..levels");
   for (double c : costMs)
     if (!(c >= 0) || !std::isfinite(c)) throw std::invalid_argument("simulator: a tile-level cost is negative or not finite");
   for (int p : pixels)
@@ -162,6 +182,7 @@ SimResult simulateLevels(const SimWorkload& work, int processors, const SimOptio
     for (int p = 0; p < processors; ++p) free.push({levelStartUs, p});
     double levelEndUs = levelStartUs;
     for (int tile = 0; tile < work.tiles(); ++tile) {
+      if (level >= work.tileLevels[std::size_t(tile)]) continue;  // a filled tile: never scheduled
       auto [atUs, p] = free.top();
       free.pop();
       const Item item{tile, level};

@@ -92,7 +92,8 @@ struct QueuesPolicy {
     run.done(item, p, startUs, nowUs);
     --remaining;
     // One level of the front tile, then the tile goes to the back: round-robin over levels.
-    if (item.level + 1 < work.levels) queues[std::size_t(p)].push_back({item.tile, item.level + 1});
+    if (item.level + 1 < work.tileLevels[std::size_t(item.tile)])
+      queues[std::size_t(p)].push_back({item.tile, item.level + 1});
     dispatch(p, nowUs);
   }
 };
@@ -146,7 +147,7 @@ struct FlowGraphPolicy {
     run.done(item, p, startUs, nowUs);
     --remaining;
     // The finished level's output edge makes the tile's next level ready.
-    if (item.level + 1 < work.levels) push({item.tile, item.level + 1});
+    if (item.level + 1 < work.tileLevels[std::size_t(item.tile)]) push({item.tile, item.level + 1});
     dispatch(p, nowUs);
   }
 };

@@ -3,6 +3,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <numeric>
 #include <thread>
 #include <vector>
 
@@ -12,19 +13,25 @@
 
 namespace tilecast::detail {
 
-void runLevels(int tiles, int levels, const TileLevelTask& task, tbb::task_group_context& context) {
+void runLevels(std::span<const int> tileLevels, int levels, const TileLevelTask& task,
+               tbb::task_group_context& context) {
+  std::vector<int> tiles;  // those that have this level
   for (int level = 0; level < levels; ++level) {
+    tiles.clear();
+    for (std::size_t t = 0; t < tileLevels.size(); ++t)
+      if (level < tileLevels[t]) tiles.push_back(int(t));
     tbb::parallel_for(
-        tbb::blocked_range<int>(0, tiles, 1),
-        [&](const tbb::blocked_range<int>& r) {
-          for (int t = r.begin(); t < r.end(); ++t) task(t, level);
+        tbb::blocked_range<std::size_t>(0, tiles.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i < r.end(); ++i) task(tiles[i], level);
         },
         tbb::simple_partitioner(), context);
     if (context.is_group_execution_cancelled()) return;
   }
 }
 
-void runFlowGraph(int tiles, int levels, int threads, const TileLevelTask& task, tbb::task_group_context& context) {
+void runFlowGraph(std::span<const int> tileLevels, int levels, int threads, const TileLevelTask& task,
+                  tbb::task_group_context& context) {
   // Each level is a FIFO buffer feeding a node of `threads` concurrent bodies that pulls from it
   // (rejecting policy). The buffers keep tiles in row-major order, so neighbouring tiles, which
   // read the same voxels, run close together in time; with a body limit of one per thread, only a
@@ -41,14 +48,14 @@ void runFlowGraph(int tiles, int levels, int threads, const TileLevelTask& task,
     buffers.push_back(std::make_unique<Buffer>(graph));
     nodes.push_back(std::make_unique<Node>(
         graph, concurrency,
-        [&task, level](int tile, Node::output_ports_type& out) {
-          if (task(tile, level)) std::get<0>(out).try_put(tile);
+        [&task, tileLevels, level](int tile, Node::output_ports_type& out) {
+          if (task(tile, level) && level + 1 < tileLevels[std::size_t(tile)]) std::get<0>(out).try_put(tile);
         },
         priority));
     tbb::flow::make_edge(*buffers[level], *nodes[level]);
     if (level > 0) tbb::flow::make_edge(tbb::flow::output_port<0>(*nodes[level - 1]), *buffers[level]);
   }
-  for (int t = 0; t < tiles; ++t) buffers[0]->try_put(t);
+  for (std::size_t t = 0; t < tileLevels.size(); ++t) buffers[0]->try_put(int(t));
   graph.wait_for_all();
 }
 
@@ -65,12 +72,14 @@ struct TileQueue {
 
 }  // namespace
 
-void runQueues(int tiles, int levels, int threads, const TileLevelTask& task, const std::atomic<bool>& cancelled) {
+void runQueues(std::span<const int> tileLevels, int threads, const TileLevelTask& task,
+               const std::atomic<bool>& cancelled) {
+  const int tiles = int(tileLevels.size());
   threads = std::max(1, std::min(threads, std::max(tiles, 1)));
   std::vector<TileQueue> queues(static_cast<std::size_t>(threads));
   // Dealt round-robin, so neighbouring (similarly expensive) tiles go to different threads.
   for (int t = 0; t < tiles; ++t) queues[std::size_t(t % threads)].items.push_back({t, 0});
-  std::atomic<std::int64_t> remaining{std::int64_t(tiles) * levels};
+  std::atomic<std::int64_t> remaining{std::accumulate(tileLevels.begin(), tileLevels.end(), std::int64_t(0))};
 
   auto steal = [&](int self) {
     // Take 1/N of the fullest queue, from its front: the tiles its owner would render next.
@@ -121,7 +130,7 @@ void runQueues(int tiles, int levels, int threads, const TileLevelTask& task, co
       }
       if (!task(it.tile, it.level)) return;  // cancelled
       remaining.fetch_sub(1, std::memory_order_acq_rel);
-      if (it.level + 1 < levels) {
+      if (it.level + 1 < tileLevels[std::size_t(it.tile)]) {
         // One level of the front tile, then to the back of the queue: round-robin over levels.
         std::lock_guard lock(own.mutex);
         own.items.push_back({it.tile, it.level + 1});

@@ -37,20 +37,22 @@ std::string eventName(const TaskRecord& r) {
 }
 
 json completeEvent(const TaskRecord& r) {
-  return {{"name", eventName(r)},
-          {"cat", kCategory},
-          {"ph", "X"},
-          {"ts", r.startMs * kUsPerMs},
-          {"dur", (r.endMs - r.startMs) * kUsPerMs},
-          {"pid", 1},
-          {"tid", r.thread},
-          {"args",
-           {{"tile_x", r.tileX},
-            {"tile_y", r.tileY},
-            {"level", r.level},
-            {"samples", r.samples},
-            {"pixels", r.pixels},
-            {"sequence", r.sequence}}}};
+  json event = {{"name", eventName(r)},
+                {"cat", kCategory},
+                {"ph", "X"},
+                {"ts", r.startMs * kUsPerMs},
+                {"dur", (r.endMs - r.startMs) * kUsPerMs},
+                {"pid", 1},
+                {"tid", r.thread},
+                {"args",
+                 {{"tile_x", r.tileX},
+                  {"tile_y", r.tileY},
+                  {"level", r.level},
+                  {"samples", r.samples},
+                  {"pixels", r.pixels},
+                  {"sequence", r.sequence}}}};
+  if (r.fill) event["args"]["fill"] = true;
+  return event;
 }
 
 json metadataEvent(const char* what, int tid, const std::string& name) {
@@ -115,6 +117,10 @@ class EventReader {
     r.samples = unsignedInt(args, "samples", "args.samples");
     r.pixels = nonNegativeInt(args, "pixels", "args.pixels");
     r.sequence = unsignedInt(args, "sequence", "args.sequence");
+    if (auto fill = args.find("fill"); fill != args.end()) {
+      if (!fill->is_boolean()) fail("args.fill", "is not a boolean");
+      r.fill = fill->get<bool>();
+    }
     return r;
   }
 
@@ -158,6 +164,7 @@ void writeChromeTrace(const FrameStats& stats, const std::filesystem::path& file
                 {"rays", stats.rays},
                 {"pixels", stats.pixels},
                 {"tileLevels", stats.tileLevels},
+                {"emptyTiles", stats.emptyTiles},
                 {"cancelled", stats.cancelled}}}};
 
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
@@ -196,6 +203,7 @@ FrameStats readChromeTraceFrame(const std::filesystem::path& file) {
   stats.tileLevels = static_cast<int>(stats.trace.size());
   for (const TaskRecord& r : stats.trace) {
     stats.pixels += r.pixels;
+    stats.emptyTiles += r.fill;
     stats.totalMs = std::max(stats.totalMs, r.endMs);
   }
   if (doc.is_object()) {

@@ -92,6 +92,12 @@ render-progressive)
   for f in l4.png q8.png l3.png; do cmp -s one.png $f || fail "$f differs from the one-shot image"; done
   grep -q '"traceEvents"' trace.json || fail "trace.json is not a Chrome trace"
   expect 0 "flowgraph" -- "$tc" simulate trace.json --procs 1,2,4
+  # Zoomed out, most tiles are empty: delivered as fills, the image unchanged, the trace replayable.
+  expect 0 '"empty_tiles": [1-9]' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --zoom 0.4 --levels 4 \
+    --trace fills.json --stats -o z4.png
+  "$tc" render phantom:shepp-logan:48 --size 50x37 --zoom 0.4 -q -o z1.png || fail "zoomed-out render failed"
+  cmp -s z1.png z4.png || fail "z4.png (with fills) differs from the one-shot image"
+  expect 0 "flowgraph" -- "$tc" simulate fills.json --procs 1,2
   expect 2 "tile" -- "$tc" render phantom:sphere:16 --tile 12 -o a.png
   expect 2 "levels" -- "$tc" render phantom:sphere:16 --levels 9 -o a.png
   expect 2 "block" -- "$tc" render phantom:sphere:16 --layout blocked --block-size 1 -o a.png

@@ -1,6 +1,8 @@
 // Cameras and helpers shared by the render tests.
 #pragma once
 
+#include <cstring>
+
 #include "tilecast/tilecast.hpp"
 
 namespace tilecast::test {
@@ -21,6 +23,13 @@ inline Vec3 orthoPixelPoint(int px, int py, int w, int h, double heightMm) {
 
 inline TransferFunction constantTf(Vec3 rgb, double alphaPerMm) {
   return TransferFunction({{0, rgb}}, {{0, alphaPerMm}}, 1.0);
+}
+
+// Colour and value planes equal bit for bit (NaN payloads included).
+inline bool bitEqual(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0 &&
+         std::memcmp(a.value.data(), b.value.data(), a.value.size() * sizeof(float)) == 0;
 }
 
 }  // namespace tilecast::test

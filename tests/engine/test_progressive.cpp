@@ -14,18 +14,13 @@
 #include "tilecast/engine_tbb.hpp"
 
 using namespace tilecast;
+using namespace tilecast::test;
 
 namespace {
 
 std::shared_ptr<const Volume> phantom() {
   static const auto v = std::make_shared<const Volume>(makeSheppLogan(40));
   return v;
-}
-
-bool bitEqual(const Image& a, const Image& b) {
-  return a.width == b.width && a.height == b.height &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0 &&
-         std::memcmp(a.value.data(), b.value.data(), a.value.size() * sizeof(float)) == 0;
 }
 
 FrameRequest requestFor(const Volume& v, ImageSize size, Refinement ref) {
@@ -42,13 +37,13 @@ class RecordingSink : public TileSink {
  public:
   void deliver(const TileLevel& t) override {
     std::lock_guard lock(mutex);
-    arrivals.emplace_back(t.tileX, t.tileY, t.level, t.pixelCount);
-    pixels += t.pixelCount;
+    arrivals.emplace_back(t.tileX, t.tileY, t.level, t.pixelCount, t.fill);
+    pixels += t.fill ? t.width * t.height : t.pixelCount;  // a fill completes its whole tile
     cv.notify_all();
   }
   std::mutex mutex;
   std::condition_variable cv;
-  std::vector<std::tuple<int, int, int, int>> arrivals;
+  std::vector<std::tuple<int, int, int, int, bool>> arrivals;  // tile x, y, level, pixels, fill
   std::int64_t pixels = 0;
 };
 
@@ -144,11 +139,13 @@ TEST_CASE("a tile's level k+1 never reaches the sink before its level k", "[engi
     RenderHandle h = engine.render(r, sink);
     h.wait();
     std::map<std::pair<int, int>, int> next;
-    for (auto [tx, ty, level, n] : sink->arrivals) {
+    for (auto [tx, ty, level, n, fill] : sink->arrivals) {
       INFO("scheduler " << int(sched) << " tile " << tx << "," << ty);
       REQUIRE(level == next[{tx, ty}]);
-      REQUIRE(n == r.refinement.newPixels(std::min(8, size.width - tx * 8), std::min(8, size.height - ty * 8), level));
-      ++next[{tx, ty}];
+      // A fill is an empty tile's one delivery, standing for all of its levels.
+      const int tw = std::min(8, size.width - tx * 8), th = std::min(8, size.height - ty * 8);
+      REQUIRE(n == (fill ? 1 : r.refinement.newPixels(tw, th, level)));
+      next[{tx, ty}] += fill ? 4 : 1;
     }
     CHECK(next.size() == 8u * 6u);
     for (auto& [tile, levels] : next) CHECK(levels == 4);
@@ -164,7 +161,7 @@ TEST_CASE("a tile's level k+1 never reaches the sink before its level k", "[engi
       CHECK(t.startMs <= t.endMs);
       CHECK(t.level == nextInTrace[{t.tileX, t.tileY}]++);
     }
-    for (auto [tx, ty, level, n] : sink->arrivals) arrived.emplace(tx, ty, level);
+    for (auto [tx, ty, level, n, fill] : sink->arrivals) arrived.emplace(tx, ty, level);
     CHECK(traced == arrived);
     CHECK(stats.level0Ms > 0);
     CHECK(stats.level0Ms <= stats.totalMs);
@@ -320,4 +317,37 @@ TEST_CASE("the assembler fills missing pixels from the nearest coarser pixel", "
   bad.tileX = 7;
   bad.refinement = ref;
   CHECK_THROWS_AS(a.deliver(bad), std::invalid_argument);
+}
+
+TEST_CASE("the assembler fills a whole tile from a fill and counts it complete", "[engine][progressive]") {
+  const Refinement ref = Refinement::fromLevels(3);  // 4 × 4 tiles
+  ImageAssembler a({6, 4}, ref, {0.5, 0.5, 0.5});
+  const std::vector<float> rgba = {0.25f, 0.5f, 0.75f, 0.f}, value = {1.f};
+  TileLevel t;
+  t.tileX = 1;  // the partial tile, 2 × 4 pixels
+  t.x0 = 4;
+  t.width = 2;
+  t.height = 4;
+  t.refinement = ref;
+  t.rgba = rgba;
+  t.value = value;
+  t.pixelCount = 1;
+  t.fill = true;
+  a.deliver(t);
+  CHECK(a.bestLevel(1, 0) == ref.levels - 1);
+  CHECK(a.bestLevel(0, 0) == -1);
+  CHECK(a.pixelsReceived() == 8);
+  const Image img = a.image();
+  for (int y = 0; y < 4; ++y)
+    for (int x = 4; x < 6; ++x) {
+      CHECK(std::equal(rgba.begin(), rgba.end(), img.pixel(x, y)));
+      CHECK(img.valueAt(x, y) == 1.f);
+    }
+  CHECK(img.pixel(3, 3)[0] == 0.5f);  // the other tile is untouched
+  TileLevel twoPixels = t;
+  twoPixels.pixelCount = 2;
+  CHECK_THROWS_AS(a.deliver(twoPixels), std::invalid_argument);
+  TileLevel finer = t;
+  finer.level = 1;
+  CHECK_THROWS_AS(a.deliver(finer), std::invalid_argument);
 }

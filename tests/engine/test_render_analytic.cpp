@@ -231,11 +231,17 @@ TEST_CASE("render statistics count rays and samples", "[engine][render]") {
   RenderSettings s;
   s.mode = BlendMode::Mip;
   s.stepMm = 0.5;
+  s.skipEmptySpace = false;
   RenderStats stats;
   render(slab, TransferFunction(), orthoAlongZ(4), s, {4, 4}, &stats);
   CHECK(stats.rays == 16);
   CHECK(stats.samples == 16 * 64);  // 32 mm at 0.5 mm
   CHECK(stats.width == 4);
+  // With skipping, the MIP has its maximum after the first 8-voxel cell (8 samples of 0.5 mm);
+  // no later cell of the constant slab can beat it.
+  s.skipEmptySpace = true;
+  render(slab, TransferFunction(), orthoAlongZ(4), s, {4, 4}, &stats);
+  CHECK(stats.samples == 16 * 8);
 }
 
 TEST_CASE("bad render settings are rejected", "[engine][render]") {

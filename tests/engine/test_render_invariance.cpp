@@ -6,14 +6,9 @@
 #include "render_test_util.hpp"
 
 using namespace tilecast;
+using namespace tilecast::test;
 
 namespace {
-
-bool bitEqual(const Image& a, const Image& b) {
-  return a.width == b.width && a.height == b.height &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0 &&
-         std::memcmp(a.value.data(), b.value.data(), a.value.size() * sizeof(float)) == 0;
-}
 
 const Volume& phantom() {
   static const Volume v = makeSheppLogan(48);

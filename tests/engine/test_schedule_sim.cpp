@@ -75,6 +75,7 @@ SimWorkload irregularWorkload(int tilesX, int tilesY, int levels) {
 
 TEST_CASE("a Chrome trace reads back as the records written", "[engine][trace]") {
   FrameStats s = sampleFrame();
+  s.trace[2].fill = true;
   TempFile file("roundtrip.json");
   writeChromeTrace(s, file.path, "frame 42");
   std::vector<TaskRecord> back = readChromeTrace(file.path);
@@ -89,6 +90,7 @@ TEST_CASE("a Chrome trace reads back as the records written", "[engine][trace]")
     CHECK(a.samples == b.samples);
     CHECK(a.pixels == b.pixels);
     CHECK(a.sequence == b.sequence);
+    CHECK(a.fill == b.fill);
     CHECK(b.startMs == Approx(a.startMs).margin(1e-9));
     CHECK(b.endMs == Approx(a.endMs).margin(1e-9));
   }
@@ -99,6 +101,7 @@ TEST_CASE("a Chrome trace reads back as the records written", "[engine][trace]")
   CHECK(frame.threads == 3);
   CHECK(frame.samples == s.samples);
   CHECK(frame.tileLevels == 12);
+  CHECK(frame.emptyTiles == 1);
 }
 
 TEST_CASE("a trace that cannot be written names the file", "[engine][trace]") {
@@ -124,6 +127,9 @@ TEST_CASE("malformed trace files are rejected with the file and the field", "[en
           "'args.level' is out of range");
   rejects(kEventHead + R"("tid":"a","args":{}}]})", "'tid' is not an integer");
   rejects(kEventHead + R"("tid":0}]})", "'args' is missing");
+  rejects(kEventHead +
+              R"("tid":0,"args":{"tile_x":0,"tile_y":0,"level":0,"samples":1,"pixels":1,"sequence":0,"fill":1}}]})",
+          "'args.fill' is not a boolean");
   rejects(R"({"traceEvents":[{"ph":"M","name":"thread_name"},{"cat":"tile-level","ph":"X","ts":"1"}]})",
           "event 1: 'ts' is not a number");
   CHECK_THROWS_WITH(readChromeTrace(file.path.string() + ".absent"), Catch::Contains(".absent"));
@@ -139,6 +145,38 @@ TEST_CASE("a workload from a trace keeps the measured costs", "[engine][sim]") {
   CHECK(w.costMs[std::size_t((r.tileY * 3 + r.tileX) * 2 + r.level)] == Approx(r.endMs - r.startMs));
   s.trace.pop_back();
   CHECK_THROWS_WITH(SimWorkload::fromTrace(s.trace), Catch::Contains("cancelled"));
+}
+
+TEST_CASE("a filled tile has one task: its finer levels are never scheduled", "[engine][sim]") {
+  // Of sampleFrame's 3 × 2 tiles in 2 levels, tile (2,1) was empty: its level 0 is a fill.
+  FrameStats s = sampleFrame();
+  std::erase_if(s.trace, [](const TaskRecord& r) { return r.tileX == 2 && r.tileY == 1 && r.level == 1; });
+  for (TaskRecord& r : s.trace)
+    if (r.tileX == 2 && r.tileY == 1) {
+      r.fill = true;
+      r.pixels = 64;  // the whole tile
+    }
+  const SimWorkload w = SimWorkload::fromTrace(s.trace);
+  CHECK(w.tileLevels == std::vector<int>{2, 2, 2, 2, 2, 1});
+  CHECK(w.tasks() == 11);
+  for (Scheduler policy : kSimPolicies)
+    for (int p : {1, 2, 4}) {
+      SimOptions o;
+      o.keepSchedule = true;
+      const SimResult r = simulateSchedule(w, policy, p, o);
+      INFO("policy " << int(policy) << " P " << p);
+      CHECK(r.schedule.size() == 11u);
+      CHECK(std::none_of(r.schedule.begin(), r.schedule.end(),
+                         [](const TaskRecord& t) { return t.tileX == 2 && t.tileY == 1 && t.level > 0; }));
+      CHECK(r.cumulativePixels.back() == w.totalPixels());
+    }
+  // Without the fill mark the frame is incomplete; a fill's tile has no other level.
+  FrameStats unmarked = s;
+  for (TaskRecord& r : unmarked.trace) r.fill = false;
+  CHECK_THROWS_WITH(SimWorkload::fromTrace(unmarked.trace), Catch::Contains("cancelled"));
+  FrameStats both = sampleFrame();
+  both.trace[5].fill = true;  // tile (2,1) level 0, whose level 1 is in the trace too
+  CHECK_THROWS_WITH(SimWorkload::fromTrace(both.trace), Catch::Contains("fill"));
 }
 
 TEST_CASE("one processor takes the sum of the costs and the overheads", "[engine][sim]") {

@@ -3,6 +3,7 @@
 
 #include <cstring>
 #include <random>
+#include <span>
 
 #include "tilecast/transport/packet.hpp"
 
@@ -56,6 +57,8 @@ std::vector<std::uint8_t> sampleMessage(Codec codec, PixelFormat format = PixelF
     FakeTileLevel f(30, 20, ref, 3, 2, level, unsigned(level));  // a partial edge tile (6 × 4)
     b.add(3, 2, std::uint8_t(level), std::uint32_t(f.t.pixelCount), packPixels(f.t, format));
   }
+  FakeTileLevel one(30, 20, ref, 2, 1, 0, 5);  // an empty 8 × 8 tile: its fill
+  b.addFill(2, 1, 64, packPixels(one.t, format));
   return b.finish(kFlagFrameComplete);
 }
 
@@ -174,18 +177,26 @@ TEST_CASE("random garbage is rejected", "[transport][packet][malformed]") {
 }
 
 namespace {
+// CRC32 (zlib's) continuing from `crc`, bitwise: small, and independent of the implementation
+// under test.
+std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t crc = 0) {
+  std::uint32_t c = ~crc;
+  for (std::uint8_t byte : bytes) {
+    c ^= byte;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+  }
+  return ~c;
+}
+
+void putU32(std::vector<std::uint8_t>& bytes, std::size_t offset, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) bytes[offset + std::size_t(i)] = std::uint8_t(v >> (8 * i));
+}
+
 // A message whose header is rewritten (with a fresh checksum) to say something else.
 std::vector<std::uint8_t> withHeader(std::vector<std::uint8_t> bytes, std::size_t offset,
                                      std::initializer_list<std::uint8_t> value) {
   std::copy(value.begin(), value.end(), bytes.begin() + std::ptrdiff_t(offset));
-  // CRC32 (zlib's), bitwise: small, and independent of the implementation under test.
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < 36; ++i) {
-    c ^= bytes[i];
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-  }
-  c ^= 0xFFFFFFFFu;
-  for (int i = 0; i < 4; ++i) bytes[36 + std::size_t(i)] = std::uint8_t(c >> (8 * i));
+  putU32(bytes, 36, crc32({bytes.data(), 36}));
   return bytes;
 }
 }  // namespace
@@ -194,7 +205,8 @@ TEST_CASE("header fields are checked and named", "[transport][packet][malformed]
   const std::vector<std::uint8_t> good = sampleMessage(Codec::None);
   CHECK_NOTHROW(decodeMessage(withHeader(good, 0, {0x54, 0x43, 0x53, 0x54})));  // same magic: fine
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 0, {'N', 'O', 'P', 'E'})), Catch::Contains("magic"));
-  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {2, 0})), Catch::Contains("version"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {1, 0})), Catch::Contains("version"));  // no fills yet
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {3, 0})), Catch::Contains("version"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 6, {9})), Catch::Contains("type"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 7, {0x80})), Catch::Contains("flags"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 24, {0, 0})), Catch::Contains("width"));
@@ -202,11 +214,83 @@ TEST_CASE("header fields are checked and named", "[transport][packet][malformed]
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 30, {12, 0})), Catch::Contains("tile size"));
   // A record count that would need gigabytes is refused before anything is reserved.
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 32, {0xff, 0xff, 0xff, 0x7f})), Catch::Contains("record count"));
-  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 32, {5, 0, 0, 0})), Catch::Contains("record 4"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 32, {6, 0, 0, 0})), Catch::Contains("record 5"));
   std::vector<std::uint8_t> badCrc = good;
   badCrc[36] ^= 1;
   CHECK_THROWS_WITH(decodeMessage(badCrc), Catch::Contains("checksum"));
   DecodeLimits tight;
   tight.maxMessageBytes = 64;
   CHECK_THROWS_WITH(decodeMessage(good, tight), Catch::Contains("limit"));
+}
+
+TEST_CASE("a fill record carries one pixel for a whole tile", "[transport][packet][fill]") {
+  const Refinement ref = Refinement::fromLevels(4);
+  for (PixelFormat format : {PixelFormat::Rgba8, PixelFormat::RgbaF32}) {
+    const std::size_t bpp = bytesPerPixel(format);
+    FakeTileLevel level(30, 20, ref, 1, 0, 1, 3);  // a tile-level beside the fills
+    FakeTileLevel edge(30, 20, ref, 3, 2, 0, 4), full(30, 20, ref, 0, 0, 0, 5);
+    const std::vector<std::uint8_t> edgePixel = packPixels(edge.t, format), fullPixel = packPixels(full.t, format);
+    REQUIRE(edgePixel.size() == bpp);
+    MessageBuilder b({format, Codec::Lz4, 3});
+    b.begin(headerFor(30, 20, ref));
+    b.add(1, 0, 1, std::uint32_t(level.t.pixelCount), packPixels(level.t, format));
+    const std::size_t before = b.bytes();
+    b.addFill(3, 2, 6 * 4, edgePixel);  // the partial corner tile: 6 × 4 pixels
+    CHECK(b.bytes() == before + kRecordHeaderBytes + bpp);  // whatever the tile's size
+    b.addFill(0, 0, 8 * 8, fullPixel);
+    CHECK(b.rawPixelBytes() == (std::size_t(level.t.pixelCount) + 24 + 64) * bpp);
+    const Message m = decodeMessage(b.finish());
+    INFO("format " << int(format));
+    REQUIRE(m.records.size() == 3);
+    CHECK_FALSE(m.records[0].fill());
+    CHECK(m.records[0].pixels == packPixels(level.t, format));
+    const TileRecord& e = m.records[1];
+    CHECK(e.fill());
+    CHECK(e.codec == Codec::Fill);
+    CHECK((e.tileX == 3 && e.tileY == 2 && e.level == 0));
+    CHECK(e.pixelCount == 24u);
+    CHECK(e.rawSize() == 24 * bpp);
+    CHECK(e.pixels == edgePixel);
+    CHECK(m.records[2].pixelCount == 64u);
+    CHECK(m.records[2].pixels == fullPixel);
+  }
+  MessageBuilder b;
+  b.begin(headerFor(30, 20, ref));
+  CHECK_THROWS_AS(b.addFill(0, 0, 64, std::vector<std::uint8_t>(8)), std::invalid_argument);  // two pixels
+  CHECK_THROWS_AS(MessageBuilder({PixelFormat::Rgba8, Codec::Fill, 3}), std::invalid_argument);
+}
+
+TEST_CASE("malformed fill records are rejected and named", "[transport][packet][fill][malformed]") {
+  const Refinement ref = Refinement::fromLevels(4);
+  MessageBuilder b({PixelFormat::Rgba8, Codec::None, 3});
+  b.begin(headerFor(30, 20, ref));
+  b.addFill(3, 2, 24, std::vector<std::uint8_t>{10, 20, 30, 255});
+  const std::vector<std::uint8_t> good = b.finish();
+  REQUIRE_NOTHROW(decodeMessage(good));
+  constexpr std::size_t rec = kMessageHeaderBytes;
+  // Rewrites one field of the record and its checksum, so that only the rule under test is broken.
+  auto withField = [&](std::size_t offset, std::initializer_list<std::uint8_t> value,
+                       std::vector<std::uint8_t> payload = {10, 20, 30, 255}) {
+    std::vector<std::uint8_t> bytes(good.begin(), good.begin() + std::ptrdiff_t(rec + kRecordHeaderBytes));
+    std::size_t at = rec + offset;  // element by element: GCC 12 misreads std::copy here (-Warray-bounds)
+    for (std::uint8_t v : value) bytes.at(at++) = v;
+    putU32(bytes, rec + 16, std::uint32_t(payload.size()));
+    putU32(bytes, rec + 20, crc32(payload, crc32({bytes.data() + rec, 20})));
+    bytes.insert(bytes.end(), payload.begin(), payload.end());
+    return bytes;
+  };
+  CHECK_NOTHROW(decodeMessage(withField(0, {3, 0})));  // unchanged: fine
+  CHECK_THROWS_WITH(decodeMessage(withField(4, {1})), Catch::Contains("record 0") && Catch::Contains("level 0"));
+  // The pixel count is the tile's, not a level's: 24 for this 6 × 4 tile, not the 1 of its level 0.
+  CHECK_THROWS_WITH(decodeMessage(withField(8, {1, 0, 0, 0}, {})), Catch::Contains("fill of this tile"));
+  CHECK_THROWS_WITH(decodeMessage(withField(8, {64, 0, 0, 0})), Catch::Contains("pixel count 64 should be 24"));
+  CHECK_THROWS_WITH(decodeMessage(withField(12, {4, 0, 0, 0})), Catch::Contains("raw size"));
+  CHECK_THROWS_WITH(decodeMessage(withField(0, {3, 0}, {10, 20, 30, 255, 10, 20, 30, 255})),
+                    Catch::Contains("not one pixel"));
+  CHECK_THROWS_WITH(decodeMessage(withField(0, {3, 0}, {})), Catch::Contains("not one pixel"));
+  CHECK_THROWS_WITH(decodeMessage(withField(6, {4})), Catch::Contains("codec 4 is unknown"));
+  // The checksum covers the one pixel.
+  std::vector<std::uint8_t> flipped = good;
+  flipped.back() ^= 1;
+  CHECK_THROWS_WITH(decodeMessage(flipped), Catch::Contains("checksum"));
 }

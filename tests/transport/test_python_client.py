@@ -4,10 +4,10 @@
     /usr/bin/python3 tests/transport/test_python_client.py [PATH_TO_TILECAST_BINARY]
 
 Part A needs no server: messages built here by hand from docs/PROTOCOL.md (an encoder independent
-of the client's decoder), decoding, assembly with pixel replication, rejection of malformed
-messages, and the Client against an in-process fake server (sequence gap -> snapshot).
-Part B runs only with a tilecast binary that has a `serve` sub-command: it follows a frame from
-`tilecast serve` and compares it with `tilecast render` of the same view.
+of the client's decoder), decoding (fill records too), assembly with pixel replication, rejection
+of malformed messages, and the Client against an in-process fake server (sequence gap -> snapshot).
+Part B runs only with a tilecast binary that has a `serve` sub-command: it follows a zoomed-out
+frame (with fills) from `tilecast serve` and compares it with `tilecast render` of the same view.
 """
 import json
 import os
@@ -93,14 +93,14 @@ def record(tx, ty, level, pixels, codec=0, fmt=1, npix=None, raw=None, payload=N
     npix = len(pixels) // (4 if fmt == 1 else 16) if npix is None else npix
     raw = len(pixels) if raw is None else raw
     if payload is None:
-        payload = pixels if codec == 0 else lz4_literals(pixels)
+        payload = pixels if codec in (0, 3) else lz4_literals(pixels)
     head = struct.pack("<HHBBBBIII", tx, ty, level, fmt, codec, reserved, npix, raw, len(payload))
     crc = zlib.crc32(pixels, zlib.crc32(head)) if crc is None else crc
     return head + struct.pack("<I", crc) + payload
 
 
 def message(records, w, h, levels, ts, mtype=1, flags=0, epoch=1, seq=1, magic=0x54534354,
-            version=1, count=None, reserved=0):
+            version=2, count=None, reserved=0):
     head = struct.pack("<IHBBQQHHBBHI", magic, version, mtype, flags, epoch, seq, w, h, levels, reserved, ts,
                        len(records) if count is None else count)
     return head + struct.pack("<I", zlib.crc32(head)) + b"".join(records)
@@ -110,10 +110,27 @@ def refix_header_crc(msg):
     return msg[:36] + struct.pack("<I", zlib.crc32(msg[:36])) + msg[40:]
 
 
-def frame_records(w, h, levels, ts, codec=0):
+def fill_record(w, h, ts, tx, ty, pixel, fmt=1):
+    """A fill: every pixel of tile (tx, ty) is `pixel` (one packed pixel)."""
+    npix = min(ts, w - tx * ts) * min(ts, h - ty * ts)
+    return record(tx, ty, 0, pixel, codec=3, fmt=fmt, npix=npix, raw=npix * len(pixel))
+
+
+FILL_PIXEL = bytes((9, 8, 7, 0))
+
+
+def with_fills(fn, ts, fill_tiles):
+    """fn, except that the pixels of fill_tiles are all FILL_PIXEL."""
+    return lambda x, y: FILL_PIXEL if (x // ts, y // ts) in fill_tiles else fn(x, y)
+
+
+def frame_records(w, h, levels, ts, codec=0, fill_tiles=()):
+    """A whole frame, level by level; the tiles in fill_tiles are one fill each (of FILL_PIXEL),
+    sent among the level-0 records."""
     tiles = [(tx, ty) for ty in range(-(-h // ts)) for tx in range(-(-w // ts))]
-    return [record(tx, ty, k, tile_level_pixels(w, h, levels, ts, tx, ty, k), codec=codec)
-            for k in range(levels) for tx, ty in tiles]
+    return [fill_record(w, h, ts, tx, ty, FILL_PIXEL) if (tx, ty) in fill_tiles else
+            record(tx, ty, k, tile_level_pixels(w, h, levels, ts, tx, ty, k), codec=codec)
+            for k in range(levels) for tx, ty in tiles if k == 0 or (tx, ty) not in fill_tiles]
 
 
 # ---------------------------------------------------------------- Part A
@@ -201,6 +218,41 @@ class DecodeTest(unittest.TestCase):
         self.assertEqual(recs[0]["format"], 2)
         self.assertEqual(tc._to_rgba8(recs[0]), bytes([0, 128, 255, 255]))
 
+    def test_fill_records(self):
+        px32 = struct.pack("<4f", 0.25, 0.5, 1.0, 0.0)
+        recs = [fill_record(W, H, T, 2, 1, FILL_PIXEL),  # the partial corner tile: 3 x 2 pixels
+                fill_record(W, H, T, 0, 0, px32, fmt=2),
+                record(1, 0, 0, tile_level_pixels(W, H, L, T, 1, 0, 0))]
+        h, out = tc.decode_message(message(recs, W, H, L, T))
+        self.assertEqual([(r["tile_x"], r["tile_y"], r["level"], r["codec"], r["pixel_count"]) for r in out],
+                         [(2, 1, 0, 3, 6), (0, 0, 0, 3, 64), (1, 0, 0, 0, 4)])
+        self.assertEqual(out[0]["pixels"], FILL_PIXEL)
+        self.assertEqual(tc._to_rgba8(out[1]), bytes([64, 128, 255, 0]))
+        f = tc.Frame.from_header(h)
+        for r in out:
+            f.apply(r)
+        self.assertEqual(f.best, [[L - 1, 0, -1], [-1, -1, L - 1]])
+        self.assertEqual(f.pixels, 6 + 64 + 4)  # level 0 of a tile of 3 levels: 4 pixels
+        self.assertEqual(bytes(f.rgba[4 * (9 * W + 18):4 * (9 * W + 19)]), FILL_PIXEL)
+        self.assertEqual(bytes(f.rgba[4 * (7 * W + 7):4 * (7 * W + 8)]), bytes([64, 128, 255, 0]))
+
+    def test_malformed_fill_records_are_rejected(self):
+        good = fill_record(W, H, T, 2, 1, FILL_PIXEL)
+        tc.decode_message(message([good], W, H, L, T))
+        fill = lambda **kw: message([record(2, 1, kw.pop("level", 0), kw.pop("px", FILL_PIXEL), codec=3,
+                                            npix=kw.pop("npix", 6), raw=kw.pop("raw", 24), **kw)], W, H, L, T)
+        cases = {
+            "level: 1 is not 0": fill(level=1),
+            "pixelCount: 1 should be 6": fill(npix=1, raw=4),  # level 0's count, not the tile's
+            "rawSize": fill(raw=4),
+            "payloadSize: 8 is not one pixel": fill(px=FILL_PIXEL * 2),
+            "payloadSize: 0 is not one pixel": fill(px=b""),
+            "recordCrc": fill(crc=zlib.crc32(FILL_PIXEL * 6, zlib.crc32(good[:20]))),  # over the tile: wrong
+        }
+        for field, data in cases.items():
+            with self.assertRaisesRegex(ValueError, field, msg=f"{field} not rejected"):
+                tc.decode_message(data)
+
     def test_malformed_messages_are_rejected(self):
         px0 = tile_level_pixels(W, H, L, T, 0, 0, 0)
         px1 = tile_level_pixels(W, H, L, T, 2, 1, 1)  # partial tile, level 1
@@ -213,7 +265,8 @@ class DecodeTest(unittest.TestCase):
         flipped[-1] ^= 1
         cases = {
             "magic": hdr(magic=0x54534355),
-            "version": hdr(version=2),
+            "version: 1": hdr(version=1),  # no fills yet
+            "version: 3": hdr(version=3),
             "headerCrc": good[:36] + bytes([good[36] ^ 1]) + good[37:],
             "type": hdr(mtype=3),
             "flags": hdr(flags=4),
@@ -310,9 +363,12 @@ class FrameTest(unittest.TestCase):
             self.assertEqual(read_png(os.path.join(d, "f.png")), (W, H, 3, f.rgb()))
 
 
+FAKE_FILLS = {(1, 0), (2, 1)}  # tiles of the fake server's frame that are empty: one fill each
+
+
 class FakeServer(threading.Thread):
-    """ROUTER + XPUB speaking the protocol for one frame; publishes after the first snapshot
-    once the subscription has arrived, and drops message `skip` (as a full HWM would)."""
+    """ROUTER + XPUB speaking the protocol for one frame (with fills); publishes after the first
+    snapshot once the subscription has arrived, and drops message `skip` (as a full HWM would)."""
 
     def __init__(self, skip_index=2):
         super().__init__(daemon=True)
@@ -323,7 +379,7 @@ class FakeServer(threading.Thread):
             s.bind("tcp://127.0.0.1:*")
         self.control = self.router.getsockopt(zmq.LAST_ENDPOINT).decode()
         self.pub = self.xpub.getsockopt(zmq.LAST_ENDPOINT).decode()
-        recs = frame_records(W, H, L, T, codec=1)
+        recs = frame_records(W, H, L, T, codec=1, fill_tiles=FAKE_FILLS)
         self.stream = [(recs[i], i == len(recs) - 1) for i in range(len(recs))]
         self.skip, self.first_seq = skip_index, 100
         self.sent = 0  # stream messages "published" so far (including the dropped one)
@@ -356,7 +412,7 @@ class FakeServer(threading.Thread):
                     ident, body = self.router.recv_multipart()
                     req = json.loads(body)
                     if req["type"] == "hello":
-                        reply = [json.dumps(dict(type="welcome", version=1, pub=self.pub, epoch=5, width=W,
+                        reply = [json.dumps(dict(type="welcome", version=2, pub=self.pub, epoch=5, width=W,
                                                  height=H, levels=L, tileSize=T, format="rgba8",
                                                  codec="lz4")).encode()]
                     elif req["type"] == "snapshot":
@@ -382,8 +438,10 @@ class ClientFakeServerTest(unittest.TestCase):
                 self.assertEqual((w["width"], w["pub"]), (W, srv.pub))
                 frame = c.wait_complete(10)
                 self.assertIsNotNone(frame, "frame did not complete")
-                self.assertEqual(bytes(frame.rgba), b"".join(colour(x, y) for y in range(H) for x in range(W)))
+                expected = with_fills(colour, T, FAKE_FILLS)
+                self.assertEqual(bytes(frame.rgba), b"".join(expected(x, y) for y in range(H) for x in range(W)))
                 self.assertEqual(frame.epoch, 5)
+                self.assertGreaterEqual(c.stats["fills"], len(FAKE_FILLS))
                 self.assertEqual(c.stats["gaps"], 1)
                 self.assertGreaterEqual(c.stats["snapshots"], 2)
                 self.assertEqual(c.stats["rejected"], 0)
@@ -464,7 +522,7 @@ def find_endpoint(info, *keys):
 
 
 class ServerTest(unittest.TestCase):
-    SIZE, AZ, EL = (64, 48), 30.0, 20.0
+    SIZE, AZ, EL, ZOOM = (64, 48), 30.0, 20.0, 0.6  # zoomed out: the corner tiles are empty
 
     def setUp(self):
         if not BINARY:
@@ -519,12 +577,13 @@ class ServerTest(unittest.TestCase):
             w = c.connect(control)
             if pub:
                 self.assertEqual(c.pub_endpoint, pub, "welcome's 'pub' differs from the printed endpoint")
-            epoch = c.set_camera(azimuth=self.AZ, elevation=self.EL)
+            epoch = c.set_camera(azimuth=self.AZ, elevation=self.EL, zoom=self.ZOOM)
             self.assertGreater(epoch, int(w["epoch"]), "set_camera must start a newer epoch")
             frame = c.wait_complete(12)
             self.assertIsNotNone(frame, f"frame {epoch} not complete within 12 s; stats {c.stats}")
             self.assertEqual(frame.epoch, epoch)
             self.assertEqual(c.stats["rejected"], 0)
+            self.assertGreater(c.stats["fills"], 0, "no empty tile arrived as a fill")
             self.assertEqual(c.request({"type": "bye"}, expect="bye")["type"], "bye")
         return frame
 
@@ -546,7 +605,8 @@ class ServerTest(unittest.TestCase):
             ref = os.path.join(d, "ref.png")
             subprocess.run([BINARY, "render", "phantom:sphere:32", "-o", ref, "-q",
                             "--size", f"{frame.width}x{frame.height}", "--levels", str(frame.levels),
-                            "--azimuth", str(self.AZ), "--elevation", str(self.EL)], check=True, timeout=20)
+                            "--azimuth", str(self.AZ), "--elevation", str(self.EL), "--zoom", str(self.ZOOM)],
+                           check=True, timeout=20)
             rw, rh, bpp, pixels = read_png(ref)
         self.assertEqual((rw, rh), (frame.width, frame.height))
         mine = frame.rgb() if bpp == 3 else bytes(frame.rgba)

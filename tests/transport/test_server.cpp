@@ -87,6 +87,32 @@ TEST_CASE("four viewers and a late joiner end with the image tilecast render mak
   CHECK(late.stats().snapshots >= 1);
 }
 
+TEST_CASE("a zoomed-out frame's empty tiles arrive as fills, in the stream and in snapshots",
+          "[transport][server][fill]") {
+  ServerOptions o = smallFrames();
+  {
+    // The view has empty tiles: the same frame, rendered here.
+    FrameRequest r = o.initial;
+    r.camera = Camera::orbit(phantom()->grid(), 20, 10, 0.4);
+    r.transferFunction = defaultTransferFunction(*phantom());
+    Engine engine(phantom(), EngineOptions{1});
+    RenderHandle h = engine.render(r, std::make_shared<ImageAssembler>(r.size, r.refinement));
+    h.wait();
+    REQUIRE(h.stats().emptyTiles > 0);
+  }
+  RunningServer rs(o);
+  Subscriber v(viewer(rs.endpoint()));
+  const std::uint64_t epoch = v.setCamera(20, 10, 0.4);
+  const auto expected = reference(*phantom(), o, 20, 10, 0.4);
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  CHECK(v.image().rgba8() == expected);
+  // A fill's raw size is its whole tile's, so every pixel of the frame is accounted for.
+  CHECK(v.stats().frame.rawBytes >= std::uint64_t(o.initial.size.width) * o.initial.size.height * 4);
+  Subscriber late(viewer(rs.endpoint()));
+  REQUIRE(late.waitForComplete(epoch, 20000));
+  CHECK(late.image().rgba8() == expected);
+}
+
 TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and no stale tile",
           "[transport][server]") {
   ServerOptions o = smallFrames({256, 192});
@@ -115,7 +141,7 @@ TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and 
 
 TEST_CASE("dropped messages are detected and repaired by snapshots", "[transport][server][drops]") {
   ServerOptions o = smallFrames({128, 128});
-  o.publisher.maxBatchBytes = 0;      // one message per tile-level: 1024 for this frame
+  o.publisher.maxBatchBytes = 0;      // one message per tile-level or fill: up to 1024 for this frame
   o.publisher.sendHighWaterMark = 4;  // PUB drops as soon as a subscriber lags
   RunningServer rs(o);
   SubscriberOptions so = viewer(rs.endpoint());
@@ -215,7 +241,7 @@ TEST_CASE("a subscriber rejects malformed tile messages and keeps following", "[
       if (!zmq::recv_multipart(router, std::back_inserter(frames))) continue;
       json req = json::parse(frames.back().to_string());
       json reply = req["type"] == "hello"
-                       ? json{{"type", "welcome"}, {"version", 1}, {"pub", pubEndpoint}, {"epoch", 1}}
+                       ? json{{"type", "welcome"}, {"version", kVersion}, {"pub", pubEndpoint}, {"epoch", 1}}
                        : json{{"type", "snapshot"}, {"epoch", 0}, {"sequence", 0}, {"parts", 0}};
       if (req.contains("id")) reply["id"] = req["id"];
       router.send(frames[0], zmq::send_flags::sndmore);

@@ -57,6 +57,7 @@ const char* toString(Codec codec) {
     case Codec::None: return "none";
     case Codec::Lz4: return "lz4";
     case Codec::Zstd: return "zstd";
+    case Codec::Fill: return "fill";
   }
   return "?";
 }
@@ -82,6 +83,7 @@ std::vector<std::uint8_t> packPixels(const TileLevel& t, PixelFormat format) {
 }
 
 MessageBuilder::MessageBuilder(EncodeOptions options) : m_options(options) {
+  if (m_options.codec == Codec::Fill) throw std::invalid_argument("fill is a record kind, not a codec to encode with");
   if (m_options.codec == Codec::Zstd) {
     if (m_options.zstdLevel < 1 || m_options.zstdLevel > 19)
       throw std::invalid_argument("zstd level must be in 1..19, got " + std::to_string(m_options.zstdLevel));
@@ -133,8 +135,22 @@ void MessageBuilder::add(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t 
     codec = Codec::None;
     payload = raw;
   }
+  appendRecord(tileX, tileY, level, codec, pixelCount, raw, {data, payload}, pixels);
+}
+
+void MessageBuilder::addFill(std::uint16_t tileX, std::uint16_t tileY, std::uint32_t tilePixels,
+                             std::span<const std::uint8_t> pixel) {
+  if (pixel.size() != bytesPerPixel(m_options.format))
+    throw std::invalid_argument("MessageBuilder::addFill: the pixel must be one pixel of the message's format");
+  // The checksum covers the one pixel: the tile it stands for is never spelled out.
+  appendRecord(tileX, tileY, 0, Codec::Fill, tilePixels, std::size_t(tilePixels) * pixel.size(), pixel, pixel);
+}
+
+void MessageBuilder::appendRecord(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t level, Codec codec,
+                                  std::uint32_t pixelCount, std::size_t rawSize, std::span<const std::uint8_t> payload,
+                                  std::span<const std::uint8_t> checked) {
   std::size_t at = m_buffer.size();
-  m_buffer.resize(at + kRecordHeaderBytes + payload);
+  m_buffer.resize(at + kRecordHeaderBytes + payload.size());
   std::uint8_t* p = m_buffer.data() + at;
   putU16(p, tileX);
   putU16(p + 2, tileY);
@@ -143,13 +159,13 @@ void MessageBuilder::add(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t 
   p[6] = std::uint8_t(codec);
   p[7] = 0;
   putU32(p + 8, pixelCount);
-  putU32(p + 12, std::uint32_t(raw));
-  putU32(p + 16, std::uint32_t(payload));
+  putU32(p + 12, std::uint32_t(rawSize));
+  putU32(p + 16, std::uint32_t(payload.size()));
   // Covers the record's own fields too, so a flipped tile coordinate cannot pass for another tile.
-  putU32(p + 20, crc(pixels.data(), raw, crc(p, 20)));
-  std::memcpy(p + kRecordHeaderBytes, data, payload);
+  putU32(p + 20, crc(checked.data(), checked.size(), crc(p, 20)));
+  std::memcpy(p + kRecordHeaderBytes, payload.data(), payload.size());
   ++m_records;
-  m_rawBytes += raw;
+  m_rawBytes += rawSize;
 }
 
 std::vector<std::uint8_t> MessageBuilder::finish(std::uint8_t flags) {
@@ -173,7 +189,8 @@ MessageHeader decodeHeader(std::span<const std::uint8_t> bytes, const DecodeLimi
   const std::uint8_t* p = bytes.data();
   if (getU32(p) != kMagic) fail("magic: not a Tilecast tile message");
   if (getU16(p + 4) != kVersion)
-    fail("version: " + std::to_string(getU16(p + 4)) + " is not supported (this decoder reads version 1)");
+    fail("version: " + std::to_string(getU16(p + 4)) + " is not supported (this decoder reads version " +
+         std::to_string(kVersion) + ")");
   if (getU32(p + 36) != crc(p, 36)) fail("header checksum: mismatch");
   MessageHeader h;
   if (p[6] != std::uint8_t(MessageType::Tiles) && p[6] != std::uint8_t(MessageType::Snapshot))
@@ -232,21 +249,24 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
     if (p[5] != std::uint8_t(PixelFormat::Rgba8) && p[5] != std::uint8_t(PixelFormat::RgbaF32))
       fail(where + "pixel format " + std::to_string(p[5]) + " is unknown");
     rec.format = PixelFormat(p[5]);
-    if (p[6] > std::uint8_t(Codec::Zstd)) fail(where + "codec " + std::to_string(p[6]) + " is unknown");
+    if (p[6] > std::uint8_t(Codec::Fill)) fail(where + "codec " + std::to_string(p[6]) + " is unknown");
     rec.codec = Codec(p[6]);
     if (p[7] != 0) fail(where + "reserved byte: must be 0");
+    if (rec.fill() && rec.level != 0) fail(where + "a fill record must be level 0, not " + std::to_string(rec.level));
     rec.pixelCount = getU32(p + 8);
     const int w = std::min(ts, h.width - rec.tileX * ts), ht = std::min(ts, h.height - rec.tileY * ts);
-    const std::uint32_t expected = std::uint32_t(h.refinement.newPixels(w, ht, rec.level));
+    // A fill stands for every pixel of the tile, a tile-level for the level's new ones.
+    const std::uint32_t expected = std::uint32_t(rec.fill() ? w * ht : h.refinement.newPixels(w, ht, rec.level));
     if (rec.pixelCount != expected)
       fail(where + "pixel count " + std::to_string(rec.pixelCount) + " should be " + std::to_string(expected) +
-           " for this tile and level");
+           (rec.fill() ? " for a fill of this tile" : " for this tile and level"));
     const std::uint32_t raw = getU32(p + 12), payload = getU32(p + 16), sum = getU32(p + 20);
-    if (raw != rec.pixelCount * bytesPerPixel(rec.format))
+    if (raw != rec.rawSize())
       fail(where + "raw size " + std::to_string(raw) + " does not match the pixel count and format");
     if (payload > bytes.size() - at - kRecordHeaderBytes) fail(where + "payload runs past the end of the message");
     const std::uint8_t* src = p + kRecordHeaderBytes;
-    rec.pixels.resize(raw);  // bounded by the tile size (at most 256² pixels × 16 bytes)
+    // Bounded by the tile size (at most 256² pixels × 16 bytes); a fill holds one pixel.
+    rec.pixels.resize(rec.fill() ? bytesPerPixel(rec.format) : raw);
     switch (rec.codec) {
       case Codec::None:
         if (payload != raw) fail(where + "uncompressed payload size " + std::to_string(payload) + " != raw size");
@@ -267,8 +287,14 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
         if (ZSTD_isError(n) || n != raw) fail(where + "zstd payload is corrupt or of the wrong size");
         break;
       }
+      case Codec::Fill:
+        if (payload != rec.pixels.size())
+          fail(where + "fill payload size " + std::to_string(payload) + " is not one pixel (" +
+               std::to_string(rec.pixels.size()) + " bytes)");
+        std::memcpy(rec.pixels.data(), src, payload);
+        break;
     }
-    if (crc(rec.pixels.data(), raw, crc(p, 20)) != sum) fail(where + "record checksum mismatch");
+    if (crc(rec.pixels.data(), rec.pixels.size(), crc(p, 20)) != sum) fail(where + "record checksum mismatch");
     at += kRecordHeaderBytes + payload;
     m.records.push_back(std::move(rec));
   }

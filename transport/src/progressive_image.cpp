@@ -15,6 +15,23 @@ ProgressiveImage::ProgressiveImage(std::uint64_t epoch, int width, int height, R
   m_best.assign(std::size_t(m_tilesX) * m_tilesY, -1);
 }
 
+namespace {
+
+// One wire pixel as RGBA8 (RGBA32F is rounded and clamped as the sender's RGBA8 would be).
+void toRgba8(const TileRecord& r, std::size_t n, std::uint8_t* dst) {
+  if (r.format == PixelFormat::Rgba8) {
+    std::memcpy(dst, r.pixels.data() + 4 * n, 4);
+    return;
+  }
+  for (int c = 0; c < 4; ++c) {
+    float v;
+    std::memcpy(&v, r.pixels.data() + 16 * n + 4 * c, 4);
+    dst[c] = !(v > 0.f) ? 0 : v >= 1.f ? 255 : std::uint8_t(std::lround(v * 255.f));
+  }
+}
+
+}  // namespace
+
 void ProgressiveImage::apply(const TileRecord& r, bool fromSnapshot) {
   if (r.tileX >= m_tilesX || r.tileY >= m_tilesY) throw DecodeError("tile record: tile outside this frame");
   std::int8_t& best = m_best[std::size_t(r.tileY * m_tilesX + r.tileX)];
@@ -29,24 +46,25 @@ void ProgressiveImage::apply(const TileRecord& r, bool fromSnapshot) {
   if (r.level <= best) return;  // a repeat (a snapshot overlapping the stream): nothing new
   if (r.level != best + 1) throw DecodeError("tile record: level " + std::to_string(r.level) + " arrived before level " +
                                              std::to_string(best + 1));
+  if (r.fill()) {
+    if (int(r.pixelCount) != w * h || r.pixels.size() != bytesPerPixel(r.format))
+      throw DecodeError("tile record: fill does not match the tile");
+    std::uint8_t pixel[4];
+    toRgba8(r, 0, pixel);
+    for (int ty = 0; ty < h; ++ty)
+      for (int tx = 0; tx < w; ++tx) std::memcpy(&m_pixels[(std::size_t(y0 + ty) * m_width + x0 + tx) * 4], pixel, 4);
+    best = std::int8_t(m_refinement.levels - 1);  // every level is known: the tile is complete
+    m_known += std::int64_t(w) * h;
+    return;
+  }
   if (int(r.pixelCount) != m_refinement.newPixels(w, h, r.level))
     throw DecodeError("tile record: pixel count does not match the tile");
   const int s = m_refinement.stride(r.level);
   std::size_t n = 0;
   for (int ty = 0; ty < h; ty += s) {
     const bool coarseRow = r.level > 0 && ty % (2 * s) == 0;
-    for (int tx = coarseRow ? s : 0; tx < w; tx += coarseRow ? 2 * s : s, ++n) {
-      std::uint8_t* dst = &m_pixels[(std::size_t(y0 + ty) * m_width + x0 + tx) * 4];
-      if (r.format == PixelFormat::Rgba8) {
-        std::memcpy(dst, r.pixels.data() + 4 * n, 4);
-      } else {
-        for (int c = 0; c < 4; ++c) {
-          float v;
-          std::memcpy(&v, r.pixels.data() + 16 * n + 4 * c, 4);
-          dst[c] = !(v > 0.f) ? 0 : v >= 1.f ? 255 : std::uint8_t(std::lround(v * 255.f));
-        }
-      }
-    }
+    for (int tx = coarseRow ? s : 0; tx < w; tx += coarseRow ? 2 * s : s, ++n)
+      toRgba8(r, n, &m_pixels[(std::size_t(y0 + ty) * m_width + x0 + tx) * 4]);
   }
   best = std::int8_t(r.level);
   m_known += std::int64_t(r.pixelCount);

@@ -22,15 +22,21 @@ struct QueuedTile {
   std::uint64_t epoch;
   std::uint16_t tileX, tileY;
   std::uint8_t level;
-  std::uint32_t pixelCount;
+  bool fill;                 // the whole tile is pixels' one pixel
+  std::uint32_t pixelCount;  // a fill: the tile's width × height
   std::vector<std::uint8_t> pixels;  // packed
 };
+
+void addRecord(MessageBuilder& builder, const QueuedTile& t) {
+  if (t.fill) builder.addFill(t.tileX, t.tileY, t.pixelCount, t.pixels);
+  else builder.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
+}
 
 struct FrameInfo {
   std::uint64_t epoch = 0;
   int width = 0, height = 0;
   Refinement refinement;
-  std::int64_t tileLevels = 0;  // in the whole frame
+  std::int64_t tileLevels = 0;  // in the whole frame; a fill stands for all of its tile's
 };
 
 struct SnapshotRequest {
@@ -54,7 +60,7 @@ struct Publisher::Impl {
 
   // Sender-thread state.
   FrameInfo sending;
-  std::int64_t sentTileLevels = 0;
+  std::int64_t sentTileLevels = 0;  // a fill counts as all of its tile's levels
   std::uint64_t sequence = 0;
   // Per tile of the frame being sent, its packed levels so far (the snapshot store).
   std::vector<std::vector<QueuedTile>> store;
@@ -139,8 +145,8 @@ struct Publisher::Impl {
 
   void add(QueuedTile&& t) {
     if (builder.records() == 0) startMessage();
-    builder.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
-    ++sentTileLevels;
+    addRecord(builder, t);
+    sentTileLevels += t.fill ? sending.refinement.levels : 1;
     unpublished.push_back(std::move(t));
     const bool frameDone = sentTileLevels == sending.tileLevels;
     if (frameDone || (!options.holdUntilComplete && builder.bytes() >= options.maxBatchBytes)) flush();
@@ -170,7 +176,7 @@ struct Publisher::Impl {
     start();
     for (const auto& tile : store)
       for (const QueuedTile& t : tile) {
-        b.add(t.tileX, t.tileY, t.level, t.pixelCount, t.pixels);
+        addRecord(b, t);
         if (b.bytes() >= 256 * 1024) {
           s.messages.push_back(b.finish());
           start();
@@ -249,8 +255,9 @@ void Publisher::beginFrame(std::uint64_t epoch, int width, int height, Refinemen
 }
 
 void Publisher::deliver(const TileLevel& t) {
-  QueuedTile q{t.epoch, std::uint16_t(t.tileX), std::uint16_t(t.tileY), std::uint8_t(t.level),
-               std::uint32_t(t.pixelCount), packPixels(t, m_impl->options.encode.format)};
+  const std::uint32_t pixelCount = std::uint32_t(t.fill ? t.width * t.height : t.pixelCount);
+  QueuedTile q{t.epoch, std::uint16_t(t.tileX), std::uint16_t(t.tileY), std::uint8_t(t.level), t.fill,
+               pixelCount, packPixels(t, m_impl->options.encode.format)};
   {
     std::lock_guard lock(m_impl->mutex);
     if (t.epoch < m_impl->frame.epoch) return;  // superseded already

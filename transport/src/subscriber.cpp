@@ -84,6 +84,9 @@ struct Subscriber::Impl {
     json w = json::parse(welcomeText, nullptr, false);
     if (!w.is_object() || w.value("type", "") != "welcome" || !w.contains("pub") || !w["pub"].is_string())
       throw std::runtime_error("subscriber: unexpected reply to hello: " + welcomeText);
+    if (!w.contains("version") || w["version"] != kVersion)
+      throw std::runtime_error("subscriber: the server speaks protocol version " + w.value("version", json()).dump() +
+                               ", this client " + std::to_string(kVersion));
     sub.set(zmq::sockopt::subscribe, "");
     sub.connect(w["pub"].get<std::string>());
     expectedEpoch = w.value("epoch", std::uint64_t(0));
@@ -151,7 +154,7 @@ struct Subscriber::Impl {
         ++stats.malformed;  // out of order: a snapshot will restate the tile
         needSnapshot = true;
       }
-      stats.frame.rawBytes += r.pixels.size();
+      stats.frame.rawBytes += r.rawSize();  // a fill: the pixels of its whole tile
     }
     ++stats.frame.messages;
     stats.frame.bytes += wireBytes;

@@ -43,12 +43,21 @@ struct FrameRequest {
   VoxelLayout layout = VoxelLayout::Linear;
   int blockSize = 8;        // blocked layout: edge of a block in voxels (2..32)
   bool recordTrace = false; // keep a TaskRecord per tile-level in FrameStats::trace
+  // Deliver each tile whose rays all miss the volume (in composite mode with empty-space skipping:
+  // all of its visible cells) as one fill instead of its levels. Exact: the image is the same bit
+  // for bit either way; off only to compare against.
+  bool emptyTiles = true;
 };
 
 // Throws std::invalid_argument naming what is wrong if the request cannot be rendered.
 void validateRequest(const FrameRequest& request);
 
 // A finished tile-level, handed to the sink. The spans are valid only during the call.
+//
+// A fill is an empty tile's only delivery (every ray of the tile misses the volume, or crosses
+// only cells the transfer function makes transparent): level 0, pixelCount 1, one pixel in `rgba`
+// and `value` that every pixel of the tile, width × height, equals at every level. No other level
+// of that tile follows: the tile is complete.
 struct TileLevel {
   std::uint64_t epoch = 0;
   int tileX = 0, tileY = 0;          // tile index
@@ -61,6 +70,7 @@ struct TileLevel {
   std::span<const float> rgba;
   std::span<const float> value;
   int pixelCount = 0;
+  bool fill = false;                 // the whole tile, at every level, is the one pixel given
   double startMs = 0, endMs = 0;     // since the frame started
   int thread = 0;                    // arena slot of the worker that rendered it
   std::uint64_t samples = 0;
@@ -68,7 +78,8 @@ struct TileLevel {
 
 // Receives tile-levels from worker threads, concurrently, as soon as each is done: implementations
 // must be thread-safe and quick (hand the work on; never block on a network). A tile's level k+1
-// is always delivered after its level k returned. No call starts after the frame's cancel() returns.
+// is always delivered after its level k returned; a tile is delivered either level by level or as
+// one fill (TileLevel::fill). No call starts after the frame's cancel() returns.
 class TileSink {
  public:
   virtual ~TileSink() = default;
@@ -81,8 +92,9 @@ struct TaskRecord {
   int thread = 0;
   double startMs = 0, endMs = 0;  // since the frame started
   std::uint64_t samples = 0;
-  int pixels = 0;
+  int pixels = 0;                 // of the image this task completed (a fill: its whole tile)
   std::uint64_t sequence = 0;     // delivery order within the frame
+  bool fill = false;              // an empty tile's fill, the tile's only task
 };
 
 struct FrameStats {
@@ -91,8 +103,9 @@ struct FrameStats {
   double totalMs = 0;     // request to last tile-level delivered
   double level0Ms = 0;    // until every tile had its level 0
   std::uint64_t rays = 0, samples = 0;
-  int tileLevels = 0;     // delivered
-  std::int64_t pixels = 0;
+  int tileLevels = 0;     // delivered (a fill counts once)
+  int emptyTiles = 0;     // delivered as a fill: their finer levels were never scheduled
+  std::int64_t pixels = 0;  // of the image delivered, a fill counting its whole tile
   int threads = 0;
   std::vector<TaskRecord> trace;  // if requested, in delivery order
 };
@@ -154,6 +167,7 @@ class Engine {
 // A sink that assembles tile-levels into an image, for offline rendering and tests.
 // Missing pixels are filled by pixel replication: each copies the nearest rendered coarser pixel
 // (the top-left lattice point of its cell at the tile's best level), as a viewer shows it.
+// A fill sets its whole tile and makes it complete (bestLevel is then the last level).
 class ImageAssembler : public TileSink {
  public:
   ImageAssembler(ImageSize size, Refinement refinement, Vec3 background = {0, 0, 0});
@@ -161,7 +175,7 @@ class ImageAssembler : public TileSink {
   // Snapshot with pixel replication. Call when no delivery is running (e.g. after wait()).
   Image image() const;
   int bestLevel(int tileX, int tileY) const;  // −1 before level 0 arrived
-  std::int64_t pixelsReceived() const;
+  std::int64_t pixelsReceived() const;        // a fill counts its whole tile
 
  private:
   struct State;

@@ -51,21 +51,25 @@ struct CostModel {
 
 // The work of one frame: the cost and the new pixels of every tile-level.
 // Tile t is (t % tilesX, t / tilesX), as in the engine; entry [t * levels + level].
+// Tile t has levels 0 .. tileLevels[t] − 1: all `levels`, or only level 0 for an empty tile
+// (its fill, whose pixels are the whole tile); entries of levels a tile lacks are 0.
 struct SimWorkload {
   int tilesX = 0, tilesY = 0, levels = 0;
   std::vector<double> costMs;
   std::vector<int> pixels;
+  std::vector<int> tileLevels;
 
-  // From a complete frame's trace; the grid and level count are the largest indices + 1.
-  // Throws std::invalid_argument if the trace is empty, misses or repeats a tile-level (a cancelled
-  // frame), or holds a record that ends before it starts.
+  // From a complete frame's trace; the grid and level count are the largest indices + 1, and a
+  // tile whose level 0 is a fill has that level only. Throws std::invalid_argument if the trace
+  // is empty, misses or repeats a tile-level (a cancelled frame), holds a level of a filled tile
+  // other than its fill, or holds a record that ends before it starts.
   static SimWorkload fromTrace(std::span<const TaskRecord> trace);
   // Every tile's level k costs levelCostMs[k] and renders levelPixels[k] pixels (same lengths).
   static SimWorkload uniform(int tilesX, int tilesY, std::span<const double> levelCostMs,
                              std::span<const int> levelPixels);
 
   int tiles() const { return tilesX * tilesY; }
-  int tasks() const { return tiles() * levels; }
+  int tasks() const;  // tile-levels to run
   double totalCostMs() const;
   // The longest chain: a tile's levels run one after another, so no schedule beats this.
   double criticalPathMs() const;

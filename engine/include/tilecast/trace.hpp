@@ -3,9 +3,10 @@
 // The file is the JSON object form: {"traceEvents": [...], "displayTimeUnit": "ms", "otherData": {...}}.
 // Each tile-level is one complete event ("ph": "X", "cat": "tile-level") named "L<level> (<x>,<y>)",
 // with ts and dur in microseconds since the frame started, pid 1 and tid = the worker's arena slot;
-// its args carry tile_x, tile_y, level, samples, pixels and sequence. Metadata events name the process
+// its args carry tile_x, tile_y, level, samples, pixels and sequence, and "fill": true for an empty
+// tile's fill (absent otherwise, and read as false when absent). Metadata events name the process
 // (the frame name) and every worker thread. otherData holds the frame's FrameStats: epoch, totalMs,
-// level0Ms, threads, samples, rays, pixels, tileLevels, cancelled and the frame name.
+// level0Ms, threads, samples, rays, pixels, tileLevels, emptyTiles, cancelled and the frame name.
 //
 // Reading gives back every TaskRecord the writer was given, in file order; times round-trip to well
 // under a nanosecond (they are stored in microseconds as doubles). Events of other categories and

@@ -18,7 +18,7 @@
 namespace tilecast::transport {
 
 inline constexpr std::uint32_t kMagic = 0x54534354;  // "TCST" as little-endian bytes
-inline constexpr std::uint16_t kVersion = 1;
+inline constexpr std::uint16_t kVersion = 2;  // 2: fill records (Codec::Fill)
 inline constexpr std::size_t kMessageHeaderBytes = 40;
 inline constexpr std::size_t kRecordHeaderBytes = 24;
 
@@ -32,11 +32,14 @@ enum class PixelFormat : std::uint8_t {
   RgbaF32 = 2,   // 16 bytes a pixel, IEEE floats: the engine's exact values
 };
 
-enum class Codec : std::uint8_t { None = 0, Lz4 = 1, Zstd = 2 };
+// How a record's payload holds its pixels. Fill is not a compression a sender chooses: it marks an
+// empty tile, whose every pixel at every level is the one pixel of the payload.
+enum class Codec : std::uint8_t { None = 0, Lz4 = 1, Zstd = 2, Fill = 3 };
 
 std::size_t bytesPerPixel(PixelFormat format);
 const char* toString(Codec codec);
-Codec parseCodec(const std::string& name);  // "none", "lz4", "zstd"; throws std::invalid_argument
+// "none", "lz4", "zstd" (the codecs to encode with); throws std::invalid_argument for others.
+Codec parseCodec(const std::string& name);
 
 // The frame a message belongs to, and where it stands in the publisher's stream.
 struct MessageHeader {
@@ -53,13 +56,19 @@ inline constexpr std::uint8_t kFlagFrameComplete = 1;  // the frame's last tile-
 inline constexpr std::uint8_t kFlagSnapshotEnd = 2;    // the last message of a snapshot
 
 // One tile-level on the wire, decoded: pixels in the level's lattice order (see refinement.hpp).
+// A fill (codec Fill) stands for the whole tile instead: level 0, pixelCount = the tile's
+// width × height, and `pixels` holds the one pixel that all of them equal.
 struct TileRecord {
   std::uint16_t tileX = 0, tileY = 0;
   std::uint8_t level = 0;
   PixelFormat format = PixelFormat::Rgba8;
   Codec codec = Codec::None;
   std::uint32_t pixelCount = 0;
-  std::vector<std::uint8_t> pixels;  // pixelCount × bytesPerPixel(format), decompressed
+  std::vector<std::uint8_t> pixels;  // pixelCount × bytesPerPixel(format), decompressed (a fill: 1 pixel)
+
+  bool fill() const { return codec == Codec::Fill; }
+  // The record's rawSize: the bytes of the pixels it stands for.
+  std::size_t rawSize() const { return std::size_t(pixelCount) * bytesPerPixel(format); }
 };
 
 struct Message {
@@ -89,9 +98,12 @@ class MessageBuilder {
   // Appends a record; `pixels` are packed pixels (packPixels) of `pixelCount` pixels.
   void add(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t level, std::uint32_t pixelCount,
            std::span<const std::uint8_t> pixels);
+  // Appends a fill record: every one of the tile's tilePixels pixels (its width × height) is
+  // `pixel`, one packed pixel. Throws std::invalid_argument if `pixel` is not one pixel.
+  void addFill(std::uint16_t tileX, std::uint16_t tileY, std::uint32_t tilePixels, std::span<const std::uint8_t> pixel);
   std::size_t bytes() const { return m_buffer.size(); }
   std::uint32_t records() const { return m_records; }
-  std::size_t rawPixelBytes() const { return m_rawBytes; }
+  std::size_t rawPixelBytes() const { return m_rawBytes; }  // the records' rawSize, summed
   // Patches the record count and flags into the header and hands the bytes over; the builder is
   // then empty until the next begin().
   std::vector<std::uint8_t> finish(std::uint8_t flags = 0);
@@ -103,6 +115,12 @@ class MessageBuilder {
   std::uint32_t m_records = 0;
   std::size_t m_rawBytes = 0;
   void* m_zstd = nullptr;  // ZSTD_CCtx, reused across records (no zstd type in this header)
+
+  // Writes a record header and its payload; `checked` are the bytes recordCrc covers after the
+  // header's first 20.
+  void appendRecord(std::uint16_t tileX, std::uint16_t tileY, std::uint8_t level, Codec codec,
+                    std::uint32_t pixelCount, std::size_t rawSize, std::span<const std::uint8_t> payload,
+                    std::span<const std::uint8_t> checked);
 };
 
 // What a decoder accepts; anything beyond is rejected before allocation.

@@ -27,9 +27,10 @@ class ProgressiveImage {
   int height() const { return m_height; }
   const Refinement& refinement() const { return m_refinement; }
 
-  // Applies one tile-level of this frame (RGBA8 records; RGBA32F ones are converted). A snapshot
-  // record for level 0 first forgets whatever the tile had. Throws DecodeError if the record
-  // does not fit this frame (wrong tile, level out of order, wrong pixel count).
+  // Applies one tile-level of this frame (RGBA8 records; RGBA32F ones are converted); a fill sets
+  // the whole tile and completes it. A snapshot record for level 0 (a fill too) first forgets
+  // whatever the tile had. Throws DecodeError if the record does not fit this frame (wrong tile,
+  // level out of order, wrong pixel count).
   void apply(const TileRecord& record, bool fromSnapshot = false);
 
   int bestLevel(int tileX, int tileY) const { return m_best[std::size_t(tileY * m_tilesX + tileX)]; }

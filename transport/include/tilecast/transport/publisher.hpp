@@ -37,7 +37,7 @@ struct PublisherOptions {
 struct PublisherStats {
   std::uint64_t messages = 0, records = 0;
   std::uint64_t bytes = 0;     // as sent
-  std::uint64_t rawBytes = 0;  // pixels before compression
+  std::uint64_t rawBytes = 0;  // the pixels the records stand for, before compression (rawSize)
   std::uint64_t droppedStale = 0;  // queued tile-levels of superseded frames never sent
 };
 

@@ -41,7 +41,8 @@ struct SubscriberStats {
 // Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
 class Subscriber {
  public:
-  // Connects and says hello; throws std::runtime_error if the server does not answer in time.
+  // Connects and says hello; throws std::runtime_error if the server does not answer in time or
+  // speaks another protocol version.
   explicit Subscriber(SubscriberOptions options);
   ~Subscriber();
   Subscriber(const Subscriber&) = delete;

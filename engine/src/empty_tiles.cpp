@@ -1,0 +1,122 @@
+#include "empty_tiles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+namespace tilecast::detail {
+
+namespace {
+
+constexpr double kInf = INFINITY;
+
+bool isEmptyBox(const Bounds3& b) { return !(b.lo.x <= b.hi.x && b.lo.y <= b.hi.y && b.lo.z <= b.hi.z); }
+
+double maxAbs(Vec3 v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)}); }
+
+// The union of the bounds of the cells that are not fully transparent.
+Bounds3 visibleCellBox(const FrameSetup& f) {
+  const EmptyCells& cells = f.empty;
+  Bounds3 box{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}};
+  for (std::int64_t cell = 0; cell < cells.grid().count(); ++cell) {
+    if (cells.empty(cell)) continue;
+    float cellLo[3], cellHi[3];
+    cells.bounds(cell, cellLo, cellHi);
+    for (int a = 0; a < 3; ++a) {
+      box.lo[a] = std::min(box.lo[a], double(cellLo[a]));
+      box.hi[a] = std::max(box.hi[a], double(cellHi[a]));
+    }
+  }
+  // The last cells of an axis may reach past the volume; no sample lies out there.
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = std::max(box.lo[a], f.voxelBox.lo[a]);
+    box.hi[a] = std::min(box.hi[a], f.voxelBox.hi[a]);
+  }
+  return box;
+}
+
+// How far to grow the visible box, in voxels, so that rounding cannot put a sample of a ray that
+// misses the grown box inside the visible one. A sample is the float o + t·d, rounded by a few ulps
+// of the coordinates involved (the ray origin, which for orthographic cameras spreads over
+// eye ± right ± up, and the box), and the cell it counts in is found in float too. One voxel plus
+// 10⁻⁵ of those magnitudes is far beyond either. (Against the whole box, clipRay works in double.)
+double marginVoxels(const FrameSetup& f) {
+  const Vec3 eye = f.voxelFromWorld * f.eye + f.worldOriginInVoxel;
+  const double origins = maxAbs(eye) + maxAbs(f.voxelFromWorld * f.right) + maxAbs(f.voxelFromWorld * f.up);
+  const double box = std::max(maxAbs(f.voxelBox.lo), maxAbs(f.voxelBox.hi));
+  return 1.0 + 1e-5 * (origins + box);
+}
+
+// The pixel offsets u (right) and v (up) in [-1, 1] of pixelRay, of a pixel column and row centre.
+double pixelU(const FrameSetup& f, int px) { return 2.0 * (px + 0.5) / f.width - 1.0; }
+double pixelV(const FrameSetup& f, int py) { return 1.0 - 2.0 * (py + 0.5) / f.height; }
+
+struct ScreenRect {
+  double uLo = kInf, uHi = -kInf, vLo = kInf, vHi = -kInf;
+};
+
+// The bounding rectangle, in pixel offsets, of the box's projection. A point P is on the ray of
+// offsets (u, v) exactly when it projects to them: for orthographic cameras P − eye =
+// u·right + v·up + t·forward; for perspective ones P − eye = t·(forward + u·right + v·up) with
+// t > 0 (forward is a unit vector orthogonal to right and up). The projection of a box lies in
+// the hull of its corners' projections, except under perspective when part of it is at or
+// behind the eye plane: then there is no rectangle.
+std::optional<ScreenRect> projectBox(const FrameSetup& f, const Bounds3& voxelBox) {
+  const Mat3 worldFromVoxel = f.voxelFromWorld.inverse();
+  const double rightSq = dot(f.right, f.right), upSq = dot(f.up, f.up);
+  ScreenRect r;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Vec3 voxel{corner & 1 ? voxelBox.hi.x : voxelBox.lo.x, corner & 2 ? voxelBox.hi.y : voxelBox.lo.y,
+                     corner & 4 ? voxelBox.hi.z : voxelBox.lo.z};
+    const Vec3 d = worldFromVoxel * (voxel - f.worldOriginInVoxel) - f.eye;
+    double u = dot(d, f.right) / rightSq, v = dot(d, f.up) / upSq;
+    if (!f.ortho) {
+      const double depth = dot(d, f.forward);
+      if (!(depth > 0)) return std::nullopt;
+      u /= depth;
+      v /= depth;
+    }
+    r.uLo = std::min(r.uLo, u);
+    r.uHi = std::max(r.uHi, u);
+    r.vLo = std::min(r.vLo, v);
+    r.vHi = std::max(r.vHi, v);
+  }
+  return r;
+}
+
+// Whether the closed intervals [a0, a1] and [b0, b1] share a point.
+bool overlap(double a0, double a1, double b0, double b1) { return a0 <= b1 && b0 <= a1; }
+
+}  // namespace
+
+Bounds3 visibleVoxelBox(const FrameSetup& f) {
+  if (f.mode == BlendMode::Composite && f.empty.enabled()) return visibleCellBox(f);
+  return f.voxelBox;
+}
+
+std::vector<std::uint8_t> findEmptyTiles(const FrameSetup& f, int tileSize) {
+  const int tilesX = (f.width + tileSize - 1) / tileSize, tilesY = (f.height + tileSize - 1) / tileSize;
+  Bounds3 box = visibleVoxelBox(f);
+  // Nothing visible: every ray ends like a miss, whatever it crosses.
+  if (isEmptyBox(box)) return std::vector<std::uint8_t>(std::size_t(tilesX) * tilesY, 1);
+  std::vector<std::uint8_t> empty(std::size_t(tilesX) * tilesY, 0);
+  const double margin = marginVoxels(f);
+  box.lo = box.lo - Vec3{margin, margin, margin};
+  box.hi = box.hi + Vec3{margin, margin, margin};
+  const std::optional<ScreenRect> rect = projectBox(f, box);
+  if (!rect) return empty;
+  // A tile is empty when its first-to-last pixel centres miss the rectangle along either axis
+  // (u grows with the column, v falls with the row).
+  for (int ty = 0; ty < tilesY; ++ty) {
+    const int y0 = ty * tileSize, y1 = std::min(y0 + tileSize, f.height) - 1;
+    const bool rowsMiss = !overlap(pixelV(f, y1), pixelV(f, y0), rect->vLo, rect->vHi);
+    for (int tx = 0; tx < tilesX; ++tx) {
+      const int x0 = tx * tileSize, x1 = std::min(x0 + tileSize, f.width) - 1;
+      const bool columnsMiss = !overlap(pixelU(f, x0), pixelU(f, x1), rect->uLo, rect->uHi);
+      empty[std::size_t(ty) * tilesX + tx] = rowsMiss || columnsMiss;
+    }
+  }
+  return empty;
+}
+
+}  // namespace tilecast::detail
