@@ -25,3 +25,11 @@ add_executable(tilecast_bench_stream stream_bench.cpp)
 target_link_libraries(tilecast_bench_stream PRIVATE tilecast::engine tilecast::transport tilecast_flags)
 target_compile_definitions(tilecast_bench_stream PRIVATE
   TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Time per frame against error versus the double-precision reference (step, ERT, skipping,
+# pre-integration, float vs double); plot with plot_accuracy.py.
+add_executable(tilecast_bench_accuracy accuracy_bench.cpp)
+target_link_libraries(tilecast_bench_accuracy PRIVATE tilecast::engine tilecast_flags)
+target_compile_definitions(tilecast_bench_accuracy PRIVATE
+  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  TILECAST_BUILD_CONFIG="$<CONFIG>")

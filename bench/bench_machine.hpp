@@ -1,10 +1,13 @@
-// What every benchmark prints about where it ran and which data it read.
+// What every benchmark prints about where it ran and which data it read, and the statistics they share.
 #pragma once
 
+#include <algorithm>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace tilecast::bench {
 
@@ -36,6 +39,21 @@ inline std::string loadAverage() {
   std::string line;
   std::getline(in, line);
   return line;
+}
+
+inline std::string utcNow() {
+  std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
+  return text;
+}
+
+// The median (the mean of the middle two for an even count); `ifEmpty` for no values.
+inline double median(std::vector<double> v, double ifEmpty = 0) {
+  if (v.empty()) return ifEmpty;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace tilecast::bench

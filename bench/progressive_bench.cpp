@@ -38,6 +38,9 @@
 
 namespace {
 
+using tilecast::bench::median;
+using tilecast::bench::utcNow;
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -51,13 +54,6 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 
 // ---------------------------------------------------------------------------------------------
 // Data sets and machine description
-
-std::string utcNow() {
-  std::time_t now = std::time(nullptr);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
-  return text;
-}
 
 void printMachine(const char* mode) {
   std::printf("# %s %s\n", kProgram, mode);
@@ -207,13 +203,6 @@ tilecast::FrameStats renderFrame(tilecast::Engine& engine, tilecast::FrameReques
   tilecast::FrameStats stats = handle.stats();
   if (stats.cancelled) throw std::runtime_error("a benchmark frame was cancelled");
   return stats;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // ---------------------------------------------------------------------------------------------

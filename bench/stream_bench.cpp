@@ -24,6 +24,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "bench_machine.hpp"
@@ -40,11 +41,8 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+// −1 marks "never happened", as in the per-viewer times.
+double median(std::vector<double> v) { return bench::median(std::move(v), -1); }
 
 std::shared_ptr<const Volume> loadScene(std::string& name) {
   fs::path file = bench::dataFolder() / "ct-head/CThead_256x256x113_int16_BE.raw.nhdr";
