@@ -203,6 +203,7 @@ struct Measurement {
   double stepMm = 0;
   double medianMs = 0, minMs = 0;
   std::optional<std::uint64_t> samples;  // the double path does not count them
+  std::optional<double> setupMs;          // median; the float path's table and cell classification
   tilecast::ImageDifference error;
   tilecast::Image image;
 };
@@ -222,9 +223,15 @@ tilecast::RenderSettings baseSettings(const Options& o) {
   return s;
 }
 
-// One frame of the point: the image, and the samples the float path took.
+// What the float path reports of one frame.
+struct FloatStats {
+  std::optional<std::uint64_t> samples;
+  std::optional<double> setupMs;
+};
+
+// One frame of the point: the image, and what the float path reports.
 tilecast::Image renderPoint(const Scene& scene, const Point& p, const tilecast::RenderSettings& base,
-                            tilecast::ImageSize size, std::optional<std::uint64_t>* samples) {
+                            tilecast::ImageSize size, FloatStats* floatStats) {
   const double stepMm = p.stepVoxels * scene.spacingMm;
   if (p.precision == Precision::Double)
     return tilecast::renderReference(*scene.volume, scene.tf, scene.camera, base, size,
@@ -236,7 +243,8 @@ tilecast::Image renderPoint(const Scene& scene, const Point& p, const tilecast::
   s.preIntegrate = p.preIntegrate;
   tilecast::RenderStats stats;
   tilecast::Image image = tilecast::render(*scene.volume, scene.tf, scene.camera, s, size, &stats);
-  *samples = stats.samples;
+  floatStats->samples = stats.samples;
+  floatStats->setupMs = stats.setupMs;
   return image;
 }
 
@@ -245,13 +253,17 @@ Measurement measure(const Scene& scene, const Point& p, const Options& o, const 
   Measurement m;
   m.point = p;
   m.stepMm = p.stepVoxels * scene.spacingMm;
-  m.image = renderPoint(scene, p, base, o.size, &m.samples);  // warm-up: caches, page faults, the pool
-  std::vector<double> times;
+  FloatStats fs;
+  m.image = renderPoint(scene, p, base, o.size, &fs);  // warm-up: caches, page faults, the pool
+  std::vector<double> times, setups;
   for (int rep = 0; rep < o.reps; ++rep) {
     const auto start = Clock::now();
-    renderPoint(scene, p, base, o.size, &m.samples);
+    renderPoint(scene, p, base, o.size, &fs);
     times.push_back(msSince(start));
+    if (fs.setupMs) setups.push_back(*fs.setupMs);
   }
+  m.samples = fs.samples;
+  if (!setups.empty()) m.setupMs = median(setups);
   m.medianMs = median(times);
   m.minMs = *std::min_element(times.begin(), times.end());
   m.error = tilecast::compareImages(m.image, reference);
@@ -367,7 +379,7 @@ class CsvWriter {
     m_out.open(path);
     if (!m_out) throw std::runtime_error("cannot write " + path);
     m_out << "scene,preset,width,height,step_voxels,step_mm,ert,skip,preintegrate,precision,median_ms,min_ms,"
-             "psnr_db,rmse,max_abs_error,samples,is_default\n";
+             "psnr_db,rmse,max_abs_error,samples,setup_ms,is_default\n";
   }
   // Rows are flushed as they come, so an interrupted run keeps what it measured.
   void row(const Scene& s, const Options& o, const Measurement& m) {
@@ -380,6 +392,8 @@ class CsvWriter {
                   m.error.rmse, m.error.maxAbsError);
     m_out << line;
     if (m.samples) m_out << *m.samples;
+    m_out << ',';
+    if (m.setupMs) m_out << *m.setupMs;
     m_out << ',' << int(p.isDefault()) << '\n' << std::flush;
   }
 
@@ -407,6 +421,7 @@ struct SceneSummary {
   std::string key;
   double defaultPsnrDb = 0;
   double skipSpeedup = 0;   // median time skip off / on at the default step
+  double setupMs = 0;       // default point: table and cell classification, redone every frame
   double maxSkipDiff = 0;   // over the steps measured both ways
   double referenceMs = 0, sweepMs = 0;  // wall time spent on the scene
 };
@@ -442,7 +457,10 @@ SceneSummary runScene(const Scene& scene, const Options& o, CsvWriter& csv) {
     ms.push_back(measure(scene, p, o, ref));
     printRow(scene, ms.back());
     csv.row(scene, o, ms.back());
-    if (p.isDefault()) summary.defaultPsnrDb = ms.back().error.psnrDb;
+    if (p.isDefault()) {
+      summary.defaultPsnrDb = ms.back().error.psnrDb;
+      summary.setupMs = ms.back().setupMs.value_or(0);
+    }
   }
   summary.sweepMs = msSince(start);
   compareSkip(ms, summary);
@@ -454,12 +472,14 @@ SceneSummary runScene(const Scene& scene, const Options& o, CsvWriter& csv) {
 void printSummary(const std::vector<SceneSummary>& summaries) {
   std::printf("\n## summary: default settings (0.5 voxel, ERT %g, skip on, pre-integration off, float)\n",
               kDefaultErt);
-  std::printf("%-14s %12s %8s %13s %13s %8s\n", "scene", "default_psnr", ">=45dB", "skip_speedup", "max_skip_diff",
-              "<=1/255");
+  std::printf("%-14s %12s %8s %13s %13s %8s %9s\n", "scene", "default_psnr", ">=45dB", "skip_speedup",
+              "max_skip_diff", "<=1/255", "setup_ms");
   for (const auto& s : summaries)
-    std::printf("%-14s %9s dB %8s %12.2fx %13.3e %8s\n", s.key.c_str(), formatDb(s.defaultPsnrDb).c_str(),
+    std::printf("%-14s %9s dB %8s %12.2fx %13.3e %8s %9.3f\n", s.key.c_str(), formatDb(s.defaultPsnrDb).c_str(),
                 s.defaultPsnrDb >= kPsnrGoalDb ? "PASS" : "FAIL", s.skipSpeedup, s.maxSkipDiff,
-                s.maxSkipDiff <= kSkipTolerance ? "PASS" : "FAIL");
+                s.maxSkipDiff <= kSkipTolerance ? "PASS" : "FAIL", s.setupMs);
+  std::printf("# setup_ms: a frame's transfer-function table and macrocell classification (median), i.e. what a\n"
+              "# transfer-function change costs\n");
   double total = 0;
   for (const auto& s : summaries) total += s.referenceMs + s.sweepMs;
   std::printf("# wall time: %.1f s\n", total / 1000);

@@ -102,8 +102,10 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
     stats.cancelled = true;
     return stats;
   }
+  const double setupStart = frame.msSinceStart();
   FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
   attachSkipping(setup, volume, r.settings);
+  stats.setupMs = frame.msSinceStart() - setupStart;
   const FrameSampler fs = makeFrameSampler(r, volume, volume.cache());
   const Refinement ref = r.refinement;
   const int ts = ref.tileSize;

@@ -49,6 +49,7 @@ Image render(const Volume& volume, const TransferFunction& tf, const Camera& cam
   FrameStats fs = detail::runFrame(frame, volume, owned.arena);
   if (stats) {
     stats->renderMs = frame.msSinceStart();
+    stats->setupMs = fs.setupMs;
     stats->rays = fs.rays;
     stats->samples = fs.samples;
     stats->threads = owned.concurrency;

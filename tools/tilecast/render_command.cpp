@@ -149,11 +149,11 @@ void run(const RenderOptions& o) {
   if (o.stats) {
     double seconds = stats.totalMs / 1000;
     std::printf(
-        "{\"render_ms\": %.3f, \"level0_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
+        "{\"render_ms\": %.3f, \"level0_ms\": %.3f, \"setup_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
         "\"threads\": %d, \"width\": %d, \"height\": %d, \"levels\": %d, \"tile\": %d, \"tile_levels\": %d, "
         "\"empty_tiles\": %d, "
         "\"scheduler\": \"%s\", \"layout\": \"%s\", \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
-        stats.totalMs, stats.level0Ms, static_cast<unsigned long long>(stats.rays),
+        stats.totalMs, stats.level0Ms, stats.setupMs, static_cast<unsigned long long>(stats.rays),
         static_cast<unsigned long long>(stats.samples), seconds > 0 ? double(stats.samples) / seconds : 0.0,
         stats.threads, size.width, size.height, request.refinement.levels, request.refinement.tileSize,
         stats.tileLevels, stats.emptyTiles, toString(request.scheduler), o.layout.c_str(),

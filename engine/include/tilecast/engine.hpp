@@ -102,6 +102,10 @@ struct FrameStats {
   bool cancelled = false;
   double totalMs = 0;     // request to last tile-level delivered
   double level0Ms = 0;    // until every tile had its level 0
+  // Of which the frame's set-up: the transfer-function table (and pre-integration) and the
+  // classification of the macrocells for it, all redone every frame; on a volume's first frame
+  // with skipping also building its macrocells.
+  double setupMs = 0;
   std::uint64_t rays = 0, samples = 0;
   int tileLevels = 0;     // delivered (a fill counts once)
   int emptyTiles = 0;     // delivered as a fill: their finer levels were never scheduled

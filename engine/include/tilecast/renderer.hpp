@@ -64,6 +64,7 @@ struct RenderSettings {
 
 struct RenderStats {
   double renderMs = 0;
+  double setupMs = 0;  // of which the set-up; see FrameStats::setupMs
   std::uint64_t rays = 0;     // rays that met the volume
   std::uint64_t samples = 0;  // volume samples taken (not counting gradient taps)
   int threads = 0;
