@@ -181,6 +181,8 @@ TEST_CASE("malformed control messages get error replies and the server goes on",
                  Case{R"({"type": "launch"})", "launch"}, Case{R"({"type": "set_params", "width": -3})", "width"},
                  Case{R"({"type": "set_params", "mode": "hologram"})", "mode"},
                  Case{R"({"type": "set_params", "levels": 20})", "levels"},
+                 Case{R"({"type": "set_params", "preintegrate": 1})", "preintegrate"},
+                 Case{R"({"type": "set_params", "skip": "no"})", "skip"},
                  Case{R"({"type": "set_camera", "eye": [1, 2], "lookAt": [0, 0, 0]})", "eye"},
                  Case{R"({"type": "set_camera", "azimuth": "left"})", "azimuth"},
                  Case{R"({"type": "set_camera", "zoom": -1})", "zoom"},
@@ -191,6 +193,8 @@ TEST_CASE("malformed control messages get error replies and the server goes on",
     CHECK(reply["type"] == "error");
     CHECK_THAT(reply["message"].get<std::string>(), Catch::Contains(c.mentions));
   }
+  CHECK(ask(R"({"type": "set_params", "preintegrate": true, "skip": false})")["type"] == "ok");
+  CHECK(ask(R"({"type": "set_params", "preintegrate": false, "skip": true})")["type"] == "ok");  // as before
   // Oversized: the server drops that connection (ZMQ_MAXMSGSIZE) and serves everyone else.
   zmq::socket_t big(ctx, zmq::socket_type::dealer);
   big.set(zmq::sockopt::linger, 0);

@@ -166,10 +166,14 @@ struct Server::Impl {
     s.isoValue = number(req, "iso", s.isoValue);
     s.stepMm = number(req, "stepMm", s.stepMm);
     s.ertAlpha = number(req, "ert", s.ertAlpha);
-    if (req.contains("shade")) {
-      if (!req["shade"].is_boolean()) throw RequestError("field 'shade': expected true or false");
-      s.shade = req["shade"].get<bool>();
-    }
+    auto flag = [&](const char* field, bool& target) {
+      if (!req.contains(field)) return;
+      if (!req[field].is_boolean()) throw RequestError(std::string("field '") + field + "': expected true or false");
+      target = req[field].get<bool>();
+    };
+    flag("shade", s.shade);
+    flag("preintegrate", s.preIntegrate);
+    flag("skip", s.skipEmptySpace);
     if (req.contains("background")) s.background = vec3(req["background"], "background");
     double w = number(req, "width", next.size.width), h = number(req, "height", next.size.height);
     if (w < 1 || h < 1 || w > 4096 || h > 4096 || w != std::floor(w) || h != std::floor(h))
