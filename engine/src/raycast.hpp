@@ -158,8 +158,12 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
     return out;
   }
   out.hit = true;
-  const Segments seg = makeSegments(in, f.stepMm);
-  const Vec3f o{float(vray.origin.x), float(vray.origin.y), float(vray.origin.z)};
+  // The float part of the ray starts at its entry point, computed in double: measured from a far
+  // eye, t and the origin would be large and their float sum would lose the sample's position
+  // (a camera 10^7 voxels away would sample to the nearest voxel).
+  const Vec3 entry = vray.origin + vray.dir * in.t0;
+  const Segments seg = makeSegments({0.0, in.t1 - in.t0}, f.stepMm);
+  const Vec3f o{float(entry.x), float(entry.y), float(entry.z)};
   const Vec3f d{float(vray.dir.x), float(vray.dir.y), float(vray.dir.z)};
   auto at = [&](float t) { return Vec3f{o.x + t * d.x, o.y + t * d.y, o.z + t * d.z}; };
   auto valueAt = [&](float t) {
@@ -325,7 +329,7 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
     Vec3f c = f.isoColour;
     if constexpr (Shade) c = shadeColour(f, c, sampler.gradient(p.x, p.y, p.z), light);
     out.r = c.x; out.g = c.y; out.b = c.z; out.a = 1.f;
-    out.value = tHit;
+    out.value = float(in.t0 + double(tHit));  // the ray parameter from the ray's origin
   }
   out.samples = taken;
   return out;

@@ -178,6 +178,31 @@ TEST_CASE("cameras inside, on a face, grazing, along axes, through corners, extr
     }
 }
 
+TEST_CASE("a camera 10^7 voxels away still samples where it should", "[stability]") {
+  // A 32 µm ramp seen from 10 m: the ray parameter at the volume is 10^7 voxels, where a float
+  // resolves only a whole voxel. An opacity band 1.5 voxels thick must still absorb what it should.
+  Volume ramp = makeRamp({8, 8, 32}, {0.001, 0.001, 0.001}, {0, 0, 1}, 0);
+  const Vec3 c = ramp.grid().centreMm();
+  const double sigma = 100;  // per mm, over values 15.3 .. 16.8: 1.5 voxels, 1.5 µm
+  const double a = -std::expm1(-sigma * 0.001);  // per voxel
+  TransferFunction tf({{0, {1, 1, 1}}}, {{15.29, 0}, {15.3, a}, {16.8, a}, {16.81, 0}}, 0.001);
+  const double expected = -std::expm1(-sigma * 0.0015);
+  RenderSettings s;
+  s.shade = false;
+  s.ertAlpha = 1;
+  s.stepMm = 0.0001;
+  for (Projection projection : {Projection::Orthographic, Projection::Perspective}) {
+    Camera far = Camera::lookAtCamera(c + Vec3{0, 0, -1e4}, c, {0, 1, 0}, projection, 1e-6);
+    far.orthoHeightMm = 0.004;
+    INFO((projection == Projection::Orthographic ? "ortho" : "perspective"));
+    s.skipEmptySpace = true;
+    Image on = render(ramp, tf, far, s, {3, 3});
+    CHECK(on.pixel(1, 1)[3] == Approx(expected).epsilon(0.03));  // ± the band's 0.01-wide edges
+    s.skipEmptySpace = false;
+    CHECK(bitEqual(on, render(ramp, tf, far, s, {3, 3})));
+  }
+}
+
 TEST_CASE("very large dims are rejected clearly, not allocated", "[stability]") {
   Grid g;
   g.dims = {1 << 20, 1 << 20, 1 << 20};
