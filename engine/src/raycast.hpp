@@ -259,14 +259,21 @@ PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
     out.r = out.g = out.b = gray;
     out.a = 1.f;
   } else if constexpr (M == BlendMode::Average) {
+    // NaN is missing data: left out of both sums. A ray that meets nothing else is drawn as a miss.
     double sum = 0, len = 0;
     for (std::int64_t k = 0; k < seg.count; ++k) {
-      double l = seg.lenAt(k);
-      sum += double(valueAt(seg.tAt(k))) * l;
+      const float v = valueAt(seg.tAt(k));
+      if (v != v) continue;
+      const double l = seg.lenAt(k);
+      sum += double(v) * l;
       len += l;
     }
     taken = std::uint32_t(seg.count);
-    out.value = len > 0 ? float(sum / len) : 0.f;
+    if (!(len > 0)) {
+      out.samples = taken;
+      return out;
+    }
+    out.value = float(sum / len);
     float gray = clampLow((out.value - f.windowLo) * f.windowScale, 0.f, 1.f);
     out.r = out.g = out.b = gray;
     out.a = 1.f;

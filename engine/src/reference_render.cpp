@@ -96,7 +96,7 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
       const double len = in.t1 - in.t0;
       const std::int64_t count = std::max<std::int64_t>(1, std::int64_t(std::ceil(len / step - 1e-9)));
       const Vec3 light = -ray.dir;
-      double tr = 1, best = mode == BlendMode::Mip ? -INFINITY : INFINITY, sum = 0, integral = 0;
+      double tr = 1, best = mode == BlendMode::Mip ? -INFINITY : INFINITY, sum = 0, averaged = 0, integral = 0;
       double tPrev = in.t0;
       bool done = false;
       for (std::int64_t k = 0; k < count && !done; ++k) {
@@ -106,6 +106,7 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
         const double v = dv.sample(p);
         switch (mode) {
           case BlendMode::Composite: {
+            if (std::isnan(v)) break;  // missing data: transparent
             const double sigma = tf.sigmaPerMm(v);
             const double alpha = std::isinf(sigma) ? 1.0 : -std::expm1(-sigma * segLen);
             if (alpha <= 0) break;
@@ -120,8 +121,12 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
           }
           case BlendMode::Mip: best = std::max(best, v); break;
           case BlendMode::MinIp: best = std::min(best, v); break;
-          case BlendMode::Average: sum += v * segLen; break;
-          case BlendMode::Xray: integral += std::max(v - muZero, 0.0) * muPerUnit * segLen; break;
+          case BlendMode::Average:  // NaN is missing data
+            if (!std::isnan(v)) sum += v * segLen, averaged += segLen;
+            break;
+          case BlendMode::Xray:  // NaN attenuates nothing
+            if (v > muZero) integral += (v - muZero) * muPerUnit * segLen;
+            break;
           case BlendMode::Iso:
             if (v >= settings.isoValue) {
               double lo = k > 0 ? tPrev : t, hi = t;
@@ -142,10 +147,12 @@ Image renderReference(const Volume& volume, const TransferFunction& tf, const Ca
       const double wScale = window.hi > window.lo ? 1 / (window.hi - window.lo) : 0;
       switch (mode) {
         case BlendMode::Composite: a = 1 - tr; value = a; break;
+        case BlendMode::Average:
+          if (!(averaged > 0)) break;  // nothing but NaN: a miss
+          [[fallthrough]];
         case BlendMode::Mip:
         case BlendMode::MinIp:
-        case BlendMode::Average:
-          value = mode == BlendMode::Average ? sum / len : best;
+          value = mode == BlendMode::Average ? sum / averaged : best;
           r = g = b = std::clamp((value - window.lo) * wScale, 0.0, 1.0);
           a = 1;
           break;

@@ -25,19 +25,22 @@ class TfTable {
   // function is constant, so clamping the lookup is exact.
   TfTable(const TransferFunction& tf, ValueRange dataRange, double stepMm);
 
+  // NaN is missing data: fully transparent, whatever the function says. Without a branch: NaN
+  // fails both comparisons and reads the transparent entry kept just before the table.
   TILECAST_HOT TfEntry lookup(float v) const {
-    const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));  // NaN reads entry 0
-    int i = int(u);
-    float f = u - float(i);
-    const TfEntry& a = m_entries[i];
-    const TfEntry& b = m_entries[i + 1];
+    const float x = (v - m_lo) * m_scale;
+    const float u = x >= 0.f ? minOf(x, float(kEntries - 1)) : (x < 0.f ? 0.f : -1.f);
+    const int i = int(u);
+    const float f = u - float(i);
+    const TfEntry& a = table()[i];
+    const TfEntry& b = table()[i + 1];
     return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b),
             a.alpha + f * (b.alpha - a.alpha)};
   }
   double stepMm() const { return m_stepMm; }
   float lo() const { return m_lo; }
   float scale() const { return m_scale; }
-  const TfEntry& entry(int i) const { return m_entries[std::size_t(i)]; }
+  const TfEntry& entry(int i) const { return table()[i]; }
   // The entry a lookup of v starts from (clamped like lookup()).
   int indexOf(float v) const {
     const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));
@@ -46,13 +49,16 @@ class TfTable {
   // prefix[i] = number of entries before i with non-zero opacity (kEntries + 2 values), so that
   // a run of entries is fully transparent when the difference of two prefixes is 0.
   std::vector<std::uint32_t> opaquePrefix() const {
-    std::vector<std::uint32_t> p(m_entries.size() + 1, 0);
-    for (std::size_t i = 0; i < m_entries.size(); ++i) p[i + 1] = p[i] + (m_entries[i].alpha > 0.f);
+    std::vector<std::uint32_t> p(kEntries + 2, 0);
+    for (int i = 0; i <= kEntries; ++i) p[std::size_t(i) + 1] = p[std::size_t(i)] + (table()[i].alpha > 0.f);
     return p;
   }
 
  private:
-  std::vector<TfEntry> m_entries;  // kEntries + 1, the last a copy for the interpolation
+  const TfEntry* table() const { return m_entries.data() + 1; }
+  // kEntries + 2: a transparent entry for NaN, the table, a copy of its last entry for the
+  // interpolation.
+  std::vector<TfEntry> m_entries;
   float m_lo = 0, m_scale = 0;
   double m_stepMm = 1;
 };
@@ -88,13 +94,16 @@ class PreIntegratedTable {
     double s, k[3];  // S(u), K(u)
   };
   TILECAST_HOT Point point(float v) const {
+    if (v != v) return {NAN, 0, {0, 0, 0}};
     const double u = indexCoordinate(v);
     const Integrals i = integralsAt(u);
     return {u, i.s, {i.k[0], i.k[1], i.k[2]}};
   }
-  // Opacity 0 means the colour is not computed (it would not be used).
+  // Opacity 0 means the colour is not computed (it would not be used). A segment with a NaN end
+  // is transparent: NaN is missing data, as in TfTable::lookup.
   TILECAST_HOT TfEntry segment(const Point& f, const Point& b, float lenMm) const {
     const double du = b.u - f.u;
+    if (du != du) return {0.f, 0.f, 0.f, 0.f};
     double sigma, cr, cg, cb;
     if (std::fabs(du) < 1e-4) {  // a constant value: the integrals' quotients become point values
       const Integrand m = integrandAt(0.5 * (f.u + b.u));
@@ -120,10 +129,9 @@ class PreIntegratedTable {
   struct Integrand { double sigma, sc[3]; };
   struct Integrals { double s, k[3]; };
 
-  // The value's position in table entries, unclamped (NaN reads entry 0, like TfTable::lookup).
+  // The value's position in table entries (v not NaN), clamped far beyond the table.
   double indexCoordinate(float v) const {
-    const double u = (double(v) - m_lo) * m_scale;
-    return std::isnan(u) ? 0.0 : std::clamp(u, -kFar, kLast + kFar);
+    return std::clamp((double(v) - m_lo) * m_scale, -kFar, kLast + kFar);
   }
   // Entry i and the fraction within [i, i+1], with the function constant outside the table.
   void locate(double u, int& i, double& f) const {

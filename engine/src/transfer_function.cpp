@@ -92,15 +92,15 @@ TfTable::TfTable(const TransferFunction& tf, ValueRange dataRange, double stepMm
   }
   m_lo = float(lo);
   m_scale = float(double(kEntries - 1) / (hi - lo));
-  m_entries.resize(kEntries + 1);
+  m_entries.assign(kEntries + 2, TfEntry{0.f, 0.f, 0.f, 0.f});
   for (int i = 0; i < kEntries; ++i) {
     double v = lo + (hi - lo) * double(i) / double(kEntries - 1);
     Vec3 c = tf.colour(v);
     double sigma = tf.sigmaPerMm(v);
     double a = std::isinf(sigma) ? 1.0 : -std::expm1(-sigma * stepMm);
-    m_entries[i] = {float(c.x), float(c.y), float(c.z), float(a)};
+    m_entries[std::size_t(i) + 1] = {float(c.x), float(c.y), float(c.z), float(a)};
   }
-  m_entries[kEntries] = m_entries[kEntries - 1];
+  m_entries[kEntries + 1] = m_entries[kEntries];
 }
 
 PreIntegratedTable::PreIntegratedTable(const TfTable& table)

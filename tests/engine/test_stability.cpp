@@ -103,8 +103,47 @@ TEST_CASE("float volumes with NaN, infinities and extreme values render defined 
         s.preIntegrate = preint;
         TransferFunction tf = presetTransferFunction("grayscale", v.range());
         INFO("mode " << toString(mode) << " skip " << skip << " preint " << preint);
-        requireFiniteUnit(render(v, tf, cam, s, {24, 24}));
+        const Image img = render(v, tf, cam, s, {24, 24});
+        requireFiniteUnit(img);
+        for (float x : img.value) REQUIRE(!std::isnan(x));
+        if (skip && !preint) {  // once per mode: the reference defines the same behaviour
+          const Image ref = renderReference(v, tf, cam, s, {24, 24});
+          requireFiniteUnit(ref);
+          for (float x : ref.value) REQUIRE(!std::isnan(x));
+        }
       }
+  // The average leaves NaN out: a column of 100 with one NaN voxel still averages 100.
+  Volume holes = makeBox({4, 4, 8}, {1, 1, 1}, 100.0);
+  for (std::int64_t k = 0; k < 8; ++k) holes.setValue(1, 1, k, k == 3 ? NAN : 100.0);
+  holes.updateRange();
+  RenderSettings avg;
+  avg.mode = BlendMode::Average;
+  avg.skipEmptySpace = false;
+  const Image mean = render(holes, TransferFunction(), orthoAlongZ(4), avg, {4, 4});
+  for (float x : mean.value) CHECK(x == Approx(100).epsilon(1e-6));
+  // A column of NaN only is drawn as a miss: the background.
+  for (std::int64_t k = 0; k < 8; ++k)
+    for (std::int64_t j = 0; j < 4; ++j)
+      for (std::int64_t i = 0; i < 4; ++i) holes.setValue(i, j, k, NAN);
+  holes.updateRange();
+  avg.background = {0.25, 0.5, 0.75};
+  const Image none = render(holes, TransferFunction(), orthoAlongZ(4), avg, {4, 4});
+  CHECK(none.pixel(1, 1)[0] == 0.25f);
+  CHECK(none.pixel(1, 1)[3] == 0.f);
+  // In composite mode NaN is empty even where the transfer function is opaque at every value,
+  // with and without pre-integration, in the fast path and the reference alike.
+  const TransferFunction opaque({{0, {1, 1, 1}}}, {{0, 0.9}});
+  RenderSettings comp;
+  comp.shade = false;
+  comp.background = {0.25, 0.5, 0.75};
+  for (bool preint : {false, true}) {
+    comp.preIntegrate = preint;
+    INFO("preint " << preint);
+    const Image fast = render(holes, opaque, orthoAlongZ(4), comp, {4, 4});
+    CHECK(fast.pixel(1, 1)[2] == 0.75f);
+    CHECK(fast.pixel(1, 1)[3] == 0.f);
+  }
+  CHECK(renderReference(holes, opaque, orthoAlongZ(4), comp, {4, 4}).pixel(1, 1)[3] == 0.f);
 }
 
 TEST_CASE("16-bit full range and anisotropic spacing up to 1:100", "[stability]") {
