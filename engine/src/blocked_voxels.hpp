@@ -72,7 +72,15 @@ template <class T> class BlockedSampler {
                      float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), c.fx, c.fy, c.fz);
   }
 
-  Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
+  TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
+    if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    return cellGradient(
+        [&](int a, int b, int k) __attribute__((always_inline)) {
+          return float(m_data[m_tx[c.i + a] + m_ty[c.j + b] + m_tz[c.k + k]]);
+        },
+        c.fx, c.fy, c.fz);
+  }
 
  private:
   const T* m_data;

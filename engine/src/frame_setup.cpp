@@ -50,6 +50,8 @@ FrameSetup makeFrameSetup(const Volume& volume, const TransferFunction& tf, cons
   f.stepMm = float(step);
   f.ertTransmission = float(1.0 - s.ertAlpha);
   f.lighting = s.lighting;
+  const double shininess = s.lighting.shininess;
+  if (shininess >= 0 && shininess <= 256 && shininess == std::floor(shininess)) f.shininessPower = int(shininess);
   f.background = s.background;
   f.mode = s.mode;
   f.shade = s.shade;

@@ -51,6 +51,7 @@ struct FrameSetup {
   EmptyCells empty;
   std::shared_ptr<const Macrocells> ranges;
   Lighting lighting;
+  int shininessPower = -1;  // lighting.shininess when it is a whole number in 0..256, else −1
   Vec3 background;
   float windowLo = 0, windowScale = 1;
   double muPerUnit = 0, muZero = 0;
@@ -68,6 +69,18 @@ inline Ray pixelRay(const FrameSetup& f, int px, int py) {
   return {f.eye, normalize(f.forward + f.right * u + f.up * v)};
 }
 
+// x^n by squaring: a whole-number shininess needs no powf (a library call costing more than the
+// rest of the shading).
+TILECAST_HOT float powWhole(float x, int n) {
+  float r = 1.f;
+  while (n > 0) {
+    if (n & 1) r *= x;
+    x *= x;
+    n >>= 1;
+  }
+  return r;
+}
+
 // Blinn–Phong with a headlight (light and viewer both along −dir, so the half vector is the light).
 // Two-sided: a volume's gradient may face either way.
 TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lightDir) {
@@ -79,7 +92,7 @@ TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec
     float inv = 1.f / std::sqrt(len2);
     ndl = std::fabs((g.x * lightDir.x + g.y * lightDir.y + g.z * lightDir.z) * inv);
     ndl = minOf(ndl, 1.f);
-    spec = ks * std::pow(ndl, float(f.lighting.shininess));
+    spec = ks * (f.shininessPower >= 0 ? powWhole(ndl, f.shininessPower) : std::pow(ndl, float(f.lighting.shininess)));
   }
   float diff = ka + kd * ndl;
   return {minOf(rgb.x * diff + spec, 1.f), minOf(rgb.y * diff + spec, 1.f), minOf(rgb.z * diff + spec, 1.f)};

@@ -43,6 +43,22 @@ template <class S> TILECAST_HOT Vec3f centralGradient(const S& s, float x, float
           0.5f * (s.sample(x, y, z + 1) - s.sample(x, y, z - 1))};
 }
 
+// The same gradient away from the faces, from one cell: a central difference of trilinear samples
+// is the trilinear interpolation of the voxels' differences, so each component is one
+// interpolation (32 voxel reads and one cell lookup instead of 48 and six). v(a, b, c) reads the
+// voxel at (i + a, j + b, k + c) of the cell (i, j, k), for a, b, c in −1 … 2.
+template <class Fetch> TILECAST_HOT Vec3f cellGradient(const Fetch& v, float fx, float fy, float fz) {
+  auto dx = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a + 1, b, c) - v(a - 1, b, c)); };
+  auto dy = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a, b + 1, c) - v(a, b - 1, c)); };
+  auto dz = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a, b, c + 1) - v(a, b, c - 1)); };
+  return {trilinear(dx(0, 0, 0), dx(1, 0, 0), dx(0, 1, 0), dx(1, 1, 0), dx(0, 0, 1), dx(1, 0, 1), dx(0, 1, 1),
+                    dx(1, 1, 1), fx, fy, fz),
+          trilinear(dy(0, 0, 0), dy(1, 0, 0), dy(0, 1, 0), dy(1, 1, 0), dy(0, 0, 1), dy(1, 0, 1), dy(0, 1, 1),
+                    dy(1, 1, 1), fx, fy, fz),
+          trilinear(dz(0, 0, 0), dz(1, 0, 0), dz(0, 1, 0), dz(1, 1, 0), dz(0, 0, 1), dz(1, 0, 1), dz(0, 1, 1),
+                    dz(1, 1, 1), fx, fy, fz)};
+}
+
 // Finds the cell of a sample and its fractions, clamping to the edge the same way for every
 // layout: integer coordinates are voxel centres, an axis of one voxel has a single cell.
 class CellLocator {
@@ -54,6 +70,7 @@ class CellLocator {
   CellLocator() = default;
   explicit CellLocator(const std::array<std::int64_t, 3>& dims)
       : m_max{float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1)},
+        m_interiorEnd{float(dims[0] - 2), float(dims[1] - 2), float(dims[2] - 2)},
         m_last{std::max<std::int64_t>(dims[0] - 2, 0), std::max<std::int64_t>(dims[1] - 2, 0),
                std::max<std::int64_t>(dims[2] - 2, 0)} {}
   TILECAST_HOT Cell locate(float x, float y, float z) const {
@@ -65,9 +82,15 @@ class CellLocator {
     std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_last[2]);
     return {i, j, k, x - float(i), y - float(j), z - float(k)};
   }
+  // Whether the cell and its neighbours on every side are inside the volume, so that the taps one
+  // voxel away need no clamping (then cellGradient applies). False for NaN.
+  TILECAST_HOT bool interior(float x, float y, float z) const {
+    return x >= 1.f && y >= 1.f && z >= 1.f && x < m_interiorEnd[0] && y < m_interiorEnd[1] && z < m_interiorEnd[2];
+  }
 
  private:
   float m_max[3] = {0, 0, 0};
+  float m_interiorEnd[3] = {0, 0, 0};
   std::int64_t m_last[3] = {0, 0, 0};
 };
 
@@ -94,7 +117,13 @@ template <class T> class Sampler {
                      float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), c.fx, c.fy, c.fz);
   }
 
-  Vec3f gradient(float x, float y, float z) const { return centralGradient(*this, x, y, z); }
+  TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
+    if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const T* p = m_data + c.i + c.j * m_sy + c.k * m_sz;
+    return cellGradient([&](int a, int b, int k) __attribute__((always_inline)) { return float(p[a + b * m_sy + k * m_sz]); },
+                        c.fx, c.fy, c.fz);
+  }
 
  private:
   const T* m_data = nullptr;

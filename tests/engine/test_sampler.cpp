@@ -59,6 +59,32 @@ TEST_CASE("the central-difference gradient of a ramp is exact", "[engine][sample
   }
 }
 
+TEST_CASE("the one-cell gradient equals central differences of trilinear samples", "[engine][sampler]") {
+  // Random voxels, so that no structure can hide a wrong tap; positions all over the volume,
+  // faces and outside included, where the six-tap form (with its clamping) takes over.
+  Volume noise(Grid{{9, 8, 7}, {1, 1, 1}}, VoxelType::F32);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> value(-100, 100);
+  for (std::int64_t k = 0; k < 7; ++k)
+    for (std::int64_t j = 0; j < 8; ++j)
+      for (std::int64_t i = 0; i < 9; ++i) noise.setValue(i, j, k, value(rng));
+  noise.updateRange();
+  Sampler<float> s(noise);
+  std::uniform_real_distribution<float> ux(-1, 9), uy(-1, 8), uz(-1, 7);
+  int interior = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const float x = ux(rng), y = uy(rng), z = uz(rng);
+    const detail::Vec3f g = s.gradient(x, y, z), c = detail::centralGradient(s, x, y, z);
+    INFO(x << ", " << y << ", " << z);
+    // The same sums in another order; x ± 1 in float rounds the fraction by an ulp of x.
+    REQUIRE(g.x == Approx(c.x).margin(1e-3));
+    REQUIRE(g.y == Approx(c.y).margin(1e-3));
+    REQUIRE(g.z == Approx(c.z).margin(1e-3));
+    interior += x >= 1 && y >= 1 && z >= 1 && x < 7 && y < 6 && z < 5;
+  }
+  CHECK(interior > 2000);  // the one-cell form was exercised
+}
+
 TEST_CASE("native integer types sample like their float copies", "[engine][sampler]") {
   Volume ramp = makeRamp({6, 6, 6}, {1, 1, 1}, {100, -300, 500}, 1000);
   Volume i16(ramp.grid(), VoxelType::I16), u16(ramp.grid(), VoxelType::U16);
