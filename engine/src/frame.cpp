@@ -5,6 +5,7 @@
 #include "blocked_voxels.hpp"
 #include "empty_tiles.hpp"
 #include "volume_cache.hpp"
+#include "voxel_dispatch.hpp"
 #include "schedulers.hpp"
 #include "tile_render.hpp"
 
@@ -82,13 +83,7 @@ template <class T> FrameSampler makeSampler(const FrameRequest& r, const Volume&
 }
 
 FrameSampler makeFrameSampler(const FrameRequest& r, const Volume& volume, VolumeCache& cache) {
-  switch (volume.type()) {
-    case VoxelType::U8: return makeSampler<std::uint8_t>(r, volume, cache);
-    case VoxelType::I16: return makeSampler<std::int16_t>(r, volume, cache);
-    case VoxelType::U16: return makeSampler<std::uint16_t>(r, volume, cache);
-    case VoxelType::F32: return makeSampler<float>(r, volume, cache);
-  }
-  return {};
+  return withVoxelType(volume.type(), [&](auto t) { return makeSampler<decltype(t)>(r, volume, cache); });
 }
 
 }  // namespace

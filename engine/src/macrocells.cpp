@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <tbb/parallel_for.h>
+
+#include "voxel_dispatch.hpp"
 
 namespace tilecast::detail {
 
@@ -28,18 +31,25 @@ Macrocells::Macrocells(const Volume& volume, int cellSize) {
           hi[a] = std::min<std::int64_t>((c[a] + 1) * cellSize, d[a] - 1);  // inclusive, with apron
         }
         float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-        for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
-          for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-            for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-              const float v = float(volume.value(i, j, k));
-              if (std::isnan(v)) {
-                mn = -std::numeric_limits<float>::infinity();
-                mx = std::numeric_limits<float>::infinity();
-              } else {
-                mn = std::min(mn, v);
+        withVoxelType(volume.type(), [&](auto type) {
+          using T = decltype(type);
+          const T* data = volume.voxels<T>().data();
+          bool nan = false;
+          for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+            for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+              const T* row = data + volume.index(0, j, k);
+              for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+                const float v = float(row[i]);
+                if constexpr (std::is_floating_point_v<T>) nan |= v != v;
+                mn = std::min(mn, v);  // NaN compares false and leaves both alone
                 mx = std::max(mx, v);
               }
             }
+          if (nan) {
+            mn = -std::numeric_limits<float>::infinity();
+            mx = std::numeric_limits<float>::infinity();
+          }
+        });
         // A trilinear sample in float can land a few ulps outside its corners' range (three
         // rounded lerps); widen by more than that so the range bounds every sample. A constant
         // cell interpolates exactly.

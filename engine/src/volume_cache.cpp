@@ -1,6 +1,7 @@
 #include "volume_cache.hpp"
 
 #include "blocked_voxels.hpp"
+#include "voxel_dispatch.hpp"
 
 namespace tilecast::detail {
 
@@ -8,13 +9,9 @@ std::shared_ptr<const void> VolumeCache::blocked(const Volume& volume, int block
   std::lock_guard lock(m_mutex);
   for (auto& [size, data] : m_blocked)
     if (size == blockSize) return data;
-  std::shared_ptr<const void> data;
-  switch (volume.type()) {
-    case VoxelType::U8: data = std::make_shared<BlockedVoxels<std::uint8_t>>(volume, blockSize); break;
-    case VoxelType::I16: data = std::make_shared<BlockedVoxels<std::int16_t>>(volume, blockSize); break;
-    case VoxelType::U16: data = std::make_shared<BlockedVoxels<std::uint16_t>>(volume, blockSize); break;
-    case VoxelType::F32: data = std::make_shared<BlockedVoxels<float>>(volume, blockSize); break;
-  }
+  std::shared_ptr<const void> data = withVoxelType(volume.type(), [&](auto t) -> std::shared_ptr<const void> {
+    return std::make_shared<BlockedVoxels<decltype(t)>>(volume, blockSize);
+  });
   m_blocked.emplace_back(blockSize, data);
   return data;
 }
