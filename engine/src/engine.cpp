@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include "engine_core.hpp"
+#include "volume_cache.hpp"
 #include "frame.hpp"
 #include "tilecast/engine_tbb.hpp"
 
@@ -27,6 +28,9 @@ EngineCore::EngineCore(std::shared_ptr<const Volume> volume, int threads, tbb::t
     m_ownArena = std::make_unique<OwnedArena>(threads);
     m_arena = &m_ownArena->arena;
   }
+  // The macrocells of the default cell size are built now rather than in the first frame, which
+  // would otherwise pay for them (16 ms on the CT head): response time starts with that frame.
+  m_arena->execute([&] { m_volume->cache().macrocells(*m_volume, RenderSettings{}.macrocellSize); });
   m_runner = std::thread([this] { runLoop(); });
 }
 

@@ -146,7 +146,9 @@ struct EngineOptions {
 
 // Renders frames of one volume, one frame at a time: a new request cancels the frame in flight.
 // Frames run on the engine's own oneTBB arena (see engine_tbb.hpp to pass a service's arena).
-// Thread-safe. The destructor cancels and waits for the frame in flight.
+// Construction also builds the volume's empty-space-skipping data for the default settings, so
+// the first frame does not wait for it. Thread-safe. The destructor cancels and waits for the
+// frame in flight.
 class Engine {
  public:
   explicit Engine(std::shared_ptr<const Volume> volume, EngineOptions options = {});
