@@ -203,7 +203,7 @@ struct Measurement {
   double stepMm = 0;
   double medianMs = 0, minMs = 0;
   std::optional<std::uint64_t> samples;  // the double path does not count them
-  std::optional<double> setupMs;          // median; the float path's table and cell classification
+  std::optional<double> setupMs;          // median; the float path's per-frame set-up
   tilecast::ImageDifference error;
   tilecast::Image image;
 };
@@ -421,7 +421,7 @@ struct SceneSummary {
   std::string key;
   double defaultPsnrDb = 0;
   double skipSpeedup = 0;   // median time skip off / on at the default step
-  double setupMs = 0;       // default point: table and cell classification, redone every frame
+  double setupMs = 0;       // default point: the per-frame set-up (FrameStats::setupMs)
   double maxSkipDiff = 0;   // over the steps measured both ways
   double referenceMs = 0, sweepMs = 0;  // wall time spent on the scene
 };
@@ -478,8 +478,8 @@ void printSummary(const std::vector<SceneSummary>& summaries) {
     std::printf("%-14s %9s dB %8s %12.2fx %13.3e %8s %9.3f\n", s.key.c_str(), formatDb(s.defaultPsnrDb).c_str(),
                 s.defaultPsnrDb >= kPsnrGoalDb ? "PASS" : "FAIL", s.skipSpeedup, s.maxSkipDiff,
                 s.maxSkipDiff <= kSkipTolerance ? "PASS" : "FAIL", s.setupMs);
-  std::printf("# setup_ms: a frame's transfer-function table and macrocell classification (median), i.e. what a\n"
-              "# transfer-function change costs\n");
+  std::printf("# setup_ms: a frame's transfer-function table, macrocell classification and empty-tile search\n"
+              "# (median), i.e. what a transfer-function change costs\n");
   double total = 0;
   for (const auto& s : summaries) total += s.referenceMs + s.sweepMs;
   std::printf("# wall time: %.1f s\n", total / 1000);

@@ -66,23 +66,30 @@ def preset_of(rows, dataset):
     return next(r["preset"] for r in rows if r["dataset"] == dataset)
 
 
-def plot_total(rows, out):
+def plot_by_tile(rows, out, field, scale, ylabel, title, filename):
+    """One panel per data set: `field` (times `scale`) against the tile size, per scheduler and
+    thread count, from zero up."""
     names = datasets_of(rows)
     fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.2), squeeze=False)
     for ax, ds in zip(axes[0], names):
         for s in SCHEDULERS:
             for t in (1, 2):
-                x, y = series(rows, ds, s, t, "total_ms")
+                x, y = series(rows, ds, s, t, field)
                 if x:
-                    ax.plot(x, y, STYLES[t], marker="o", color=COLOURS[s], label=f"{s}, {t} thr")
+                    ax.plot(x, [scale * v for v in y], STYLES[t], marker="o", color=COLOURS[s], label=f"{s}, {t} thr")
         tile_axis(ax, rows)
         ax.set_ylim(bottom=0)
-        ax.set_ylabel("full frame (ms, median)")
-        ax.set_title(f"{ds} ({preset_of(rows, ds)}), 512x512")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title(ds))
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "progressive_total.png"), **SAVE)
+    fig.savefig(os.path.join(out, filename), **SAVE)
     plt.close(fig)
+
+
+def plot_total(rows, out):
+    plot_by_tile(rows, out, "total_ms", 1, "full frame (ms, median)",
+                 lambda ds: f"{ds} ({preset_of(rows, ds)}), 512x512", "progressive_total.png")
 
 
 def plot_response(rows, out):
@@ -108,22 +115,8 @@ def plot_response(rows, out):
 
 
 def plot_overhead(rows, out):
-    names = datasets_of(rows)
-    fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.2), squeeze=False)
-    for ax, ds in zip(axes[0], names):
-        for s in SCHEDULERS:
-            for t in (1, 2):
-                x, y = series(rows, ds, s, t, "overhead")
-                if x:
-                    ax.plot(x, [100 * v for v in y], STYLES[t], marker="o", color=COLOURS[s], label=f"{s}, {t} thr")
-        tile_axis(ax, rows)
-        ax.set_ylim(bottom=0)
-        ax.set_ylabel("time outside tile-level tasks (% of threads x frame)")
-        ax.set_title(f"{ds}: scheduling overhead")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "progressive_overhead.png"), **SAVE)
-    plt.close(fig)
+    plot_by_tile(rows, out, "overhead", 100, "time outside tile-level tasks (% of threads x frame)",
+                 lambda ds: f"{ds}: scheduling overhead", "progressive_overhead.png")
 
 
 def main(argv):

@@ -100,7 +100,6 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
   const double setupStart = frame.msSinceStart();
   FrameSetup setup = makeFrameSetup(volume, r.transferFunction, r.camera, r.settings, r.size);
   attachSkipping(setup, volume, r.settings);
-  stats.setupMs = frame.msSinceStart() - setupStart;
   const FrameSampler fs = makeFrameSampler(r, volume, volume.cache());
   const Refinement ref = r.refinement;
   const int ts = ref.tileSize;
@@ -114,6 +113,7 @@ FrameStats runFrame(FrameState& frame, const Volume& volume, tbb::task_arena& ar
       r.emptyTiles ? findEmptyTiles(setup, ts) : std::vector<std::uint8_t>(std::size_t(tiles), 0);
   std::vector<int> tileLevels(emptyTile.size());
   for (std::size_t t = 0; t < tileLevels.size(); ++t) tileLevels[t] = emptyTile[t] ? 1 : levels;
+  stats.setupMs = frame.msSinceStart() - setupStart;
 
   // One scratch buffer per arena slot: a worker renders one tile-level at a time.
   const int slots = arena.max_concurrency() + 1;

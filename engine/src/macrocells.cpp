@@ -78,9 +78,4 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table) : m_grid(c
   }
 }
 
-double EmptyCells::fractionEmpty() const {
-  if (m_empty.empty()) return 0;
-  return double(std::count(m_empty.begin(), m_empty.end(), 1)) / double(m_empty.size());
-}
-
 }  // namespace tilecast::detail

@@ -45,8 +45,6 @@ class Macrocells {
   Macrocells(const Volume& volume, int cellSize);
 
   const CellGrid& grid() const { return m_grid; }
-  int cellSize() const { return m_grid.size; }
-  const std::int64_t* cells() const { return m_grid.n; }
   std::int64_t cellCount() const { return m_grid.count(); }
   float minOf(std::int64_t c) const { return m_min[std::size_t(c)]; }
   float maxOf(std::int64_t c) const { return m_max[std::size_t(c)]; }
@@ -65,7 +63,6 @@ class EmptyCells {
 
   bool enabled() const { return !m_empty.empty(); }
   const CellGrid& grid() const { return m_grid; }
-  int cellSize() const { return m_grid.size; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
   bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }
   // Whether the transfer function is transparent over both cells' ranges and everything between
@@ -74,16 +71,6 @@ class EmptyCells {
     const Entries &x = m_entries[std::size_t(a)], &y = m_entries[std::size_t(b)];
     return m_prefix[std::size_t(std::max(x.last, y.last)) + 1] == m_prefix[std::min(x.first, y.first)];
   }
-  // The cell's box in voxel coordinates.
-  void bounds(std::int64_t cell, float lo[3], float hi[3]) const {
-    const std::int64_t idx[3] = {cell % m_grid.n[0], (cell / m_grid.n[0]) % m_grid.n[1],
-                                 cell / (m_grid.n[0] * m_grid.n[1])};
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = m_grid.lowerFace(idx[a]);
-      hi[a] = m_grid.lowerFace(idx[a] + 1);
-    }
-  }
-  double fractionEmpty() const;
 
  private:
   struct Entries {

@@ -102,9 +102,9 @@ struct FrameStats {
   bool cancelled = false;
   double totalMs = 0;     // request to last tile-level delivered
   double level0Ms = 0;    // until every tile had its level 0
-  // Of which the frame's set-up: the transfer-function table (and pre-integration) and the
-  // classification of the macrocells for it, all redone every frame; on a volume's first frame
-  // with skipping also building its macrocells.
+  // Of which the frame's set-up: the transfer-function table (and pre-integration), the
+  // classification of the macrocells for it and the search for empty tiles, all redone every
+  // frame (with no Engine built first, a volume's first frame also builds its macrocells).
   double setupMs = 0;
   std::uint64_t rays = 0, samples = 0;
   int tileLevels = 0;     // delivered (a fill counts once)
