@@ -7,7 +7,6 @@ endif()
 
 option(TILECAST_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(TILECAST_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
-option(TILECAST_BUILD_VIEWER "Build the interactive viewer (needs GLFW and Dear ImGui)" OFF)
 option(TILECAST_NATIVE "Tune the build for this machine's CPU (-march=native)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -40,15 +39,25 @@ find_package(CLI11 REQUIRED)
 add_subdirectory(engine)
 add_subdirectory(transport)
 add_subdirectory(tools)
-if(TILECAST_BUILD_VIEWER)
-  add_subdirectory(viewer)
-endif()
 if(TILECAST_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
 if(TILECAST_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+# API documentation from the public headers' /// comments: `cmake --build build --target docs`.
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  add_custom_target(docs
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/docs
+    COMMAND ${CMAKE_COMMAND} -E env TILECAST_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}
+            TILECAST_DOCS=${CMAKE_CURRENT_BINARY_DIR}/docs TILECAST_VERSION=${PROJECT_VERSION}
+            TILECAST_VERSION_INCLUDE=${CMAKE_CURRENT_BINARY_DIR}/engine/include
+            ${DOXYGEN_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/Doxyfile
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMENT "API documentation in ${CMAKE_CURRENT_BINARY_DIR}/docs/api")
 endif()
 
 include(CMakePackageConfigHelpers)

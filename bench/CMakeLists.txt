@@ -1,17 +1,15 @@
 # Benchmarks are built with the project so they keep compiling, but CTest never runs them:
 # their numbers mean something only on a quiet machine, run by hand.
 find_package(benchmark 1.6 QUIET)
-if(NOT benchmark_FOUND)
-  message(FATAL_ERROR
-    "Google Benchmark was not found: install libbenchmark-dev (tools/install-deps.sh does), "
-    "or configure with -DTILECAST_BUILD_BENCHMARKS=OFF")
+if(benchmark_FOUND)
+  add_executable(tilecast_bench_render render_bench.cpp)
+  target_link_libraries(tilecast_bench_render PRIVATE tilecast::engine benchmark::benchmark tilecast_flags)
+  target_compile_definitions(tilecast_bench_render PRIVATE
+    TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    TILECAST_BUILD_CONFIG="$<CONFIG>")
+else()
+  message(STATUS "tilecast: Google Benchmark not found (Debian: libbenchmark-dev); tilecast_bench_render is not built")
 endif()
-
-add_executable(tilecast_bench_render render_bench.cpp)
-target_link_libraries(tilecast_bench_render PRIVATE tilecast::engine benchmark::benchmark tilecast_flags)
-target_compile_definitions(tilecast_bench_render PRIVATE
-  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  TILECAST_BUILD_CONFIG="$<CONFIG>")
 
 # Sweeps of the progressive engine (granularity, layout, cancel); a plain program, not Google Benchmark.
 add_executable(tilecast_bench_progressive progressive_bench.cpp)

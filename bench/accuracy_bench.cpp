@@ -234,7 +234,7 @@ tilecast::Image renderPoint(const Scene& scene, const Point& p, const tilecast::
                             tilecast::ImageSize size, FloatStats* floatStats) {
   const double stepMm = p.stepVoxels * scene.spacingMm;
   if (p.precision == Precision::Double)
-    return tilecast::renderReference(*scene.volume, scene.tf, scene.camera, base, size,
+    return tilecast::renderReference(tilecast::Scene::single(scene.volume, scene.tf), scene.camera, base, size,
                                      tilecast::ReferenceOptions{stepMm, p.ert});
   tilecast::RenderSettings s = base;
   s.stepMm = p.stepVoxels == kDefaultStepVoxels ? 0 : stepMm;
@@ -242,7 +242,7 @@ tilecast::Image renderPoint(const Scene& scene, const Point& p, const tilecast::
   s.skipEmptySpace = p.skip;
   s.preIntegrate = p.preIntegrate;
   tilecast::RenderStats stats;
-  tilecast::Image image = tilecast::render(*scene.volume, scene.tf, scene.camera, s, size, &stats);
+  tilecast::Image image = tilecast::render(tilecast::Scene::single(scene.volume, scene.tf), scene.camera, s, size, &stats);
   floatStats->samples = stats.samples;
   floatStats->setupMs = stats.setupMs;
   return image;
@@ -357,7 +357,7 @@ tilecast::Image reference(const Scene& scene, const Options& o) {
     }
   }
   const auto start = Clock::now();
-  tilecast::Image image = tilecast::renderReference(*scene.volume, scene.tf, scene.camera, settings, o.size);
+  tilecast::Image image = tilecast::renderReference(tilecast::Scene::single(scene.volume, scene.tf), scene.camera, settings, o.size);
   std::printf("# reference: double, step %g mm (1/16 voxel), no ERT, no skipping: %.1f ms\n",
               scene.spacingMm / 16, msSince(start));
   if (!exr.empty()) {

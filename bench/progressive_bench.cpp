@@ -190,7 +190,7 @@ constexpr tilecast::Scheduler kSchedulers[] = {tilecast::Scheduler::FlowGraph, t
 tilecast::FrameRequest baseRequest(const Dataset& d, const tilecast::Camera& camera) {
   tilecast::FrameRequest r;
   r.camera = camera;
-  r.transferFunction = tilecast::presetTransferFunction(d.preset, d.volume->range(), tilecast::guessHuOffset(*d.volume));
+  r.scene = tilecast::Scene::single(d.volume, tilecast::presetTransferFunction(d.preset, d.volume->range(), tilecast::guessHuOffset(*d.volume)));
   r.size = kImageSize;
   return r;
 }
@@ -292,7 +292,7 @@ int runGranularity(int reps, const std::string& csvPath) {
   for (const auto& d : datasets) {
     const tilecast::Camera camera = tilecast::Camera::orbit(d.volume->grid(), 30, 20, 1.3);
     for (int threads : {1, 2}) {
-      tilecast::Engine engine(d.volume, tilecast::EngineOptions{threads});
+      tilecast::Engine engine(tilecast::Scene::single(d.volume), tilecast::EngineOptions{threads});
       for (int tile : tileSizes)
         for (auto scheduler : kSchedulers) {
           tilecast::FrameRequest request = baseRequest(d, camera);
@@ -403,7 +403,7 @@ int runLayout(int reps) {
                   v.name.c_str(), f.x, f.y, f.z);
     }
     for (int threads : {1, 2}) {
-      tilecast::Engine engine(d.volume, tilecast::EngineOptions{threads});
+      tilecast::Engine engine(tilecast::Scene::single(d.volume), tilecast::EngineOptions{threads});
       auto request = [&](const View& v, const LayoutCase& l) {
         tilecast::FrameRequest r = baseRequest(d, tilecast::Camera::orbit(d.volume->grid(), v.azimuthDeg, v.elevationDeg, 1.3));
         r.refinement = tilecast::Refinement::fromLevels(1);
@@ -496,7 +496,7 @@ int runCancel(int reps) {
               "%d reps per scheduler\n", threads, reps);
   Dataset d = ctHead("ct-glass");
   printDataset(d);
-  tilecast::Engine engine(d.volume, tilecast::EngineOptions{threads});
+  tilecast::Engine engine(tilecast::Scene::single(d.volume), tilecast::EngineOptions{threads});
   const tilecast::Camera camera = tilecast::Camera::orbit(d.volume->grid(), 30, 20, 1.3);
 
   std::printf("\n%-9s %9s %10s %10s %10s %10s %10s %8s\n", "scheduler", "full_ms", "at_cancel", "call_med",

@@ -50,7 +50,8 @@ struct Case {
 
 // One frame per iteration. The transfer function and camera are built once, outside the timing.
 // A failure skips this case with its message rather than ending the whole run.
-void renderFrames(benchmark::State& state, const tilecast::Volume& volume, const Case& c) {
+void renderFrames(benchmark::State& state, const std::shared_ptr<const tilecast::Volume>& shared, const Case& c) {
+  const tilecast::Volume& volume = *shared;
   tilecast::TransferFunction tf;
   try {
     tf = tilecast::presetTransferFunction(c.preset, volume.range(), tilecast::guessHuOffset(volume));
@@ -58,6 +59,7 @@ void renderFrames(benchmark::State& state, const tilecast::Volume& volume, const
     state.SkipWithError(e.what());
     return;
   }
+  const tilecast::Scene scene = tilecast::Scene::single(shared, tf);
   const tilecast::Camera camera = tilecast::Camera::orbit(volume.grid(), 0, 0, 1);
   tilecast::RenderSettings settings;
   settings.shade = c.shade;
@@ -67,7 +69,7 @@ void renderFrames(benchmark::State& state, const tilecast::Volume& volume, const
   for (auto _ : state) {
     tilecast::RenderStats stats;
     try {
-      tilecast::Image image = tilecast::render(volume, tf, camera, settings, kImageSize, &stats);
+      tilecast::Image image = tilecast::render(scene, camera, settings, kImageSize, &stats);
       benchmark::DoNotOptimize(image.rgba.data());
       benchmark::ClobberMemory();
     } catch (const std::exception& e) {
@@ -116,7 +118,8 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  const tilecast::Volume& volume = loaded.volume;
+  const auto shared = std::make_shared<const tilecast::Volume>(std::move(loaded.volume));
+  const tilecast::Volume& volume = *shared;
   std::string dataset = describe(volume);
   if (!loaded.note.empty()) dataset += " [" + loaded.note + "]";
   benchmark::AddCustomContext("dataset", dataset);
@@ -131,8 +134,8 @@ int main(int argc, char** argv) {
         Case c{preset, shade, threads};
         std::string name = std::string("render/") + preset + (shade ? "/shaded" : "/unshaded") +
                            "/threads:" + std::to_string(threads);
-        benchmark::RegisterBenchmark(name.c_str(), [&volume, c](benchmark::State& state) {
-          renderFrames(state, volume, c);
+        benchmark::RegisterBenchmark(name.c_str(), [&shared, c](benchmark::State& state) {
+          renderFrames(state, shared, c);
         })->UseRealTime()->Unit(benchmark::kMillisecond);
       }
 

@@ -72,11 +72,11 @@ struct CaseResult {
 };
 
 // Runs one frame request against a fresh server and `viewers` viewers, returns their times.
-CaseResult runCase(const std::shared_ptr<const Volume>& volume, const ServerOptions& base, int viewers, double azimuth,
+CaseResult runCase(const ServerOptions& base, int viewers, double azimuth,
                    double timeoutMs) {
   ServerOptions o = base;
   o.controlEndpoint = "tcp://127.0.0.1:*";
-  Server server(volume, o);
+  Server server(o.initial.scene, o);
   std::thread serving([&] { server.run(); });
   CaseResult result;
   {
@@ -128,7 +128,7 @@ double renderOnlyMs(const std::shared_ptr<const Volume>& volume, const FrameRequ
   struct Null : TileSink {
     void deliver(const TileLevel&) override {}
   };
-  Engine engine(volume);
+  Engine engine(base.scene);
   std::vector<double> ms;
   for (int r = 0; r <= reps; ++r) {
     FrameRequest req = base;
@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
   ServerOptions base;
   base.initial.size = size;
   base.initial.refinement = Refinement::fromLevels(5);  // the paper's 5 levels: 16-pixel tiles
-  base.initial.transferFunction = presetTransferFunction("ct-bone", volume->range(), guessHuOffset(*volume));
+  base.initial.scene = Scene::single(volume, presetTransferFunction("ct-bone", volume->range(), guessHuOffset(*volume)));
   base.initial.camera = Camera::orbit(volume->grid(), 0, 15, 1.3);
   base.publisher.encode.codec = Codec::Lz4;
   base.publisher.maxBatchBytes = 16 * 1024;  // small enough to keep a 100 KB/s link busy with fresh tiles
@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
         std::vector<double> first, p30, complete;
         CaseResult last;
         for (int r = 0; r < caseReps; ++r) {
-          last = runCase(volume, o, viewers, 40.0 + 11 * r, 120000);
+          last = runCase(o, viewers, 40.0 + 11 * r, 120000);
           for (const ViewerTimes& v : last.viewers) {
             first.push_back(v.firstMs);
             p30.push_back(v.p30Ms);
@@ -224,7 +224,7 @@ int main(int argc, char** argv) {
       ServerOptions o = base;
       o.publisher.encode.codec = codec;
       o.publisher.maxBatchBytes = batch;
-      CaseResult r = runCase(volume, o, 1, 33, 60000);
+      CaseResult r = runCase(o, 1, 33, 60000);
       std::printf("%-6s %12zu %9llu %10llu %10llu %12.1f\n", toString(codec), batch, (unsigned long long)r.messages,
                   (unsigned long long)r.bytes, (unsigned long long)r.rawBytes, r.viewers[0].completeMs);
       bytesCsv << toString(codec) << ',' << batch << ',' << r.messages << ',' << r.bytes << ',' << r.rawBytes << ','

@@ -1,31 +1,48 @@
+# tilecast::engine: volumes, loaders, the ray caster, the progressive engine and its analysis tools.
+# engine/src is ordered by layer, each folder using only those below it:
+#   analysis > schedule > sink, render > setup > io > volume > core
+configure_file(version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/tilecast/version.hpp" @ONLY)
+
 add_library(tilecast_engine SHARED
-  src/geometry.cpp
-  src/volume.cpp
-  src/volume_cache.cpp
+  src/core/check.cpp
+  src/core/geometry.cpp
+  src/core/image.cpp
+  src/core/refinement.cpp
+  src/core/version.cpp
+  src/volume/volume.cpp
+  src/volume/volume_cache.cpp
+  src/volume/macrocells.cpp
+  src/volume/phantom.cpp
   src/io/io_util.cpp
   src/io/volume_io.cpp
   src/io/nrrd.cpp
   src/io/metaimage.cpp
   src/io/raw.cpp
   src/io/image_stack.cpp
-  src/phantom.cpp
-  src/transfer_function.cpp
-  src/camera.cpp
-  src/renderer.cpp
-  src/reference_render.cpp
-  src/frame_setup.cpp
-  src/frame.cpp
-  src/empty_tiles.cpp
-  src/macrocells.cpp
-  src/schedulers.cpp
-  src/engine.cpp
-  src/image_assembler.cpp
-  src/refinement.cpp
-  src/trace.cpp
-  src/schedule_sim.cpp
-  src/schedule_sim_events.cpp
-  src/image.cpp
-  src/image_metrics.cpp
+  src/setup/transfer_function.cpp
+  src/setup/scene.cpp
+  src/setup/tf_table.cpp
+  src/setup/camera.cpp
+  src/setup/render_settings.cpp
+  src/setup/frame_setup.cpp
+  src/setup/empty_cells.cpp
+  src/setup/empty_tiles.cpp
+  src/render/reference_render.cpp
+  src/sink/tile_sink.cpp
+  src/sink/image_assembler.cpp
+  src/schedule/schedulers.cpp
+  src/schedule/frame_state.cpp
+  src/schedule/frame.cpp
+  src/schedule/frame_request.cpp
+  src/schedule/frame_runner.cpp
+  src/schedule/engine_core.cpp
+  src/schedule/engine.cpp
+  src/schedule/engine_tbb.cpp
+  src/schedule/render.cpp
+  src/analysis/image_metrics.cpp
+  src/analysis/trace.cpp
+  src/analysis/schedule_sim.cpp
+  src/analysis/schedule_sim_events.cpp
 )
 add_library(tilecast::engine ALIAS tilecast_engine)
 set_target_properties(tilecast_engine PROPERTIES
@@ -36,6 +53,7 @@ set_target_properties(tilecast_engine PROPERTIES
 target_include_directories(tilecast_engine
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(tilecast_engine PUBLIC cxx_std_20)
@@ -47,8 +65,16 @@ target_link_libraries(tilecast_engine
     ZLIB::ZLIB
     nlohmann_json::nlohmann_json)
 
-install(TARGETS tilecast_engine EXPORT tilecastTargets
+# For services that run frames in their own oneTBB arena (tilecast/engine_tbb.hpp).
+add_library(tilecast_engine_tbb INTERFACE)
+add_library(tilecast::engine_tbb ALIAS tilecast_engine_tbb)
+set_target_properties(tilecast_engine_tbb PROPERTIES EXPORT_NAME engine_tbb)
+target_link_libraries(tilecast_engine_tbb INTERFACE tilecast_engine TBB::tbb)
+
+install(TARGETS tilecast_engine tilecast_engine_tbb EXPORT tilecastTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/tilecast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/tilecast/version.hpp"
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tilecast)

@@ -17,6 +17,9 @@ add_executable(tilecast_tests
   engine/test_image_metrics.cpp
   engine/test_reference.cpp
   engine/test_stability.cpp
+  engine/test_scene.cpp
+  engine/test_tile_grid.cpp
+  engine/test_check.cpp
   transport/test_packet.cpp
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
@@ -34,3 +37,7 @@ catch_discover_tests(tilecast_tests
 
 add_subdirectory(consumer)
 add_subdirectory(cli)
+
+# engine/src is ordered by layer as docs/ARCHITECTURE.md says; every include points down.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layers.engine COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})

@@ -39,8 +39,8 @@ render-default)
   expect 0 '"render_ms"' -- "$tc" render phantom:shepp-logan --size 96x64 --stats -o default.png
   [ "$(png_size default.png)" = "96x64" ] || fail "default.png has the wrong size"
   out=$("$tc" render phantom:shepp-logan --size 32x32 --stats --threads 1 -q -o s.png)
-  grep -q '"threads": 1' <<<"$out" || fail "--threads 1 not reported: $out"
-  grep -q '"width": 32' <<<"$out" || fail "image size not reported: $out"
+  grep -Eq '"threads": ?1' <<<"$out" || fail "--threads 1 not reported: $out"
+  grep -Eq '"width": ?32' <<<"$out" || fail "image size not reported: $out"
   ;;
 render-modes)
   for m in composite mip minip average xray iso; do
@@ -84,16 +84,16 @@ phantom-info-convert)
   ;;
 render-progressive)
   "$tc" render phantom:shepp-logan:48 --size 50x37 -q -o one.png || fail "one-shot render failed"
-  expect 0 '"levels": 4' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 4 --stats -o l4.png
-  expect 0 '"scheduler": "queues"' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --tile 8 --scheduler queues \
+  expect 0 '"levels": ?4' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 4 --stats -o l4.png
+  expect 0 '"scheduler": ?"queues"' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --tile 8 --scheduler queues \
     --layout blocked --block-size 5 --trace trace.json --stats -o q8.png
-  expect 0 '"tile": 16' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 3 --tile 16 --scheduler levels \
+  expect 0 '"tile": ?16' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --levels 3 --tile 16 --scheduler levels \
     --stats -o l3.png
   for f in l4.png q8.png l3.png; do cmp -s one.png $f || fail "$f differs from the one-shot image"; done
   grep -q '"traceEvents"' trace.json || fail "trace.json is not a Chrome trace"
   expect 0 "flowgraph" -- "$tc" simulate trace.json --procs 1,2,4
   # Zoomed out, most tiles are empty: delivered as fills, the image unchanged, the trace replayable.
-  expect 0 '"empty_tiles": [1-9]' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --zoom 0.4 --levels 4 \
+  expect 0 '"empty_tiles": ?[1-9]' -- "$tc" render phantom:shepp-logan:48 --size 50x37 --zoom 0.4 --levels 4 \
     --trace fills.json --stats -o z4.png
   "$tc" render phantom:shepp-logan:48 --size 50x37 --zoom 0.4 -q -o z1.png || fail "zoomed-out render failed"
   cmp -s z1.png z4.png || fail "z4.png (with fills) differs from the one-shot image"
@@ -105,9 +105,9 @@ render-progressive)
   ;;
 diff-reference)
   "$tc" render phantom:shepp-logan:32 --size 24x20 -q -o fast.exr || fail "fast render failed"
-  expect 0 '"reference": true' -- "$tc" render phantom:shepp-logan:32 --size 24x20 --reference --stats -o ref.exr
-  expect 0 '"identical": true' -- "$tc" diff fast.exr fast.exr
-  expect 0 '"psnr_db": [0-9]' -- "$tc" diff fast.exr ref.exr --heatmap heat.png
+  expect 0 '"reference": ?true' -- "$tc" render phantom:shepp-logan:32 --size 24x20 --reference --stats -o ref.exr
+  expect 0 '"identical": ?true' -- "$tc" diff fast.exr fast.exr
+  expect 0 '"psnr_db": ?[0-9]' -- "$tc" diff fast.exr ref.exr --heatmap heat.png
   [ -s heat.png ] || fail "no heat map written"
   "$tc" render phantom:shepp-logan:32 --size 20x24 -q -o other.exr
   expect 2 "sizes differ" -- "$tc" diff fast.exr other.exr
@@ -115,7 +115,7 @@ diff-reference)
   # Pre-integration renders and differs from point sampling at a coarse step; bad values are usage errors.
   "$tc" render phantom:shepp-logan:32 --size 24x20 -q --step 8 -o coarse.exr || fail "coarse render failed"
   "$tc" render phantom:shepp-logan:32 --size 24x20 -q --step 8 --preintegrate on -o coarse_pi.exr || fail "pre-integrated render failed"
-  expect 0 '"identical": false' -- "$tc" diff coarse.exr coarse_pi.exr
+  expect 0 '"identical": ?false' -- "$tc" diff coarse.exr coarse_pi.exr
   expect 2 "preintegrate" -- "$tc" render phantom:shepp-logan:32 --preintegrate maybe -o x.png
   ;;
 load-errors)

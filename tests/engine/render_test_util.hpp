@@ -21,6 +21,22 @@ inline Vec3 orthoPixelPoint(int px, int py, int w, int h, double heightMm) {
   return {-u * heightMm * 0.5 * w / h, v * heightMm * 0.5, -200};
 }
 
+// A scene of one field holding the caller's volume without owning it: the tests keep their
+// volumes on the stack (and mutate them between renders to check the derived-data cache).
+inline Scene sceneOf(const Volume& volume, const TransferFunction& tf = {}) {
+  return Scene::single(std::shared_ptr<const Volume>(std::shared_ptr<const Volume>(), &volume), tf);
+}
+
+// The one-shot renderers on one volume with one transfer function.
+inline Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                    const RenderSettings& settings, ImageSize size, RenderStats* stats = nullptr) {
+  return tilecast::render(sceneOf(volume, tf), camera, settings, size, stats);
+}
+inline Image renderReference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                             const RenderSettings& settings, ImageSize size, const ReferenceOptions& options = {}) {
+  return tilecast::renderReference(sceneOf(volume, tf), camera, settings, size, options);
+}
+
 inline TransferFunction constantTf(Vec3 rgb, double alphaPerMm) {
   return TransferFunction({{0, rgb}}, {{0, alphaPerMm}}, 1.0);
 }

@@ -8,10 +8,10 @@
 #include <random>
 #include <string>
 
-#include "empty_tiles.hpp"
-#include "raycast.hpp"
+#include "render/integrators.hpp"
+#include "render/sampler.hpp"
 #include "render_test_util.hpp"
-#include "sampler.hpp"
+#include "setup/empty_tiles.hpp"
 #include "tilecast/engine.hpp"
 #include "tilecast/schedule_sim.hpp"
 
@@ -42,9 +42,8 @@ TransferFunction bone(const Volume& v) { return presetTransferFunction("ct-bone"
 // What runFrame sets up for a frame.
 FrameSetup setupFor(const Volume& v, const TransferFunction& tf, const Camera& camera, const RenderSettings& s,
                     ImageSize size) {
-  FrameSetup f = makeFrameSetup(v, tf, camera, s, size);
-  attachSkipping(f, v, s);
-  return f;
+  const Scene scene = sceneOf(v, tf);
+  return makeFrameSetup(scene, camera, resolveSettings(s, scene, size), size);
 }
 
 struct NamedCamera {
@@ -107,7 +106,7 @@ TEST_CASE("the visible box holds every cell that is not transparent", "[engine][
   s.mode = BlendMode::Composite;
   const FrameSetup none = setupFor(*v, test::constantTf({1, 1, 1}, 0), Camera::orbit(v->grid(), 0, 0), s, {32, 32});
   CHECK(!(visibleVoxelBox(none).lo.x <= visibleVoxelBox(none).hi.x));
-  for (std::uint8_t e : findEmptyTiles(none, 8)) CHECK(e == 1);
+  for (std::uint8_t e : findEmptyTiles(none, TileGrid(32, 32, 8))) CHECK(e == 1);
 }
 
 TEST_CASE("tiles marked empty hold no pixel whose ray meets anything visible", "[engine][empty-tiles]") {
@@ -126,7 +125,7 @@ TEST_CASE("tiles marked empty hold no pixel whose ray meets anything visible", "
       s.shade = false;
       const FrameSetup f = setupFor(*v, bone(*v), c.camera, s, size);
       const Bounds3 visible = visibleVoxelBox(f);
-      const std::vector<std::uint8_t> empty = findEmptyTiles(f, ts);
+      const std::vector<std::uint8_t> empty = findEmptyTiles(f, TileGrid(size.width, size.height, ts));
       const int tilesX = (size.width + ts - 1) / ts;
       int emptyCount = 0;
       for (std::size_t t = 0; t < empty.size(); ++t) {
@@ -135,8 +134,8 @@ TEST_CASE("tiles marked empty hold no pixel whose ray meets anything visible", "
         const int x0 = int(t % std::size_t(tilesX)) * ts, y0 = int(t / std::size_t(tilesX)) * ts;
         auto trace = [&](int px, int py) {
           const Ray ray = pixelRay(f, px, py);
-          return composite ? tracePixel<Sampler<std::int16_t>, BlendMode::Composite, false>(f, sampler, ray)
-                           : tracePixel<Sampler<std::int16_t>, BlendMode::Mip, false>(f, sampler, ray);
+          return composite ? tracePixel<CompositeIntegrator<false>>(f, sampler, ray)
+                           : tracePixel<ExtremumIntegrator<true>>(f, sampler, ray);
         };
         const PixelResult first = trace(x0, y0);
         for (int py = y0; py < std::min(y0 + ts, size.height); ++py)
@@ -160,7 +159,7 @@ TEST_CASE("tiles marked empty hold no pixel whose ray meets anything visible", "
 TEST_CASE("frames with fills equal frames without, bit for bit, in every mode", "[engine][empty-tiles][invariance]") {
   auto v = phantom();
   const ImageSize size{70, 45};  // partial edge tiles
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   struct Variant {
     BlendMode mode;
     bool preIntegrate;
@@ -173,7 +172,7 @@ TEST_CASE("frames with fills equal frames without, bit for bit, in every mode", 
     for (const NamedCamera& c : cameras(*v)) {
       FrameRequest r;
       r.camera = c.camera;
-      r.transferFunction = bone(*v);
+      r.scene = Scene::single(v, bone(*v));
       r.settings.mode = m.mode;
       r.settings.preIntegrate = m.preIntegrate;
       r.settings.skipEmptySpace = m.skip;
@@ -190,7 +189,7 @@ TEST_CASE("frames with fills equal frames without, bit for bit, in every mode", 
 
       INFO(c.name << ", mode " << toString(m.mode) << (m.preIntegrate ? " pre-integrated" : "")
                   << (m.skip ? "" : " without skipping"));
-      CHECK(bitEqual(render(*v, r.transferFunction, r.camera, r.settings, size), reference));
+      CHECK(bitEqual(render(r.scene, r.camera, r.settings, size), reference));
       for (Refinement ref : {Refinement::fromLevels(4), Refinement::fromTileSize(2)}) {
         r.refinement = ref;
         auto sink = std::make_shared<ImageAssembler>(size, ref, r.settings.background);
@@ -220,11 +219,11 @@ TEST_CASE("an empty tile costs one pixel and one delivery", "[engine][empty-tile
     }
   };
   auto v = phantom();
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   const ImageSize size{96, 72};
   FrameRequest r;
   r.camera = Camera::orbit(v->grid(), 30, 10, 0.4);
-  r.transferFunction = bone(*v);
+  r.scene = Scene::single(v, bone(*v));
   r.size = size;
   r.refinement = Refinement::fromLevels(4);  // 8-pixel tiles: 12 × 9
   r.recordTrace = true;

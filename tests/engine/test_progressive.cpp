@@ -23,10 +23,10 @@ std::shared_ptr<const Volume> phantom() {
   return v;
 }
 
-FrameRequest requestFor(const Volume& v, ImageSize size, Refinement ref) {
+FrameRequest requestFor(const std::shared_ptr<const Volume>& v, ImageSize size, Refinement ref) {
   FrameRequest r;
-  r.camera = Camera::orbit(v.grid(), 25, 15, 1.2);
-  r.transferFunction = presetTransferFunction("ct-bone", v.range(), guessHuOffset(v));
+  r.camera = Camera::orbit(v->grid(), 25, 15, 1.2);
+  r.scene = Scene::single(v, presetTransferFunction("ct-bone", v->range(), guessHuOffset(*v)));
   r.size = size;
   r.refinement = ref;
   return r;
@@ -80,12 +80,12 @@ TEST_CASE("progressive equals one-shot, bit for bit, for every scheduler, tile, 
           "[engine][progressive][invariance]") {
   auto v = phantom();
   const ImageSize size{70, 45};  // not a multiple of any tile size: partial edge tiles
-  FrameRequest base = requestFor(*v, size, Refinement::fromLevels(1));
+  FrameRequest base = requestFor(v, size, Refinement::fromLevels(1));
   RenderSettings one = base.settings;
   one.threads = 1;
-  const Image reference = render(*v, base.transferFunction, base.camera, one, size);
+  const Image reference = render(base.scene, base.camera, one, size);
   for (int threads : {1, 2, 3}) {
-    Engine engine(v, EngineOptions{threads});
+    Engine engine(Scene::single(v), EngineOptions{threads});
     for (Scheduler sched : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels})
       for (int tile : {1, 2, 4, 8, 16, 32})
         for (auto [layout, block] : {std::pair{VoxelLayout::Linear, 0}, std::pair{VoxelLayout::Blocked, 5},
@@ -110,13 +110,13 @@ TEST_CASE("progressive equals one-shot, bit for bit, for every scheduler, tile, 
 TEST_CASE("every mode is identical progressive and one-shot, and across layouts", "[engine][progressive][invariance]") {
   auto v = phantom();
   const ImageSize size{33, 29};
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   for (BlendMode mode : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average,
                          BlendMode::Xray, BlendMode::Iso}) {
-    FrameRequest r = requestFor(*v, size, Refinement::fromLevels(4));
+    FrameRequest r = requestFor(v, size, Refinement::fromLevels(4));
     r.settings.mode = mode;
     r.settings.isoValue = 300;
-    const Image reference = render(*v, r.transferFunction, r.camera, r.settings, size);
+    const Image reference = render(r.scene, r.camera, r.settings, size);
     for (VoxelLayout layout : {VoxelLayout::Linear, VoxelLayout::Blocked}) {
       r.layout = layout;
       auto sink = std::make_shared<ImageAssembler>(size, r.refinement);
@@ -130,9 +130,9 @@ TEST_CASE("every mode is identical progressive and one-shot, and across layouts"
 TEST_CASE("a tile's level k+1 never reaches the sink before its level k", "[engine][progressive]") {
   auto v = phantom();
   const ImageSize size{61, 47};
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   for (Scheduler sched : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels}) {
-    FrameRequest r = requestFor(*v, size, Refinement::fromLevels(4));
+    FrameRequest r = requestFor(v, size, Refinement::fromLevels(4));
     r.scheduler = sched;
     r.recordTrace = true;
     auto sink = std::make_shared<RecordingSink>();
@@ -170,10 +170,10 @@ TEST_CASE("a tile's level k+1 never reaches the sink before its level k", "[engi
 
 TEST_CASE("a cancelled frame delivers nothing after cancel() returns", "[engine][progressive][cancel]") {
   auto v = std::make_shared<const Volume>(makeSheppLogan(96));
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   for (Scheduler sched : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels}) {
-    FrameRequest r = requestFor(*v, {384, 384}, Refinement::fromLevels(4));
-    r.transferFunction = presetTransferFunction("ct-glass", v->range(), guessHuOffset(*v));  // slow: no ERT
+    FrameRequest r = requestFor(v, {384, 384}, Refinement::fromLevels(4));
+    r.scene.primary().transferFunction = presetTransferFunction("ct-glass", v->range(), guessHuOffset(*v));  // slow: no ERT
     r.scheduler = sched;
     auto sink = std::make_shared<RecordingSink>();
     RenderHandle h = engine.render(r, sink);
@@ -198,9 +198,9 @@ TEST_CASE("a cancelled frame delivers nothing after cancel() returns", "[engine]
 
 TEST_CASE("a new request cancels the frame in flight; the newest completes", "[engine][progressive][cancel]") {
   auto v = std::make_shared<const Volume>(makeSheppLogan(96));
-  Engine engine(v, EngineOptions{2});
-  FrameRequest slow = requestFor(*v, {384, 384}, Refinement::fromLevels(4));
-  slow.transferFunction = presetTransferFunction("ct-glass", v->range(), guessHuOffset(*v));
+  Engine engine(Scene::single(v), EngineOptions{2});
+  FrameRequest slow = requestFor(v, {384, 384}, Refinement::fromLevels(4));
+  slow.scene.primary().transferFunction = presetTransferFunction("ct-glass", v->range(), guessHuOffset(*v));
   slow.epoch = 1;
   auto first = std::make_shared<RecordingSink>();
   RenderHandle a = engine.render(slow, first);
@@ -208,7 +208,7 @@ TEST_CASE("a new request cancels the frame in flight; the newest completes", "[e
     std::unique_lock lock(first->mutex);
     first->cv.wait(lock, [&] { return !first->arrivals.empty(); });
   }
-  FrameRequest quick = requestFor(*v, {64, 48}, Refinement::fromLevels(3));
+  FrameRequest quick = requestFor(v, {64, 48}, Refinement::fromLevels(3));
   quick.epoch = 2;
   auto second = std::make_shared<ImageAssembler>(quick.size, quick.refinement);
   // Several requests in a burst: only the last must complete.
@@ -233,7 +233,7 @@ TEST_CASE("a new request cancels the frame in flight; the newest completes", "[e
     std::lock_guard lock(first->mutex);
     CHECK(first->arrivals.size() == atSupersede);
   }
-  const Image reference = render(*v, quick.transferFunction, quick.camera, quick.settings, quick.size);
+  const Image reference = render(quick.scene, quick.camera, quick.settings, quick.size);
   CHECK(bitEqual(second->image(), reference));
 }
 
@@ -248,9 +248,9 @@ TEST_CASE("a sink may cancel its own frame from inside deliver()", "[engine][pro
     }
   };
   auto v = phantom();
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   auto sink = std::make_shared<SelfCancelling>();
-  FrameRequest r = requestFor(*v, {128, 128}, Refinement::fromLevels(4));
+  FrameRequest r = requestFor(v, {128, 128}, Refinement::fromLevels(4));
   std::unique_lock lock(sink->mutex);  // hold deliveries until the handle is stored
   sink->handle = engine.render(r, sink);
   lock.unlock();
@@ -264,12 +264,12 @@ TEST_CASE("a sink may cancel its own frame from inside deliver()", "[engine][pro
 TEST_CASE("an engine runs in a service's own arena", "[engine][progressive]") {
   tbb::task_arena arena(2);
   auto v = phantom();
-  auto engine = makeEngine(v, arena);
+  auto engine = makeEngine(Scene::single(v), arena);
   CHECK(engine->concurrency() == 2);
-  FrameRequest r = requestFor(*v, {40, 30}, Refinement::fromLevels(3));
+  FrameRequest r = requestFor(v, {40, 30}, Refinement::fromLevels(3));
   auto sink = std::make_shared<ImageAssembler>(r.size, r.refinement);
   engine->render(r, sink).wait();
-  CHECK(bitEqual(sink->image(), render(*v, r.transferFunction, r.camera, r.settings, r.size)));
+  CHECK(bitEqual(sink->image(), render(r.scene, r.camera, r.settings, r.size)));
 }
 
 TEST_CASE("the assembler fills missing pixels from the nearest coarser pixel", "[engine][progressive]") {

@@ -6,6 +6,7 @@
 #include "render_test_util.hpp"
 
 using namespace tilecast;
+using namespace tilecast::test;
 
 namespace {
 

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "sampler.hpp"
+#include "render/sampler.hpp"
 #include "tilecast/phantom.hpp"
 
 using namespace tilecast;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "tf_table.hpp"
+#include "setup/tf_table.hpp"
 #include "tilecast/transfer_function.hpp"
 
 using namespace tilecast;

@@ -46,14 +46,14 @@ Published publish(Engine& engine, const FrameRequest& r, bool holdUntilComplete)
 
 TEST_CASE("empty tiles are published as fills: the same image in fewer bytes", "[transport][publisher][fill]") {
   auto v = std::make_shared<const Volume>(makeSheppLogan(48));
-  Engine engine(v, EngineOptions{2});
+  Engine engine(Scene::single(v), EngineOptions{2});
   FrameRequest r;
   r.epoch = 3;
   r.camera = Camera::orbit(v->grid(), 20, 10, 0.5);
-  r.transferFunction = defaultTransferFunction(*v);
+  r.scene = Scene::single(v, defaultTransferFunction(*v));
   r.size = {100, 75};
   r.refinement = Refinement::fromLevels(4);
-  const Image expected = render(*v, r.transferFunction, r.camera, r.settings, r.size);
+  const Image expected = render(r.scene, r.camera, r.settings, r.size);
   TileLevel all;
   all.rgba = expected.rgba;
   all.pixelCount = expected.width * expected.height;

@@ -27,9 +27,9 @@ std::shared_ptr<const Volume> phantom() {
 // A server on ephemeral loopback ports, serving on its own thread for the test's lifetime.
 class RunningServer {
  public:
-  explicit RunningServer(ServerOptions o, std::shared_ptr<const Volume> volume = phantom()) {
+  explicit RunningServer(ServerOptions o, std::shared_ptr<const Volume> volume = phantom(), TransferFunction tf = {}) {
     o.controlEndpoint = "tcp://127.0.0.1:*";
-    server = std::make_unique<Server>(std::move(volume), o);
+    server = std::make_unique<Server>(Scene::single(std::move(volume), std::move(tf)), o);
     thread = std::thread([this] { server->run(); });
   }
   ~RunningServer() {
@@ -50,9 +50,9 @@ ServerOptions smallFrames(ImageSize size = {96, 80}) {
 }
 
 // What `tilecast render` writes for the same request: the one-shot image quantised to RGBA8.
-std::vector<std::uint8_t> reference(const Volume& v, const ServerOptions& o, double az, double el, double zoom,
-                                    const TransferFunction* tf = nullptr) {
-  Image img = render(v, tf ? *tf : defaultTransferFunction(v), Camera::orbit(v.grid(), az, el, zoom),
+std::vector<std::uint8_t> reference(const std::shared_ptr<const Volume>& v, const ServerOptions& o, double az, double el,
+                                    double zoom, const TransferFunction* tf = nullptr) {
+  Image img = render(Scene::single(v, tf ? *tf : defaultTransferFunction(*v)), Camera::orbit(v->grid(), az, el, zoom),
                      o.initial.settings, o.initial.size);
   TileLevel all;
   all.rgba = img.rgba;
@@ -74,7 +74,7 @@ TEST_CASE("four viewers and a late joiner end with the image tilecast render mak
   std::vector<std::unique_ptr<Subscriber>> viewers;
   for (int i = 0; i < 4; ++i) viewers.push_back(std::make_unique<Subscriber>(viewer(rs.endpoint())));
   const std::uint64_t epoch = viewers[0]->setCamera(30, 10, 1.2);
-  const auto expected = reference(*phantom(), o, 30, 10, 1.2);
+  const auto expected = reference(phantom(), o, 30, 10, 1.2);
   for (auto& v : viewers) {
     REQUIRE(v->waitForComplete(epoch, 20000));
     ProgressiveImage img = v->image();
@@ -94,8 +94,8 @@ TEST_CASE("a zoomed-out frame's empty tiles arrive as fills, in the stream and i
     // The view has empty tiles: the same frame, rendered here.
     FrameRequest r = o.initial;
     r.camera = Camera::orbit(phantom()->grid(), 20, 10, 0.4);
-    r.transferFunction = defaultTransferFunction(*phantom());
-    Engine engine(phantom(), EngineOptions{1});
+    r.scene = Scene::single(phantom(), defaultTransferFunction(*phantom()));
+    Engine engine(Scene::single(phantom()), EngineOptions{1});
     RenderHandle h = engine.render(r, std::make_shared<ImageAssembler>(r.size, r.refinement));
     h.wait();
     REQUIRE(h.stats().emptyTiles > 0);
@@ -103,7 +103,7 @@ TEST_CASE("a zoomed-out frame's empty tiles arrive as fills, in the stream and i
   RunningServer rs(o);
   Subscriber v(viewer(rs.endpoint()));
   const std::uint64_t epoch = v.setCamera(20, 10, 0.4);
-  const auto expected = reference(*phantom(), o, 20, 10, 0.4);
+  const auto expected = reference(phantom(), o, 20, 10, 0.4);
   REQUIRE(v.waitForComplete(epoch, 20000));
   CHECK(v.image().rgba8() == expected);
   // A fill's raw size is its whole tile's, so every pixel of the frame is accounted for.
@@ -118,8 +118,7 @@ TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and 
   ServerOptions o = smallFrames({256, 192});
   auto volume = std::make_shared<const Volume>(makeSheppLogan(96));
   TransferFunction glass = presetTransferFunction("ct-glass", volume->range(), guessHuOffset(*volume));
-  o.initial.transferFunction = glass;  // no early termination: frames take a while
-  RunningServer rs(o, volume);
+  RunningServer rs(o, volume, glass);  // ct-glass: no early termination, frames take a while
   Subscriber a(viewer(rs.endpoint())), b(viewer(rs.endpoint()));
   const std::uint64_t first = a.setCamera(0, 0, 1.3);
   // Change the camera once the first frame has started to arrive, not before.
@@ -131,7 +130,7 @@ TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and 
   REQUIRE(started->get_future().wait_for(std::chrono::seconds(20)) == std::future_status::ready);
   const std::uint64_t second = b.setCamera(60, 20, 1.3);
   CHECK(second > first);
-  const auto expected = reference(*volume, o, 60, 20, 1.3, &glass);
+  const auto expected = reference(volume, o, 60, 20, 1.3, &glass);
   for (Subscriber* v : {&a, &b}) {
     REQUIRE(v->waitForComplete(second, 30000));
     CHECK(v->image().epoch() == second);
@@ -153,7 +152,7 @@ TEST_CASE("dropped messages are detected and repaired by snapshots", "[transport
   REQUIRE(slow.waitForComplete(epoch, 30000));
   CHECK(slow.stats().gaps > 0);
   CHECK(slow.stats().snapshots > 1);
-  CHECK(slow.image().rgba8() == reference(*phantom(), o, 45, 30, 1.1));
+  CHECK(slow.image().rgba8() == reference(phantom(), o, 45, 30, 1.1));
 }
 
 TEST_CASE("malformed control messages get error replies and the server goes on", "[transport][server][malformed]") {
@@ -208,7 +207,7 @@ TEST_CASE("malformed control messages get error replies and the server goes on",
   Subscriber v(viewer(rs.endpoint()));
   const std::uint64_t epoch = v.setCamera(10, 5, 1.2);
   REQUIRE(v.waitForComplete(epoch, 20000));
-  CHECK(v.image().rgba8() == reference(*phantom(), o, 10, 5, 1.2));
+  CHECK(v.image().rgba8() == reference(phantom(), o, 10, 5, 1.2));
   CHECK(rs.server->stats().errors >= 12);
   CHECK(ask(R"({"type": "bye"})")["type"] == "bye");
 }
@@ -221,7 +220,7 @@ TEST_CASE("bursts of camera updates are coalesced: the newest wins", "[transport
   std::uint64_t last = 0;
   for (int i = 0; i < 20; ++i) last = std::max(last, v.setCamera(i * 3.0, 0, 1.2));
   REQUIRE(v.waitForComplete(last, 20000));
-  CHECK(v.image().rgba8() == reference(*phantom(), o, 57, 0, 1.2));
+  CHECK(v.image().rgba8() == reference(phantom(), o, 57, 0, 1.2));
   CHECK(rs.server->stats().frames <= 21);
 }
 

@@ -65,19 +65,10 @@ VoxelType parseVoxelType(const std::string& text, const std::string& option) {
   throw UsageError(option + ": expected one of u8, i16, u16, f32, got '" + text + "'");
 }
 
-std::string jsonEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-      continue;
-    }
-    out += c;
-  }
-  return out;
+void printJson(const nlohmann::ordered_json& j) {
+  // Invalid UTF-8 in a file name is replaced rather than thrown on: the line is for reading.
+  std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+  std::fflush(stdout);
 }
 
 void InputOptions::addTo(CLI::App& app) {

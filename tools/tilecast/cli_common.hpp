@@ -9,6 +9,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "tilecast/tilecast.hpp"
 
@@ -60,7 +61,8 @@ std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string
 ImageSize parseSize(const std::string& text, const std::string& option);
 ValueRange parseRange(const std::string& text, const std::string& option);
 VoxelType parseVoxelType(const std::string& text, const std::string& option);
-std::string jsonEscape(const std::string& s);
+// One line of JSON on stdout (statistics, endpoints): what scripts read.
+void printJson(const nlohmann::ordered_json& j);
 
 void addRenderCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);

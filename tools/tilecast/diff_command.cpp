@@ -25,13 +25,14 @@ void run(const DiffOptions& o) {
     throw UsageError(o.a + " and " + o.b + ": " + e.what());
   }
   if (!o.heatMap.empty()) writeImage(d.heatMap, o.heatMap);
-  char psnr[32];
-  if (std::isinf(d.psnrDb)) std::snprintf(psnr, sizeof psnr, "null");  // identical: no finite PSNR
-  else std::snprintf(psnr, sizeof psnr, "%.3f", d.psnrDb);
-  std::printf("{\"rmse\": %.6g, \"psnr_db\": %s, \"max_abs_error\": %.6g, \"threshold\": %.6g, "
-              "\"fraction_over\": %.6g, \"width\": %d, \"height\": %d, \"identical\": %s}\n",
-              d.rmse, psnr, d.maxAbsError, d.threshold, d.fractionOver, a.width, a.height,
-              d.rmse == 0 ? "true" : "false");
+  printJson({{"rmse", d.rmse},
+             {"psnr_db", std::isinf(d.psnrDb) ? nlohmann::ordered_json() : nlohmann::ordered_json(d.psnrDb)},  // identical: null
+             {"max_abs_error", d.maxAbsError},
+             {"threshold", d.threshold},
+             {"fraction_over", d.fractionOver},
+             {"width", a.width},
+             {"height", a.height},
+             {"identical", d.rmse == 0}});
 }
 
 }  // namespace

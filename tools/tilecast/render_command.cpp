@@ -1,13 +1,11 @@
 // `tilecast render`: one image of a volume.
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <thread>
+#include <vector>
 
 #include "cli_common.hpp"
-#include "tilecast/engine.hpp"
-#include "tilecast/trace.hpp"
 
 namespace tilecast::cli {
 
@@ -45,6 +43,7 @@ struct RenderOptions {
   std::string output;
   bool stats = false;
   bool quiet = false;
+  int repeat = 0;  // 0: one frame; N: a warm-up frame, then N timed ones
 };
 
 Refinement chooseRefinement(const RenderOptions& o) {
@@ -83,10 +82,70 @@ Camera chooseCamera(const RenderOptions& o, const Volume& volume) {
   }
 }
 
+// The frames to time: one warm-up frame (it builds the caches a long-running server keeps) and
+// `repeat` timed ones, or the one frame.
+struct Rendered {
+  Image image;
+  std::vector<FrameStats> timed;
+};
+
+Rendered renderFrames(const RenderOptions& o, const Scene& scene, const FrameRequest& request) {
+  Rendered out;
+  try {
+    Engine engine(scene, EngineOptions{o.threads});
+    const int frames = o.repeat > 0 ? o.repeat + 1 : 1;
+    for (int i = 0; i < frames; ++i) {
+      auto assembler = std::make_shared<ImageAssembler>(request.size, request.refinement, request.settings.background);
+      RenderHandle frame = engine.render(request, assembler);
+      frame.wait();
+      if (o.repeat == 0 || i > 0) out.timed.push_back(frame.stats());
+      if (i + 1 == frames) out.image = assembler->image();
+    }
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& request, const TransferFunction& tf,
+                         const std::vector<FrameStats>& timed) {
+  const FrameStats& stats = timed.back();
+  std::vector<double> ms;
+  for (const FrameStats& f : timed) ms.push_back(f.totalMs);
+  const double renderMs = median(ms);
+  nlohmann::ordered_json j = {{"render_ms", renderMs},
+                      {"level0_ms", stats.level0Ms},
+                      {"setup_ms", stats.setupMs},
+                      {"rays", stats.rays},
+                      {"samples", stats.samples},
+                      {"samples_per_s", renderMs > 0 ? double(stats.samples) / (renderMs / 1000) : 0.0},
+                      {"threads", stats.threads},
+                      {"width", request.size.width},
+                      {"height", request.size.height},
+                      {"levels", request.refinement.levels},
+                      {"tile", request.refinement.tileSize},
+                      {"tile_levels", stats.tileLevels},
+                      {"empty_tiles", stats.emptyTiles},
+                      {"scheduler", toString(request.scheduler)},
+                      {"layout", o.layout},
+                      {"input", o.input.input},
+                      {"mode", o.mode},
+                      {"tf", tf.name}};
+  if (o.repeat > 0) j["render_ms_runs"] = ms;
+  return j;
+}
+
 void run(const RenderOptions& o) {
   auto ext = std::filesystem::path(o.output).extension().string();
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
+  if (o.repeat < 0) throw UsageError("--repeat: expected a count >= 0");
   RenderSettings s;
   s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
   s.stepMm = o.stepMm;
@@ -99,15 +158,16 @@ void run(const RenderOptions& o) {
   if (!o.window.empty()) s.window = parseRange(o.window, "--window");
   s.muPerMm = o.mu;
   s.muZeroValue = o.muZero;
+  s.threads = o.threads;
   ImageSize size = parseSize(o.size, "--size");
 
-  Volume volume = o.input.load(o.quiet);
-  if (s.mode == BlendMode::Iso) s.isoValue = std::isnan(o.iso) ? defaultIsoValue(volume) : o.iso;
-  TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, volume);
-  Camera camera = chooseCamera(o, volume);
+  auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
+  if (s.mode == BlendMode::Iso) s.isoValue = std::isnan(o.iso) ? defaultIsoValue(*volume) : o.iso;
+  const TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, *volume);
+  const Scene scene = Scene::single(volume, tf);
   FrameRequest request;
-  request.camera = camera;
-  request.transferFunction = tf;
+  request.scene = scene;
+  request.camera = chooseCamera(o, *volume);
   request.settings = s;
   request.size = size;
   request.refinement = chooseRefinement(o);
@@ -120,45 +180,22 @@ void run(const RenderOptions& o) {
     auto start = std::chrono::steady_clock::now();
     Image ref;
     try {
-      ref = renderReference(volume, tf, camera, s, size);
+      ref = renderReference(scene, request.camera, s, size);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
     writeImage(ref, o.output, true);
     if (o.stats)
-      std::printf("{\"render_ms\": %.3f, \"reference\": true, \"width\": %d, \"height\": %d}\n",
-                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
-                  size.width, size.height);
+      printJson({{"render_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count()},
+                 {"reference", true},
+                 {"width", size.width},
+                 {"height", size.height}});
     return;
   }
-  auto shared = std::make_shared<const Volume>(std::move(volume));
-  FrameStats stats;
-  Image image;
-  try {
-    Engine engine(shared, EngineOptions{o.threads});
-    auto assembler = std::make_shared<ImageAssembler>(size, request.refinement, s.background);
-    RenderHandle frame = engine.render(request, assembler);
-    frame.wait();
-    stats = frame.stats();
-    image = assembler->image();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-  writeImage(image, o.output);
-  if (!o.trace.empty()) writeChromeTrace(stats, o.trace, o.input.input);
-  if (o.stats) {
-    double seconds = stats.totalMs / 1000;
-    std::printf(
-        "{\"render_ms\": %.3f, \"level0_ms\": %.3f, \"setup_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
-        "\"threads\": %d, \"width\": %d, \"height\": %d, \"levels\": %d, \"tile\": %d, \"tile_levels\": %d, "
-        "\"empty_tiles\": %d, "
-        "\"scheduler\": \"%s\", \"layout\": \"%s\", \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
-        stats.totalMs, stats.level0Ms, stats.setupMs, static_cast<unsigned long long>(stats.rays),
-        static_cast<unsigned long long>(stats.samples), seconds > 0 ? double(stats.samples) / seconds : 0.0,
-        stats.threads, size.width, size.height, request.refinement.levels, request.refinement.tileSize,
-        stats.tileLevels, stats.emptyTiles, toString(request.scheduler), o.layout.c_str(),
-        jsonEscape(o.input.input).c_str(), o.mode.c_str(), jsonEscape(tf.name).c_str());
-  }
+  const Rendered rendered = renderFrames(o, scene, request);
+  writeImage(rendered.image, o.output);
+  if (!o.trace.empty()) writeChromeTrace(rendered.timed.back(), o.trace, o.input.input);
+  if (o.stats) printJson(statsJson(o, request, tf, rendered.timed));
 }
 
 }  // namespace
@@ -220,6 +257,9 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
   cmd->add_option("--mu-zero", o->muZero, "X-ray: data value of zero attenuation (default: data minimum)");
   cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
+  cmd->add_option("--repeat", o->repeat,
+                  "Render a warm-up frame, then N timed frames of the same view (--stats: render_ms is their median, "
+                  "render_ms_runs each)");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o] { run(*o); });
 }

@@ -68,12 +68,11 @@ void run(const ServeOptions& o) {
   s.initial.size = parseSize(o.size, "--size");
   s.initial.settings.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
 
-  Volume volume = o.input.load(o.quiet);
-  s.initial.transferFunction = chooseTransferFunction(o.tf, "auto", volume);
-  if (s.initial.settings.mode == BlendMode::Iso) s.initial.settings.isoValue = defaultIsoValue(volume);
+  auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
+  if (s.initial.settings.mode == BlendMode::Iso) s.initial.settings.isoValue = defaultIsoValue(*volume);
   std::unique_ptr<transport::Server> server;
   try {
-    server = std::make_unique<transport::Server>(std::make_shared<const Volume>(std::move(volume)), s);
+    server = std::make_unique<transport::Server>(Scene::single(volume, chooseTransferFunction(o.tf, "auto", *volume)), s);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -81,9 +80,7 @@ void run(const ServeOptions& o) {
   std::signal(SIGINT, stopServer);
   std::signal(SIGTERM, stopServer);
   // One line a script can read to find the ephemeral ports.
-  std::printf("{\"control\": \"%s\", \"pub\": \"%s\"}\n", jsonEscape(server->controlEndpoint()).c_str(),
-              jsonEscape(server->pubEndpoint()).c_str());
-  std::fflush(stdout);
+  printJson({{"control", server->controlEndpoint()}, {"pub", server->pubEndpoint()}});
   server->run();
   gServer.store(nullptr);
   auto st = server->stats();

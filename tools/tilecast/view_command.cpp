@@ -96,14 +96,19 @@ void run(const ViewOptions& o) {
   const bool complete = sub.waitForComplete(epoch, o.timeoutS * 1000);
   transport::SubscriberStats st = sub.stats();
   transport::ProgressiveImage img = sub.image();
-  std::printf(
-      "{\"epoch\": %llu, \"complete\": %s, \"fraction\": %.4f, \"first_pixel_ms\": %.3f, \"pixels30_ms\": %.3f, "
-      "\"complete_ms\": %.3f, \"messages\": %llu, \"bytes\": %llu, \"raw_bytes\": %llu, \"compression_ratio\": %.3f, "
-      "\"gaps\": %llu, \"snapshots\": %llu, \"malformed\": %llu}\n",
-      (unsigned long long)img.epoch(), complete ? "true" : "false", img.fractionKnown(), st.frame.firstPixelMs,
-      st.frame.pixels30Ms, st.frame.completeMs, (unsigned long long)st.frame.messages,
-      (unsigned long long)st.frame.bytes, (unsigned long long)st.frame.rawBytes, st.frame.compressionRatio(),
-      (unsigned long long)st.gaps, (unsigned long long)st.snapshots, (unsigned long long)st.malformed);
+  printJson({{"epoch", img.epoch()},
+             {"complete", complete},
+             {"fraction", img.fractionKnown()},
+             {"first_pixel_ms", st.frame.firstPixelMs},
+             {"pixels30_ms", st.frame.pixels30Ms},
+             {"complete_ms", st.frame.completeMs},
+             {"messages", st.frame.messages},
+             {"bytes", st.frame.bytes},
+             {"raw_bytes", st.frame.rawBytes},
+             {"compression_ratio", st.frame.compressionRatio()},
+             {"gaps", st.gaps},
+             {"snapshots", st.snapshots},
+             {"malformed", st.malformed}});
   if (!complete) throw std::runtime_error("the frame did not complete within " + std::to_string(o.timeoutS) + " s");
 }
 

@@ -225,8 +225,7 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
   Message m;
   m.header = decodeHeader(bytes, limits);
   const MessageHeader& h = m.header;
-  const int ts = h.refinement.tileSize;
-  const int tilesX = (h.width + ts - 1) / ts, tilesY = (h.height + ts - 1) / ts;
+  const TileGrid tiles(h.width, h.height, h.refinement.tileSize);
   m.records.reserve(h.recordCount);  // bounded: recordCount × 24 ≤ message size
   std::size_t at = kMessageHeaderBytes;
   ZSTD_DCtx* zstd = nullptr;
@@ -242,9 +241,9 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
     rec.tileX = getU16(p);
     rec.tileY = getU16(p + 2);
     rec.level = p[4];
-    if (rec.tileX >= tilesX || rec.tileY >= tilesY)
+    if (!tiles.contains(rec.tileX, rec.tileY))
       fail(where + "tile (" + std::to_string(rec.tileX) + "," + std::to_string(rec.tileY) + ") is outside the " +
-           std::to_string(tilesX) + "x" + std::to_string(tilesY) + " tile grid");
+           std::to_string(tiles.tilesX()) + "x" + std::to_string(tiles.tilesY()) + " tile grid");
     if (rec.level >= h.refinement.levels) fail(where + "level " + std::to_string(rec.level) + " is out of range");
     if (p[5] != std::uint8_t(PixelFormat::Rgba8) && p[5] != std::uint8_t(PixelFormat::RgbaF32))
       fail(where + "pixel format " + std::to_string(p[5]) + " is unknown");
@@ -254,9 +253,10 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
     if (p[7] != 0) fail(where + "reserved byte: must be 0");
     if (rec.fill() && rec.level != 0) fail(where + "a fill record must be level 0, not " + std::to_string(rec.level));
     rec.pixelCount = getU32(p + 8);
-    const int w = std::min(ts, h.width - rec.tileX * ts), ht = std::min(ts, h.height - rec.tileY * ts);
+    const TileRect tile = tiles.tile(rec.tileX, rec.tileY);
     // A fill stands for every pixel of the tile, a tile-level for the level's new ones.
-    const std::uint32_t expected = std::uint32_t(rec.fill() ? w * ht : h.refinement.newPixels(w, ht, rec.level));
+    const std::uint32_t expected = std::uint32_t(rec.fill() ? tile.width * tile.height
+                                                            : h.refinement.newPixels(tile.width, tile.height, rec.level));
     if (rec.pixelCount != expected)
       fail(where + "pixel count " + std::to_string(rec.pixelCount) + " should be " + std::to_string(expected) +
            (rec.fill() ? " for a fill of this tile" : " for this tile and level"));

@@ -37,6 +37,7 @@ struct FrameInfo {
   int width = 0, height = 0;
   Refinement refinement;
   std::int64_t tileLevels = 0;  // in the whole frame; a fill stands for all of its tile's
+  TileGrid tiles() const { return {width, height, refinement.tileSize}; }
 };
 
 struct SnapshotRequest {
@@ -133,8 +134,8 @@ struct Publisher::Impl {
     socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
     ++sequence;
     // The snapshot store holds exactly what has been published, up to `sequence`.
-    const int tilesX = (sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize;
-    for (QueuedTile& t : unpublished) store[std::size_t(t.tileY) * tilesX + t.tileX].push_back(std::move(t));
+    const TileGrid tiles = sending.tiles();
+    for (QueuedTile& t : unpublished) store[std::size_t(tiles.indexOf(t.tileX, t.tileY))].push_back(std::move(t));
     unpublished.clear();
     std::lock_guard lock(mutex);
     ++stats.messages;
@@ -214,9 +215,7 @@ struct Publisher::Impl {
           flush();
           sending = newest;
           sentTileLevels = 0;
-          store.assign(std::size_t(((sending.width + sending.refinement.tileSize - 1) / sending.refinement.tileSize) *
-                                   ((sending.height + sending.refinement.tileSize - 1) / sending.refinement.tileSize)),
-                       {});
+          store.assign(std::size_t(sending.tiles().count()), {});
         }
         add(std::move(t));
       }
@@ -244,8 +243,7 @@ void Publisher::beginFrame(std::uint64_t epoch, int width, int height, Refinemen
   f.width = width;
   f.height = height;
   f.refinement = refinement;
-  const int ts = refinement.tileSize;
-  f.tileLevels = std::int64_t((width + ts - 1) / ts) * ((height + ts - 1) / ts) * refinement.levels;
+  f.tileLevels = std::int64_t(f.tiles().count()) * refinement.levels;
   std::lock_guard lock(m_impl->mutex);
   // Spoil-first: whatever of an older frame is still queued will never be worth sending.
   std::size_t before = m_impl->queue.size();
@@ -260,7 +258,8 @@ void Publisher::deliver(const TileLevel& t) {
                pixelCount, packPixels(t, m_impl->options.encode.format)};
   {
     std::lock_guard lock(m_impl->mutex);
-    if (t.epoch < m_impl->frame.epoch) return;  // superseded already
+    // Superseded already, or of no frame announced with beginFrame().
+    if (t.epoch < m_impl->frame.epoch || m_impl->frame.width == 0) return;
     m_impl->queue.push_back(std::move(q));
   }
   m_impl->wake.notify_one();

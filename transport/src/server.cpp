@@ -48,7 +48,6 @@ double number(const json& req, const char* field, double current) {
 }  // namespace
 
 struct Server::Impl {
-  std::shared_ptr<const Volume> volume;
   ServerOptions options;
   std::shared_ptr<Publisher> publisher;
   Engine engine;
@@ -65,14 +64,14 @@ struct Server::Impl {
   mutable std::mutex statsMutex;
   ServerStats stats;
 
-  Impl(std::shared_ptr<const Volume> v, ServerOptions o)
-      : volume(std::move(v)), options(std::move(o)),
+  Impl(Scene scene, ServerOptions o)
+      : options(std::move(o)),
         publisher(std::make_shared<Publisher>([&] {
           PublisherOptions p = options.publisher;
           p.endpoint = pubEndpointFor(options.controlEndpoint, options.pubEndpoint);
           return p;
         }())),
-        engine(volume, EngineOptions{options.threads}),
+        engine(std::move(scene), EngineOptions{options.threads}),
         control(zmqContext(), zmq::socket_type::router),
         request(options.initial),
         azimuth(options.azimuthDeg), elevation(options.elevationDeg), zoom(options.zoom) {
@@ -86,11 +85,16 @@ struct Server::Impl {
       throw std::runtime_error("server: cannot bind " + options.controlEndpoint + ": " + e.what());
     }
     controlEndpoint = control.get(zmq::sockopt::last_endpoint);
-    if (request.transferFunction.colourPoints().empty()) request.transferFunction = defaultTransferFunction(*volume);
-    request.camera = Camera::orbit(volume->grid(), azimuth, elevation, zoom);
+    if (request.scene.empty()) request.scene = engine.scene();
+    Field& primary = request.scene.primary();
+    if (primary.transferFunction.colourPoints().empty()) primary.transferFunction = defaultTransferFunction(volume());
+    request.camera = Camera::orbit(volume().grid(), azimuth, elevation, zoom);
     // Reject a bad initial request here, at start-up, where the caller can report it.
     validateRequest(request);
   }
+
+  // The volume the camera frames and the transfer-function requests classify: the primary field's.
+  const Volume& volume() const { return *engine.scene().primary().volume; }
 
   json frameJson() const {
     return {{"epoch", request.epoch},
@@ -114,7 +118,7 @@ struct Server::Impl {
   void applyCamera(const json& req) {
     if (req.contains("eye") || req.contains("lookAt")) {
       Vec3 eye = vec3(req.value("eye", json()), "eye"), at = vec3(req.value("lookAt", json()), "lookAt");
-      Vec3 up = req.contains("up") ? vec3(req["up"], "up") : volume->grid().upDirection();
+      Vec3 up = req.contains("up") ? vec3(req["up"], "up") : volume().grid().upDirection();
       try {
         request.camera = Camera::lookAtCamera(eye, at, up, request.camera.projection, request.camera.fovYDeg);
       } catch (const std::invalid_argument& e) {
@@ -127,7 +131,7 @@ struct Server::Impl {
                          ? Projection::Orthographic
                          : Projection::Perspective;
       try {
-        request.camera = Camera::orbit(volume->grid(), az, el, z, p);
+        request.camera = Camera::orbit(volume().grid(), az, el, z, p);
       } catch (const std::invalid_argument& e) {
         throw RequestError(e.what());
       }
@@ -139,12 +143,12 @@ struct Server::Impl {
   }
 
   void applyTransferFunction(const json& req) {
+    TransferFunction& tf = request.scene.primary().transferFunction;
     try {
       if (req.contains("preset") && req["preset"].is_string())
-        request.transferFunction =
-            presetTransferFunction(req["preset"].get<std::string>(), volume->range(), guessHuOffset(*volume));
+        tf = presetTransferFunction(req["preset"].get<std::string>(), volume().range(), guessHuOffset(volume()));
       else if (req.contains("tf") && req["tf"].is_object())
-        request.transferFunction = parseTransferFunction(req["tf"].dump(), volume->range(), "tf");
+        tf = parseTransferFunction(req["tf"].dump(), volume().range(), "tf");
       else
         throw RequestError("set_transfer_function needs 'preset' (a name) or 'tf' (an object)");
     } catch (const TransferFunctionError& e) {
@@ -302,8 +306,8 @@ struct Server::Impl {
   }
 };
 
-Server::Server(std::shared_ptr<const Volume> volume, ServerOptions options)
-    : m_impl(std::make_unique<Impl>(std::move(volume), std::move(options))) {}
+Server::Server(Scene scene, ServerOptions options)
+    : m_impl(std::make_unique<Impl>(std::move(scene), std::move(options))) {}
 Server::~Server() = default;
 std::string Server::controlEndpoint() const { return m_impl->controlEndpoint; }
 std::string Server::pubEndpoint() const { return m_impl->publisher->endpoint(); }

@@ -1,5 +1,6 @@
-// Small value types for geometry in world space (millimetres) and voxel index space.
-// Double precision: these describe cameras and grids, not the per-sample hot loop.
+/// @file
+/// Small value types for geometry in world space (millimetres) and voxel index space.
+/// Double precision: these describe cameras and grids, not the per-sample hot loop.
 #pragma once
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 
 namespace tilecast {
 
+/// A point or direction in world (mm) or voxel index space.
 struct Vec3 {
   double x = 0, y = 0, z = 0;
 
@@ -36,8 +38,8 @@ inline Vec3 normalize(Vec3 v) {
 inline double minComponent(Vec3 v) { return std::min({v.x, v.y, v.z}); }
 inline double maxComponent(Vec3 v) { return std::max({v.x, v.y, v.z}); }
 
-// Row-major 3x3 matrix. Columns of a grid's direction matrix are the world
-// directions of the voxel axes i, j, k.
+/// Row-major 3x3 matrix. Columns of a grid's direction matrix are the world
+/// directions of the voxel axes i, j, k.
 struct Mat3 {
   std::array<std::array<double, 3>, 3> m{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 
@@ -80,33 +82,34 @@ struct Mat3 {
            m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
            m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
   }
-  // Precondition: determinant() != 0.
+  /// Precondition: determinant() != 0.
   Mat3 inverse() const;
   constexpr bool operator==(const Mat3&) const = default;
 };
 
-// An axis-aligned box.
+/// An axis-aligned box.
 struct Bounds3 {
   Vec3 lo, hi;
   Vec3 centre() const { return (lo + hi) * 0.5; }
   Vec3 extent() const { return hi - lo; }
 };
 
-// A ray o + t d. Clipping returns the parametric interval inside the box.
+/// A ray o + t d. Clipping returns the parametric interval inside the box.
 struct Ray {
   Vec3 origin;
   Vec3 dir;
 };
 
+/// A closed interval [t0, t1] of a ray's parameter; empty when t1 < t0.
 struct Interval {
   double t0 = 0, t1 = -1;
   bool empty() const { return !(t1 >= t0); }
 };
 
-// Slab-method clip of a ray against a box, robust for axis-parallel rays
-// (a zero direction component keeps the ray inside the slab only when its
-// origin is), rays along faces and edges (the box is closed), and origins
-// inside the box (t0 is clamped to tMin). Never produces NaN.
+/// Slab-method clip of a ray against a box, robust for axis-parallel rays
+/// (a zero direction component keeps the ray inside the slab only when its
+/// origin is), rays along faces and edges (the box is closed), and origins
+/// inside the box (t0 is clamped to tMin). Never produces NaN.
 Interval clipRay(const Ray& ray, const Bounds3& box, double tMin = 0.0,
                  double tMax = INFINITY);
 

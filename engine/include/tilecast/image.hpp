@@ -1,4 +1,5 @@
-// Rendered images and image files.
+/// @file
+/// Rendered images, their size, and image files.
 #pragma once
 
 #include <filesystem>
@@ -7,10 +8,16 @@
 
 namespace tilecast {
 
-// RGBA, 32-bit float per channel, row 0 at the top. Colour is composited over the background;
-// alpha is the accumulated opacity. `value` holds one scalar per pixel whose meaning depends on the
-// blend mode (the projected data value for MIP/MinIP/average, the transmission I for X-ray,
-// the ray parameter of the hit for isosurfaces, the accumulated opacity for composite).
+/// Width and height of an image in pixels.
+struct ImageSize {
+  int width = 512, height = 512;
+  bool operator==(const ImageSize&) const = default;
+};
+
+/// RGBA, 32-bit float per channel, row 0 at the top. Colour is composited over the background;
+/// alpha is the accumulated opacity. `value` holds one scalar per pixel whose meaning depends on the
+/// blend mode (the projected data value for MIP/MinIP/average, the transmission I for X-ray,
+/// the ray parameter of the hit for isosurfaces, the accumulated opacity for composite).
 struct Image {
   int width = 0, height = 0;
   std::vector<float> rgba;
@@ -29,10 +36,10 @@ class ImageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Writes by extension through OpenImageIO: .png/.tif (8-bit, sRGB-free linear 0..1 clamped, RGB or
-// RGBA), .exr (float RGBA). Throws ImageError naming the file.
+/// Writes by extension through OpenImageIO: .png/.tif (8-bit, sRGB-free linear 0..1 clamped, RGB or
+/// RGBA), .exr (float RGBA). Throws ImageError naming the file.
 void writeImage(const Image& image, const std::filesystem::path& file, bool withAlpha = false);
-// Reads any image OpenImageIO knows into RGBA float (value channel left zero). Throws ImageError.
+/// Reads any image OpenImageIO knows into RGBA float (value channel left zero). Throws ImageError.
 Image readImage(const std::filesystem::path& file);
 
 }  // namespace tilecast

@@ -1,4 +1,5 @@
-// Built-in volumes, so Tilecast runs with no data files at all.
+/// @file
+/// Built-in volumes, so Tilecast runs with no data files at all.
 #pragma once
 
 #include <string>
@@ -9,18 +10,18 @@
 
 namespace tilecast {
 
-// 3D Shepp–Logan head phantom (Kak & Slaney's ten ellipsoids) in HU: air −1000, skull ≈ +1000,
-// brain ≈ 20..40, i16 voxels, n³ voxels of (200/n) mm. Patient space (LPS), the head upright.
+/// 3D Shepp–Logan head phantom (Kak & Slaney's ten ellipsoids) in HU: air −1000, skull ≈ +1000,
+/// brain ≈ 20..40, i16 voxels, n³ voxels of (200/n) mm. Patient space (LPS), the head upright.
 Volume makeSheppLogan(int n);
-// A homogeneous box: every voxel holds `value`.
+/// A homogeneous box: every voxel holds `value`.
 Volume makeBox(std::array<std::int64_t, 3> dims, Vec3 spacingMm, double value, VoxelType type = VoxelType::F32);
-// A ball of `value` with radius `radiusFraction` of the half-size, in `background`.
+/// A ball of `value` with radius `radiusFraction` of the half-size, in `background`.
 Volume makeSphere(int n, double radiusFraction, double value, double background, VoxelType type = VoxelType::F32);
-// v(i, j, k) = offset + gradient · (i, j, k) (per voxel index), f32.
+/// v(i, j, k) = offset + gradient · (i, j, k) (per voxel index), f32.
 Volume makeRamp(std::array<std::int64_t, 3> dims, Vec3 spacingMm, Vec3 gradient, double offset);
 
-// By name: "shepp-logan", "box", "slab" (n × n × n/8 box), "sphere", "ramp"; n is the size.
-// Throws std::invalid_argument for an unknown name (message lists the names) or n outside 1..1024.
+/// By name: "shepp-logan", "box", "slab" (n × n × n/8 box), "sphere", "ramp"; n is the size.
+/// Throws std::invalid_argument for an unknown name (message lists the names) or n outside 1..1024.
 Volume makePhantom(std::string_view name, int n);
 std::vector<std::string> phantomNames();
 

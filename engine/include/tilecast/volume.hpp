@@ -1,4 +1,5 @@
-// Scalar volumes on a regular grid, with voxels kept in their native type.
+/// @file
+/// Scalar volumes on a regular grid, with voxels kept in their native type.
 #pragma once
 
 #include <cstddef>
@@ -14,14 +15,13 @@
 
 namespace tilecast {
 
-namespace detail {
 class VolumeCache;
-}
 
+/// The native type of a volume's voxels.
 enum class VoxelType : std::uint8_t { U8, I16, U16, F32 };
 
 std::size_t voxelBytes(VoxelType type);
-std::string_view toString(VoxelType type);  // "u8", "i16", "u16", "f32"
+std::string_view toString(VoxelType type);  ///< "u8", "i16", "u16", "f32"
 
 template <class T> constexpr VoxelType voxelTypeOf();
 template <> constexpr VoxelType voxelTypeOf<std::uint8_t>() { return VoxelType::U8; }
@@ -29,42 +29,43 @@ template <> constexpr VoxelType voxelTypeOf<std::int16_t>() { return VoxelType::
 template <> constexpr VoxelType voxelTypeOf<std::uint16_t>() { return VoxelType::U16; }
 template <> constexpr VoxelType voxelTypeOf<float>() { return VoxelType::F32; }
 
+/// A closed range of data values [lo, hi].
 struct ValueRange {
   double lo = 0, hi = 0;
 };
 
-// Geometry of a grid. Voxel (i, j, k) has its centre at
-//   worldFromVoxel(i, j, k) = origin + direction * (spacing ⊙ (i, j, k)),
-// and occupies the cell [i-½, i+½] × [j-½, j+½] × [k-½, k+½] in index space.
+/// Geometry of a grid. Voxel (i, j, k) has its centre at
+///   worldFromVoxel(i, j, k) = origin + direction * (spacing ⊙ (i, j, k)),
+/// and occupies the cell [i-½, i+½] × [j-½, j+½] × [k-½, k+½] in index space.
 struct Grid {
   std::array<std::int64_t, 3> dims{0, 0, 0};
   Vec3 spacingMm{1, 1, 1};
   Vec3 originMm{0, 0, 0};
-  Mat3 direction = Mat3::identity();  // orthonormal columns: world directions of i, j, k
-  // True when the file placed the grid in patient space (LPS: +x left, +y posterior,
-  // +z superior). Without it the volume is an image stack: slice 0 is drawn at the top.
+  Mat3 direction = Mat3::identity();  ///< orthonormal columns: world directions of i, j, k
+  /// True when the file placed the grid in patient space (LPS: +x left, +y posterior,
+  /// +z superior). Without it the volume is an image stack: slice 0 is drawn at the top.
   bool hasPatientSpace = false;
 
   std::int64_t voxelCount() const { return dims[0] * dims[1] * dims[2]; }
   Mat3 worldFromVoxelLinear() const { return direction * Mat3::diagonal(spacingMm); }
   Vec3 worldFromVoxel(Vec3 ijk) const { return originMm + worldFromVoxelLinear() * ijk; }
   Vec3 voxelFromWorld(Vec3 p) const;
-  // Index-space box of the whole volume: [-½, n-½] on each axis.
+  /// Index-space box of the whole volume: [-½, n-½] on each axis.
   Bounds3 voxelBounds() const;
-  // World-space centre and the radius of the bounding sphere of the volume.
+  /// World-space centre and the radius of the bounding sphere of the volume.
   Vec3 centreMm() const;
   double radiusMm() const;
-  // The world direction that points up on screen and the one the default camera looks along.
+  /// The world direction that points up on screen and the one the default camera looks along.
   Vec3 upDirection() const;
   Vec3 viewDirection() const;
 };
 
-// A scalar volume. Owns its voxels; copyable (deep copy) and movable.
-// Not synchronised: share a const Volume across threads, never mutate it while shared.
+/// A scalar volume. Owns its voxels; copyable (deep copy) and movable.
+/// Not synchronised: share a const Volume across threads, never mutate it while shared.
 class Volume {
  public:
   Volume() = default;
-  // Zero-filled volume. Throws std::invalid_argument for non-positive dims or spacing.
+  /// Zero-filled volume. Throws std::invalid_argument for non-positive dims or spacing.
   Volume(const Grid& grid, VoxelType type);
 
   const Grid& grid() const { return m_grid; }
@@ -81,7 +82,7 @@ class Volume {
     return m_data;
   }
 
-  // Typed access; throws std::logic_error if T is not the stored type.
+  /// Typed access; throws std::logic_error if T is not the stored type.
   template <class T> std::span<const T> voxels() const {
     checkType(voxelTypeOf<T>());
     return {reinterpret_cast<const T*>(m_data.data()), m_data.size() / sizeof(T)};
@@ -95,29 +96,29 @@ class Volume {
   std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return i + m_grid.dims[0] * (j + m_grid.dims[1] * k);
   }
-  // Slow, convenient accessors (bounds are the caller's job).
+  /// Slow, convenient accessors (bounds are the caller's job).
   double value(std::int64_t i, std::int64_t j, std::int64_t k) const;
-  void setValue(std::int64_t i, std::int64_t j, std::int64_t k, double v);  // clamps to the type
+  void setValue(std::int64_t i, std::int64_t j, std::int64_t k, double v);  ///< clamps to the type
 
-  // Minimum and maximum of the finite voxel values; kept current by updateRange().
+  /// Minimum and maximum of the finite voxel values; kept current by updateRange().
   ValueRange range() const { return m_range; }
   void updateRange();
 
-  std::string name;  // where the volume came from, for messages
-
-  // Internal to the renderers: data derived from the voxels, built once and shared by every frame.
-  // Any mutable access above drops it, so never mutate a volume while it is being rendered.
-  detail::VolumeCache& cache() const;
+  std::string name;  ///< where the volume came from, for messages
 
  private:
+  /// The renderers' data derived from the voxels (macrocells, blocked copies), built once and
+  /// shared by every frame. Any mutable access above drops it, so never mutate a volume while it
+  /// is being rendered.
+  friend class VolumeCache;
   void checkType(VoxelType t) const;
 
   Grid m_grid;
   VoxelType m_type = VoxelType::U8;
   std::vector<std::byte> m_data;
   ValueRange m_range;
-  // Copies share it: they hold the same voxels until one of them is mutated.
-  mutable std::shared_ptr<detail::VolumeCache> m_cache;
+  /// Copies share it: they hold the same voxels until one of them is mutated.
+  mutable std::shared_ptr<VolumeCache> m_cache;
 };
 
 }  // namespace tilecast

@@ -2,8 +2,11 @@
 #include "tilecast/volume_io.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <string_view>
 
 #include "io/io_util.hpp"
+#include "tilecast/phantom.hpp"
 
 namespace tilecast {
 
@@ -92,6 +95,23 @@ Volume loadVolume(const std::filesystem::path& path, const LoadOptions& options)
                         "'; known: .nrrd/.nhdr (NRRD), .mhd/.mha (MetaImage), .tif/.tiff (multi-page), "
                         "or a directory of image slices; raw files need explicit raw options (dims, type, "
                         "spacing, endianness)");
+}
+
+Volume openVolume(const std::string& spec, const LoadOptions& options) {
+  constexpr std::string_view kPrefix = "phantom:";
+  if (!spec.starts_with(kPrefix)) return loadVolume(spec, options);
+  std::string rest = spec.substr(kPrefix.size());
+  int n = 128;
+  if (auto colon = rest.find(':'); colon != std::string::npos) {
+    std::string size = rest.substr(colon + 1);
+    rest.resize(colon);
+    char* end = nullptr;
+    long parsed = std::strtol(size.c_str(), &end, 10);
+    if (size.empty() || *end != '\0' || parsed < 1 || parsed > 1024)
+      throw std::invalid_argument("phantom size '" + size + "' in '" + spec + "': expected an integer in 1..1024");
+    n = int(parsed);
+  }
+  return makePhantom(rest, n);
 }
 
 }  // namespace tilecast

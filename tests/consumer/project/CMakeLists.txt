@@ -5,4 +5,5 @@ project(tilecast_consumer LANGUAGES CXX)
 find_package(tilecast REQUIRED)
 
 add_executable(tilecast_consumer main.cpp)
-target_link_libraries(tilecast_consumer PRIVATE tilecast::engine)
+# engine_tbb brings oneTBB (found by tilecast's package config) for the service-arena entry point.
+target_link_libraries(tilecast_consumer PRIVATE tilecast::engine_tbb tilecast::transport)

@@ -1,5 +1,6 @@
-// A viewer's side of the protocol: follows a server's frames into a ProgressiveImage, repairing
-// gaps with snapshots (docs/PROTOCOL.md, "Following a frame").
+/// @file
+/// A viewer's side of the protocol: follows a server's frames into a ProgressiveImage, repairing
+/// gaps with snapshots (docs/PROTOCOL.md, "Following a frame").
 #pragma once
 
 #include <cstdint>
@@ -12,19 +13,20 @@
 
 namespace tilecast::transport {
 
+/// Which server a Subscriber follows and how patiently.
 struct SubscriberOptions {
-  std::string controlEndpoint;       // the server's ROUTER, e.g. tcp://127.0.0.1:5555
+  std::string controlEndpoint;       ///< the server's ROUTER, e.g. tcp://127.0.0.1:5555
   std::string clientName = "tilecast";
-  int receiveHighWaterMark = 1000;   // messages; tiny values force drops (for tests)
+  int receiveHighWaterMark = 1000;   ///< messages; tiny values force drops (for tests)
   double connectTimeoutMs = 5000;
-  // With an incomplete frame and no tile message for this long, ask for a snapshot: a message
-  // lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
+  /// With an incomplete frame and no tile message for this long, ask for a snapshot: a message
+  /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
   double idleRepairMs = 150;
   DecodeLimits limits;
 };
 
-// Per frame, times from the moment the frame was asked for (the set_* request that started it,
-// or the welcome for the first frame seen) to when the viewer had the pixels.
+/// Per frame, times from the moment the frame was asked for (the set_* request that started it,
+/// or the welcome for the first frame seen) to when the viewer had the pixels.
 struct SubscriberFrameStats {
   std::uint64_t epoch = 0;
   double firstPixelMs = -1, pixels30Ms = -1, completeMs = -1;
@@ -32,37 +34,38 @@ struct SubscriberFrameStats {
   double compressionRatio() const { return bytes ? double(rawBytes) / double(bytes) : 0; }
 };
 
+/// What a Subscriber has received so far.
 struct SubscriberStats {
-  SubscriberFrameStats frame;  // the current frame
+  SubscriberFrameStats frame;  ///< the current frame
   std::uint64_t messages = 0, bytes = 0;
   std::uint64_t gaps = 0, snapshots = 0, malformed = 0, staleDropped = 0;
 };
 
-// Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
+/// Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
 class Subscriber {
  public:
-  // Connects and says hello; throws std::runtime_error if the server does not answer in time or
-  // speaks another protocol version.
+  /// Connects and says hello; throws std::runtime_error if the server does not answer in time or
+  /// speaks another protocol version.
   explicit Subscriber(SubscriberOptions options);
   ~Subscriber();
   Subscriber(const Subscriber&) = delete;
   Subscriber& operator=(const Subscriber&) = delete;
 
-  // Sends a control request (a JSON object) and returns the reply's JSON text.
-  // Throws std::runtime_error on timeout.
+  /// Sends a control request (a JSON object) and returns the reply's JSON text.
+  /// Throws std::runtime_error on timeout.
   std::string request(const std::string& json, double timeoutMs = 5000);
-  // set_camera with an orbit; returns the epoch of the frame that will show it.
+  /// set_camera with an orbit; returns the epoch of the frame that will show it.
   std::uint64_t setCamera(double azimuthDeg, double elevationDeg, double zoom);
 
-  // Waits until the frame of an epoch ≥ minEpoch is complete.
+  /// Waits until the frame of an epoch ≥ minEpoch is complete.
   bool waitForComplete(std::uint64_t minEpoch, double timeoutMs) const;
   ProgressiveImage image() const;
   SubscriberStats stats() const;
-  std::string welcome() const;  // the server's welcome, as JSON text
+  std::string welcome() const;  ///< the server's welcome, as JSON text
 
-  // Called on the network thread after every applied message; keep it short, and do not call
-  // onUpdate() from inside it. Once onUpdate() returns, the previous callback is not running and
-  // will not be called again. May be called at once.
+  /// Called on the network thread after every applied message; keep it short, and do not call
+  /// onUpdate() from inside it. Once onUpdate() returns, the previous callback is not running and
+  /// will not be called again. May be called at once.
   void onUpdate(std::function<void(const ProgressiveImage&)> callback);
 
  private:

@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""Times `tilecast render` of two builds side by side: the same views, run in turn (A, B, A, B, ...)
+so that a noisy, shared machine slows both alike. Reads render_ms from each run's --stats line
+(the engine's request-to-last-tile time, without loading) and prints, per case, the medians and
+the ratio B/A of the medians.
+
+  bench/interleave_render.py OLD_TILECAST NEW_TILECAST [--rounds 9] [--data ../shared/data]
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+
+
+def cases(data):
+    head = os.path.join(data, "ct-head/CThead_256x256x113_int16_BE.raw.nhdr")
+    volume = head if os.path.exists(head) else "phantom:shepp-logan:256"
+    common = [volume, "--size", "512x512", "--threads", "2"]
+    return volume, [
+        ("ct-bone, one-shot", common + ["--tf", "ct-bone"]),
+        ("ct-glass, one-shot", common + ["--tf", "ct-glass"]),
+        ("ct-bone unshaded", common + ["--tf", "ct-bone", "--shade", "off"]),
+        ("mip", common + ["--mode", "mip"]),
+        ("ct-bone, 5 levels, flowgraph", common + ["--tf", "ct-bone", "--levels", "5"]),
+        ("ct-bone, blocked 8", common + ["--tf", "ct-bone", "--layout", "blocked", "--block-size", "8"]),
+    ]
+
+
+def render_ms(binary, args):
+    out = subprocess.run([binary, "render", *args, "--stats", "-q", "-o", "/tmp/interleave.png"],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["render_ms"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("old")
+    ap.add_argument("new")
+    ap.add_argument("--rounds", type=int, default=9)
+    ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "../../shared/data"))
+    o = ap.parse_args()
+    volume, todo = cases(o.data)
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    print(f"machine: {cpu}, {os.cpu_count()} cores, {platform.system()}; 2 render threads; volume {volume}")
+    print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms\n")
+    print(f"| case | A ms | B ms | B/A |\n|---|---|---|---|")
+    for name, args in todo:
+        a, b = [], []
+        for _ in range(o.rounds):
+            a.append(render_ms(o.old, args))
+            b.append(render_ms(o.new, args))
+        ma, mb = statistics.median(a), statistics.median(b)
+        print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,78 @@
+/// @file
+/// How a frame is rendered: the blend mode, sampling, shading, skipping, and their defaults.
+#pragma once
+
+#include <cmath>
+#include <string_view>
+
+#include "tilecast/geometry.hpp"
+#include "tilecast/image.hpp"
+#include "tilecast/volume.hpp"
+
+namespace tilecast {
+
+class Scene;
+
+/// How the samples along a ray become a pixel.
+enum class BlendMode {
+  Composite,  ///< emission–absorption, front to back, premultiplied colour
+  Mip,        ///< maximum intensity projection
+  MinIp,      ///< minimum intensity projection
+  Average,    ///< mean value along the ray (length-weighted)
+  Xray,       ///< transmission I = exp(−∫μ ds), drawn as 1 − I (attenuation shown bright)
+  Iso,        ///< first crossing of isoValue, refined between samples, shaded
+};
+
+/// "composite", "mip", "minip", "average", "xray", "iso".
+const char* toString(BlendMode mode);
+/// The mode of a name; throws std::invalid_argument naming the known modes for any other name.
+BlendMode parseBlendMode(std::string_view name);
+
+/// Blinn–Phong coefficients of the headlight.
+struct Lighting {
+  double ambient = 0.25;
+  double diffuse = 0.7;
+  double specular = 0.35;
+  double shininess = 24;
+};
+
+/// Everything about how a frame is rendered, except the camera, the image size and the scene.
+/// A value type. Zero and NaN mean "the default for the scene" where a field says so;
+/// resolveSettings() makes every default concrete and checks every value.
+struct RenderSettings {
+  BlendMode mode = BlendMode::Composite;
+  double stepMm = 0;  ///< sample spacing along a ray; 0: half the smallest voxel spacing
+  bool shade = true;  ///< composite and iso: Blinn–Phong with a headlight
+  Lighting lighting;
+  /// Composite: stop a ray once its opacity reaches this (1 disables early termination).
+  double ertAlpha = 0.99;
+  double isoValue = 0;
+  Vec3 background{0, 0, 0};
+  /// MIP, MinIP and average: the data window mapped to black..white (lo == hi: the volume's range).
+  ValueRange window{0, 0};
+  /// X-ray: μ(v) = muPerMm · max(0, (v − muZeroValue) / (range.hi − muZeroValue)), in 1/mm.
+  double muPerMm = 0.02;
+  /// X-ray: the value of zero attenuation (NaN: the volume's minimum).
+  double muZeroValue = NAN;
+  /// Composite: skip macrocells the transfer function makes fully transparent. Exact: the samples
+  /// skipped are those whose opacity would be 0, so the image is the same bit for bit.
+  /// MIP, MinIP, iso and X-ray skip cells by their value range in the same way (also exact).
+  bool skipEmptySpace = true;
+  int macrocellSize = 8;  ///< voxels per cell edge (2..64)
+  /// Composite: classify each segment between two samples by the values at both ends (Engel et al.
+  /// 2001) rather than by its midpoint, with the value taken as linear along the segment. Keeps
+  /// thin features and steep ramps of the transfer function at large steps.
+  bool preIntegrate = false;
+  int threads = 0;    ///< one-shot render(): worker threads, 0 for all (an Engine has its own)
+  int tileSize = 16;  ///< one-shot render(): pixels per tile, the unit of parallel work
+};
+
+/// The settings a frame of `scene` at `size` is rendered with: every default made concrete for
+/// the scene's first field (stepMm, window, muZeroValue) and every value checked. The one place
+/// where defaults are chosen and settings validated; render(), Engine::render() and the
+/// reference renderer all go through it. Throws std::invalid_argument naming the field that is
+/// wrong (a non-positive size or step, a NaN parameter, composite mode without a transfer
+/// function, ...). Thread-safe.
+RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size);
+
+}  // namespace tilecast

@@ -1,0 +1,81 @@
+/// @file
+/// What a frame shows: a scene of named fields, each a volume on its own grid with its own
+/// transfer function.
+///
+/// A planning view combines an anatomy field (CT or MR), a dose field and a label field
+/// (structures), each sampled in world coordinates on its own grid. docs/ARCHITECTURE.md ("Scenes
+/// and fields") states how the fields combine per sample. Today the renderers draw scenes of one
+/// field; requests with more are refused with a clear error until fusion lands.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tilecast/transfer_function.hpp"
+#include "tilecast/volume.hpp"
+
+namespace tilecast {
+
+/// What a field's values mean, which decides how it is classified and combined.
+enum class FieldKind {
+  Scalar,  ///< anatomy (CT, MR): classified by its transfer function
+  Dose,    ///< absorbed dose in Gy, shown through a colour map over the anatomy
+  Labels,  ///< structure masks: bit i of a voxel set inside structure i
+};
+
+/// "scalar", "dose", "labels".
+const char* toString(FieldKind kind);
+/// The kind of a name; throws std::invalid_argument naming the known kinds for any other name.
+FieldKind parseFieldKind(std::string_view name);
+
+/// One field of a scene. The volume is shared, read-only: never mutate a volume while a scene
+/// holds it (derived data such as macrocells is cached with the volume and would go stale).
+struct Field {
+  std::string name;
+  FieldKind kind = FieldKind::Scalar;
+  std::shared_ptr<const Volume> volume;
+  /// How the field looks. Empty (no points) is allowed where the blend mode needs none (MIP,
+  /// MinIP, average, X-ray, iso); composite mode needs one.
+  TransferFunction transferFunction;
+};
+
+/// An ordered set of named fields. A value type: copying a scene copies its transfer functions
+/// and shares its volumes. The first field is the primary one: the camera frames its grid and the
+/// blend modes that read a single field (MIP, MinIP, average, X-ray, iso) read it.
+/// Not synchronised: share a const Scene between threads, or give each thread its own copy.
+class Scene {
+ public:
+  Scene() = default;
+  /// The scene of one scalar field, today's single-volume case.
+  static Scene single(std::shared_ptr<const Volume> volume, TransferFunction transferFunction = {},
+                      std::string name = "volume");
+
+  /// Appends a field and returns it. Throws std::invalid_argument (naming the field) for an
+  /// empty name, a name already taken, or a missing or empty volume.
+  Field& add(Field field);
+  /// Removes the named field; false if there was none.
+  bool remove(std::string_view name);
+
+  bool empty() const { return m_fields.empty(); }
+  int size() const { return int(m_fields.size()); }
+  std::span<const Field> fields() const { return m_fields; }
+  std::span<Field> fields() { return m_fields; }
+  /// The named field, or nullptr.
+  const Field* find(std::string_view name) const;
+  Field* find(std::string_view name);
+  /// The first field. Precondition: !empty().
+  const Field& primary() const { return m_fields.front(); }
+  Field& primary() { return m_fields.front(); }
+
+  /// Throws std::invalid_argument naming what is wrong: no field, a field without a volume,
+  /// two fields of one name.
+  void validate() const;
+
+ private:
+  std::vector<Field> m_fields;
+};
+
+}  // namespace tilecast

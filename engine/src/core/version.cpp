@@ -1,0 +1,7 @@
+#include "tilecast/version.hpp"
+
+namespace tilecast {
+
+const char* versionString() { return TILECAST_VERSION_STRING; }
+
+}  // namespace tilecast

@@ -1,0 +1,159 @@
+// Trilinear reconstruction and central-difference gradients over native voxel types, in the linear
+// and the blocked layout. The hot loop of the ray caster: no allocation, no virtual calls, no
+// branches on type or layout (a frame picks its sampler type once).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+
+#include "core/check.hpp"
+#include "core/float_math.hpp"
+#include "tilecast/volume.hpp"
+#include "volume/blocked_voxels.hpp"
+
+namespace tilecast::detail {
+
+// The eight corner values of a cell, interpolated in x, then y, then z. Both layouts' samplers call
+// this, so they agree bit for bit.
+TILECAST_HOT float trilinear(float c000, float c100, float c010, float c110, float c001, float c101, float c011,
+                       float c111, float fx, float fy, float fz) {
+  float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
+  float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
+  float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+  return c0 + fz * (c1 - c0);
+}
+
+// Gradient in index space (value per voxel step), by central differences one voxel apart.
+template <class S> TILECAST_HOT Vec3f centralGradient(const S& s, float x, float y, float z) {
+  return {0.5f * (s.sample(x + 1, y, z) - s.sample(x - 1, y, z)),
+          0.5f * (s.sample(x, y + 1, z) - s.sample(x, y - 1, z)),
+          0.5f * (s.sample(x, y, z + 1) - s.sample(x, y, z - 1))};
+}
+
+// The same gradient away from the faces, from one cell: a central difference of trilinear samples
+// is the trilinear interpolation of the voxels' differences, so each component is one
+// interpolation (32 voxel reads and one cell lookup instead of 48 and six). v(a, b, c) reads the
+// voxel at (i + a, j + b, k + c) of the cell (i, j, k), for a, b, c in −1 … 2.
+template <class Fetch> TILECAST_HOT Vec3f cellGradient(const Fetch& v, float fx, float fy, float fz) {
+  auto dx = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a + 1, b, c) - v(a - 1, b, c)); };
+  auto dy = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a, b + 1, c) - v(a, b - 1, c)); };
+  auto dz = [&](int a, int b, int c) __attribute__((always_inline)) { return 0.5f * (v(a, b, c + 1) - v(a, b, c - 1)); };
+  return {trilinear(dx(0, 0, 0), dx(1, 0, 0), dx(0, 1, 0), dx(1, 1, 0), dx(0, 0, 1), dx(1, 0, 1), dx(0, 1, 1),
+                    dx(1, 1, 1), fx, fy, fz),
+          trilinear(dy(0, 0, 0), dy(1, 0, 0), dy(0, 1, 0), dy(1, 1, 0), dy(0, 0, 1), dy(1, 0, 1), dy(0, 1, 1),
+                    dy(1, 1, 1), fx, fy, fz),
+          trilinear(dz(0, 0, 0), dz(1, 0, 0), dz(0, 1, 0), dz(1, 1, 0), dz(0, 0, 1), dz(1, 0, 1), dz(0, 1, 1),
+                    dz(1, 1, 1), fx, fy, fz)};
+}
+
+// Finds the cell of a sample and its fractions, clamping to the edge the same way for every
+// layout: integer coordinates are voxel centres, an axis of one voxel has a single cell.
+class CellLocator {
+ public:
+  struct Cell {
+    std::int64_t i, j, k;
+    float fx, fy, fz;
+  };
+  CellLocator() = default;
+  explicit CellLocator(const std::array<std::int64_t, 3>& dims)
+      : m_max{float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1)},
+        m_interiorEnd{float(dims[0] - 2), float(dims[1] - 2), float(dims[2] - 2)},
+        m_last{std::max<std::int64_t>(dims[0] - 2, 0), std::max<std::int64_t>(dims[1] - 2, 0),
+               std::max<std::int64_t>(dims[2] - 2, 0)} {}
+  TILECAST_HOT Cell locate(float x, float y, float z) const {
+    x = clampLow(x, 0.f, m_max[0]);
+    y = clampLow(y, 0.f, m_max[1]);
+    z = clampLow(z, 0.f, m_max[2]);
+    std::int64_t i = std::min<std::int64_t>(std::int64_t(x), m_last[0]);
+    std::int64_t j = std::min<std::int64_t>(std::int64_t(y), m_last[1]);
+    std::int64_t k = std::min<std::int64_t>(std::int64_t(z), m_last[2]);
+    TILECAST_DCHECK(i >= 0 && j >= 0 && k >= 0);  // NaN coordinates clamp to 0 above
+    return {i, j, k, x - float(i), y - float(j), z - float(k)};
+  }
+  // Whether the cell and its neighbours on every side are inside the volume, so that the taps one
+  // voxel away need no clamping (then cellGradient applies). False for NaN.
+  TILECAST_HOT bool interior(float x, float y, float z) const {
+    return x >= 1.f && y >= 1.f && z >= 1.f && x < m_interiorEnd[0] && y < m_interiorEnd[1] && z < m_interiorEnd[2];
+  }
+
+ private:
+  float m_max[3] = {0, 0, 0};
+  float m_interiorEnd[3] = {0, 0, 0};
+  std::int64_t m_last[3] = {0, 0, 0};
+};
+
+// Samples in voxel index space: integer coordinates are voxel centres. Outside [0, n−1] the
+// edge value is repeated (clamp to edge), so the half voxel at each face of the volume's cell
+// box is well defined. An axis of size 1 is constant along that axis.
+template <class T> class Sampler {
+ public:
+  Sampler() = default;
+  explicit Sampler(const Volume& volume)
+      : m_data(volume.voxels<T>().data()), m_cells(volume.grid().dims),
+        m_nx(volume.grid().dims[0]), m_ny(volume.grid().dims[1]), m_nz(volume.grid().dims[2]) {
+    m_sy = m_nx;
+    m_sz = m_nx * m_ny;
+    m_dx = m_nx > 1 ? 1 : 0;
+    m_dy = m_ny > 1 ? m_sy : 0;
+    m_dz = m_nz > 1 ? m_sz : 0;
+  }
+
+  TILECAST_HOT float sample(float x, float y, float z) const {
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const T* p = m_data + c.i + c.j * m_sy + c.k * m_sz;
+    return trilinear(float(p[0]), float(p[m_dx]), float(p[m_dy]), float(p[m_dx + m_dy]), float(p[m_dz]),
+                     float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), c.fx, c.fy, c.fz);
+  }
+
+  TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
+    if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const T* p = m_data + c.i + c.j * m_sy + c.k * m_sz;
+    return cellGradient([&](int a, int b, int k) __attribute__((always_inline)) { return float(p[a + b * m_sy + k * m_sz]); },
+                        c.fx, c.fy, c.fz);
+  }
+
+ private:
+  const T* m_data = nullptr;
+  CellLocator m_cells;
+  std::int64_t m_nx = 0, m_ny = 0, m_nz = 0;
+  std::int64_t m_sy = 0, m_sz = 0;
+  std::int64_t m_dx = 0, m_dy = 0, m_dz = 0;
+};
+
+// The same reconstruction as Sampler<T>, bit for bit, over the blocked layout.
+template <class T> class BlockedSampler {
+ public:
+  BlockedSampler(const BlockedVoxels<T>& voxels, const Grid& grid)
+      : m_data(voxels.data()), m_tx(voxels.table(0)), m_ty(voxels.table(1)), m_tz(voxels.table(2)),
+        m_cells(grid.dims) {}
+
+  TILECAST_HOT float sample(float x, float y, float z) const {
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    const std::int64_t x0 = m_tx[c.i], x1 = m_tx[c.i + 1];
+    const std::int64_t y0 = m_ty[c.j], y1 = m_ty[c.j + 1];
+    const std::int64_t z0 = m_tz[c.k], z1 = m_tz[c.k + 1];
+    const T* p = m_data;
+    return trilinear(float(p[x0 + y0 + z0]), float(p[x1 + y0 + z0]), float(p[x0 + y1 + z0]),
+                     float(p[x1 + y1 + z0]), float(p[x0 + y0 + z1]), float(p[x1 + y0 + z1]),
+                     float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), c.fx, c.fy, c.fz);
+  }
+
+  TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
+    if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
+    const CellLocator::Cell c = m_cells.locate(x, y, z);
+    return cellGradient(
+        [&](int a, int b, int k) __attribute__((always_inline)) {
+          return float(m_data[m_tx[c.i + a] + m_ty[c.j + b] + m_tz[c.k + k]]);
+        },
+        c.fx, c.fy, c.fz);
+  }
+
+ private:
+  const T* m_data;
+  const std::int64_t *m_tx, *m_ty, *m_tz;
+  CellLocator m_cells;
+};
+
+}  // namespace tilecast::detail

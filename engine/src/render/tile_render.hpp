@@ -1,0 +1,85 @@
+// Rendering one tile-level: the pixels of one refinement level inside one tile, with the frame's
+// sampler and integrator fixed at compile time.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "volume/voxel_dispatch.hpp"
+#include "render/integrators.hpp"
+#include "render/sampler.hpp"
+#include "tilecast/refinement.hpp"
+#include "volume/volume_cache.hpp"
+
+namespace tilecast::detail {
+
+struct TileJob {
+  int x0 = 0, y0 = 0, width = 0, height = 0;  // the tile's pixels in the image
+  int level = 0;
+  Refinement refinement;
+  float* rgba = nullptr;  // room for tileSize² pixels
+  float* value = nullptr;
+};
+
+struct TileResult {
+  int pixels = 0;
+  std::uint64_t samples = 0, rays = 0;
+  bool cancelled = false;
+};
+
+// The level's new pixels in the order forEachNewRow gives them, composited over the background.
+// The cancel flag is read once per row, so a cancel stops even the largest tile within a fraction
+// of a millisecond.
+template <class I, class S>
+TileResult renderTileLevel(const FrameSetup& f, const S& sampler, const TileJob& job, const std::atomic<bool>* cancel) {
+  const float bgR = float(f.background.x), bgG = float(f.background.y), bgB = float(f.background.z);
+  TileResult r;
+  r.cancelled = !forEachNewRow(job.refinement, job.height, job.level, [&](int ty, int xFirst, int xStep) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) return false;
+    for (int tx = xFirst; tx < job.width; tx += xStep) {
+      const PixelResult p = tracePixel<I>(f, sampler, pixelRay(f, job.x0 + tx, job.y0 + ty));
+      const float tr = 1.f - p.a;
+      float* out = job.rgba + 4 * r.pixels;
+      out[0] = p.r + tr * bgR;
+      out[1] = p.g + tr * bgG;
+      out[2] = p.b + tr * bgB;
+      out[3] = p.a;
+      job.value[r.pixels] = p.value;
+      ++r.pixels;
+      r.rays += p.hit;
+      r.samples += p.samples;
+    }
+    return true;
+  });
+  return r;
+}
+
+// Renders one tile-level of a frame; thread-safe, any number of calls at once.
+using TileRenderer = std::function<TileResult(const TileJob&, const std::atomic<bool>* cancel)>;
+
+// The tile renderer of a frame: the sampler for the primary field's voxel type, over the voxels in
+// blocks of blockSize³ (from the volume's cache, kept alive by the renderer) or, for blockSize 0,
+// in their linear layout; and the integrator for the setup's mode. `setup` must outlive the
+// renderer.
+inline TileRenderer makeTileRenderer(const FrameSetup& setup, const Volume& volume, int blockSize) {
+  auto bind = [&setup](auto sampler, auto keepAlive) {
+    return withIntegrator(setup, [&](auto integrator) {
+      using I = decltype(integrator);
+      return TileRenderer([&setup, sampler, keepAlive](const TileJob& job, const std::atomic<bool>* cancel) {
+        return renderTileLevel<I>(setup, sampler, job, cancel);
+      });
+    });
+  };
+  return withVoxelType(volume.type(), [&](auto type) {
+    using T = decltype(type);
+    if (blockSize > 0) {
+      auto voxels = VolumeCache::blocked<T>(volume, blockSize);
+      return bind(BlockedSampler<T>(*voxels, volume.grid()), voxels);
+    }
+    return bind(Sampler<T>(volume), nullptr);
+  });
+}
+
+}  // namespace tilecast::detail

@@ -1,0 +1,42 @@
+// Empty-space skipping, per frame: which macrocells the frame's transfer function makes fully
+// transparent.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "setup/tf_table.hpp"
+#include "volume/macrocells.hpp"
+
+namespace tilecast::detail {
+
+// Per frame: which cells the transfer function makes fully transparent, read off the very table
+// the composite loop uses, so a skipped sample is one that would have had opacity exactly 0.
+class EmptyCells {
+ public:
+  EmptyCells() = default;
+  EmptyCells(const Macrocells& cells, const TfTable& table);
+
+  bool enabled() const { return !m_empty.empty(); }
+  const CellGrid& grid() const { return m_grid; }
+  std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
+  bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }
+  // Whether the transfer function is transparent over both cells' ranges and everything between
+  // them: then a pre-integrated segment from one cell to the other is transparent too.
+  bool emptyTogether(std::int64_t a, std::int64_t b) const {
+    const Entries &x = m_entries[std::size_t(a)], &y = m_entries[std::size_t(b)];
+    return m_prefix[std::size_t(std::max(x.last, y.last)) + 1] == m_prefix[std::min(x.first, y.first)];
+  }
+
+ private:
+  struct Entries {
+    std::uint16_t first, last;  // the table entries a lookup in the cell can read
+  };
+  CellGrid m_grid;
+  std::vector<std::uint8_t> m_empty;
+  std::vector<Entries> m_entries;
+  std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
+};
+
+}  // namespace tilecast::detail

@@ -1,0 +1,99 @@
+#include "setup/frame_setup.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "volume/volume_cache.hpp"
+
+namespace tilecast::detail {
+
+namespace {
+
+void setCamera(FrameSetup& f, const Camera& camera, ImageSize size) {
+  f.width = size.width;
+  f.height = size.height;
+  f.eye = camera.eye;
+  f.forward = normalize(camera.lookAt - camera.eye);
+  Vec3 right = normalize(cross(f.forward, camera.up));
+  Vec3 up = cross(right, f.forward);
+  if (!(length(right) > 0)) throw std::invalid_argument("render: camera up vector is parallel to the view");
+  double aspect = double(size.width) / size.height;
+  f.ortho = camera.projection == Projection::Orthographic;
+  double halfH = f.ortho ? camera.orthoHeightMm / 2 : std::tan(camera.fovYDeg * std::numbers::pi / 360);
+  f.right = right * (halfH * aspect);
+  f.up = up * halfH;
+}
+
+void setGrid(FrameSetup& f, const Grid& grid) {
+  f.voxelFromWorld = grid.worldFromVoxelLinear().inverse();
+  f.worldOriginInVoxel = f.voxelFromWorld * (Vec3{} - grid.originMm);
+  f.voxelBox = grid.voxelBounds();
+  Mat3 g = grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) f.worldGradientFromVoxel.m[i][j] = float(g.m[i][j]);
+}
+
+void setShading(FrameSetup& f, const RenderSettings& s) {
+  f.lighting = s.lighting;
+  const double shininess = s.lighting.shininess;
+  if (shininess >= 0 && shininess <= 256 && shininess == std::floor(shininess)) f.shininessPower = int(shininess);
+  f.shade = s.shade;
+}
+
+void setClassification(FrameSetup& f, const Field& field, const RenderSettings& s) {
+  const ValueRange range = field.volume->range();
+  const TransferFunction& tf = field.transferFunction;
+  if (s.mode == BlendMode::Composite) f.table = TfTable(tf, range, s.stepMm);
+  if (s.mode == BlendMode::Composite && s.preIntegrate) f.preint = PreIntegratedTable(f.table);
+  f.windowLo = float(s.window.lo);
+  f.windowScale = s.window.hi > s.window.lo ? float(1.0 / (s.window.hi - s.window.lo)) : 0.f;
+  f.muZero = s.muZeroValue;
+  f.muPerUnit = range.hi > f.muZero ? s.muPerMm / (range.hi - f.muZero) : 0.0;
+  f.isoValue = float(s.isoValue);
+  Vec3 ic = tf.colourPoints().empty() ? Vec3{1, 1, 1} : tf.colour(s.isoValue);
+  f.isoColour = {float(ic.x), float(ic.y), float(ic.z)};
+}
+
+// The macrocells the frame skips with (none if skipping is off or the mode cannot skip).
+void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
+  if (!s.skipEmptySpace) return;
+  switch (s.mode) {
+    case BlendMode::Composite:
+      f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table);
+      break;
+    case BlendMode::Mip:
+    case BlendMode::MinIp:
+    case BlendMode::Iso: f.ranges = VolumeCache::macrocells(volume, s.macrocellSize); break;
+    case BlendMode::Xray: {
+      // Only cells at or below the value of zero attenuation skip, often none (the default zero
+      // is the volume's minimum); walking cells for nothing costs about 6%, so walk only when a
+      // twentieth of them or more can be skipped.
+      auto cells = VolumeCache::macrocells(volume, s.macrocellSize);
+      std::int64_t skippable = 0;
+      for (std::int64_t c = 0; c < cells->cellCount(); ++c) skippable += double(cells->maxOf(c)) <= f.muZero;
+      if (skippable * 20 >= cells->cellCount()) f.ranges = std::move(cells);
+      break;
+    }
+    case BlendMode::Average: break;  // every sample counts
+  }
+}
+
+}  // namespace
+
+FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& s, ImageSize size) {
+  const Field& field = scene.primary();
+  FrameSetup f;
+  setCamera(f, camera, size);
+  setGrid(f, field.volume->grid());
+  f.stepMm = float(s.stepMm);
+  f.ertTransmission = float(1.0 - s.ertAlpha);
+  setShading(f, s);
+  f.background = s.background;
+  f.mode = s.mode;
+  setClassification(f, field, s);
+  setSkipping(f, *field.volume, s);
+  return f;
+}
+
+}  // namespace tilecast::detail

@@ -1,0 +1,67 @@
+// Everything a frame needs that does not depend on the pixel: the camera basis, the transforms
+// into voxel space, the transfer-function tables and the skipping data. Built once per frame
+// (makeFrameSetup), read-only while the frame renders.
+#pragma once
+
+#include <memory>
+
+#include "core/float_math.hpp"
+#include "setup/empty_cells.hpp"
+#include "setup/tf_table.hpp"
+#include "tilecast/camera.hpp"
+#include "tilecast/render_settings.hpp"
+#include "tilecast/scene.hpp"
+#include "volume/macrocells.hpp"
+
+namespace tilecast::detail {
+
+struct FrameSetup {
+  int width = 0, height = 0;
+  // Camera in world space; `right` and `up` are scaled so that a pixel's offset in [-1, 1]
+  // maps straight onto the image plane (tangents for perspective, half sizes in mm for ortho).
+  Vec3 eye, forward, right, up;
+  bool ortho = false;
+  // Voxel space.
+  Mat3 voxelFromWorld;  // linear part
+  Vec3 worldOriginInVoxel;
+  Bounds3 voxelBox;
+  Mat3f worldGradientFromVoxel;  // ∇_world = D S⁻¹ ∇_index
+  float stepMm = 1;
+  float ertTransmission = 0;  // stop once transmission drops to this
+  TfTable table;
+  PreIntegratedTable preint;  // composite with pre-integration (else disabled)
+  // Skipping: composite reads which cells are transparent, MIP, MinIP, iso and X-ray the cells'
+  // value ranges. Both empty when skipping is off.
+  EmptyCells empty;
+  std::shared_ptr<const Macrocells> ranges;
+  Lighting lighting;
+  int shininessPower = -1;  // lighting.shininess when it is a whole number in 0..256, else −1
+  Vec3 background;
+  float windowLo = 0, windowScale = 1;
+  double muPerUnit = 0, muZero = 0;
+  float isoValue = 0;
+  Vec3f isoColour{1, 1, 1};
+  BlendMode mode = BlendMode::Composite;
+  bool shade = true;
+};
+
+// The world-space ray through the centre of pixel (px, py); row 0 is the top.
+inline Ray pixelRay(const FrameSetup& f, int px, int py) {
+  double u = (2.0 * (px + 0.5) / f.width - 1.0);
+  double v = (1.0 - 2.0 * (py + 0.5) / f.height);
+  if (f.ortho) return {f.eye + f.right * u + f.up * v, f.forward};
+  return {f.eye, normalize(f.forward + f.right * u + f.up * v)};
+}
+
+// The ray in the primary field's voxel index space.
+inline Ray voxelRay(const FrameSetup& f, const Ray& world) {
+  return {f.voxelFromWorld * world.origin + f.worldOriginInVoxel, f.voxelFromWorld * world.dir};
+}
+
+// Everything per frame that does not depend on the pixel, for settings that resolveSettings()
+// made concrete (they are not checked again), including the skipping data for the settings'
+// mode (from the volume's cache). Throws std::invalid_argument only for a camera whose up vector
+// is parallel to its view.
+FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& resolved, ImageSize size);
+
+}  // namespace tilecast::detail

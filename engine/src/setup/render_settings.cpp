@@ -1,0 +1,70 @@
+#include "tilecast/render_settings.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "tilecast/scene.hpp"
+
+namespace tilecast {
+
+const char* toString(BlendMode mode) {
+  switch (mode) {
+    case BlendMode::Composite: return "composite";
+    case BlendMode::Mip: return "mip";
+    case BlendMode::MinIp: return "minip";
+    case BlendMode::Average: return "average";
+    case BlendMode::Xray: return "xray";
+    case BlendMode::Iso: return "iso";
+  }
+  return "?";
+}
+
+BlendMode parseBlendMode(std::string_view name) {
+  for (BlendMode m : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average, BlendMode::Xray,
+                      BlendMode::Iso})
+    if (name == toString(m)) return m;
+  throw std::invalid_argument("unknown mode '" + std::string(name) +
+                              "' (known: composite, mip, minip, average, xray, iso)");
+}
+
+namespace {
+
+void checkValues(const RenderSettings& s, ImageSize size) {
+  if (size.width <= 0 || size.height <= 0) throw std::invalid_argument("render: image size must be positive");
+  if (std::int64_t(size.width) * size.height > (std::int64_t(1) << 28))
+    throw std::invalid_argument("render: image larger than 2^28 pixels");
+  if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("render: step must be positive");
+  if (!(s.ertAlpha > 0 && s.ertAlpha <= 1)) throw std::invalid_argument("render: early termination alpha must be in (0, 1]");
+  if (s.tileSize <= 0) throw std::invalid_argument("render: tile size must be positive");
+  if (s.threads < 0) throw std::invalid_argument("render: thread count must not be negative");
+  if (s.macrocellSize < 2 || s.macrocellSize > 64)
+    throw std::invalid_argument("render: macrocell size must be in 2..64, got " + std::to_string(s.macrocellSize));
+  if (!std::isfinite(s.isoValue)) throw std::invalid_argument("render: iso value must be finite");
+  if (!(s.muPerMm >= 0) || !std::isfinite(s.muPerMm)) throw std::invalid_argument("render: mu must be a non-negative number");
+}
+
+}  // namespace
+
+RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size) {
+  checkValues(settings, size);
+  scene.validate();
+  const Field& field = scene.primary();
+  if (scene.size() > 1)
+    throw std::invalid_argument("render: the scene has " + std::to_string(scene.size()) +
+                                " fields; rendering more than one field is not supported yet (field '" +
+                                scene.fields()[1].name + "')");
+  const TransferFunction& tf = field.transferFunction;
+  if (settings.mode == BlendMode::Composite && (tf.colourPoints().empty() || tf.opacityPoints().empty()))
+    throw std::invalid_argument("render: composite mode needs a transfer function (field '" + field.name + "')");
+
+  RenderSettings s = settings;
+  const Grid& grid = field.volume->grid();
+  const ValueRange range = field.volume->range();
+  if (s.stepMm == 0) s.stepMm = 0.5 * minComponent(grid.spacingMm);
+  if (!(s.window.hi > s.window.lo)) s.window = range;
+  if (std::isnan(s.muZeroValue)) s.muZeroValue = range.lo;
+  return s;
+}
+
+}  // namespace tilecast

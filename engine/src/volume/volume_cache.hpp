@@ -1,0 +1,52 @@
+// Data derived from a volume's voxels (macrocells, blocked copies), built on first use by any
+// renderer and kept with the volume, so repeated frames, one-shot renders included, build it once.
+// Volume drops its cache on any mutable access; copies of a volume share it until then (they hold
+// the same voxels), so whichever copy asks, the data is the same.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "tilecast/volume.hpp"
+#include "volume/blocked_voxels.hpp"
+#include "volume/macrocells.hpp"
+
+namespace tilecast {
+
+// Thread-safe.
+class VolumeCache {
+ public:
+  // The voxels in blocks of blockSize³. Precondition: T is the volume's voxel type.
+  template <class T>
+  static std::shared_ptr<const detail::BlockedVoxels<T>> blocked(const Volume& volume, int blockSize);
+  // The min/max macrocell grid for empty-space skipping.
+  static std::shared_ptr<const detail::Macrocells> macrocells(const Volume& volume, int cellSize);
+
+ private:
+  template <class T> using BlockedPtr = std::shared_ptr<const detail::BlockedVoxels<T>>;
+  using AnyBlocked = std::variant<BlockedPtr<std::uint8_t>, BlockedPtr<std::int16_t>, BlockedPtr<std::uint16_t>,
+                                  BlockedPtr<float>>;
+
+  // The volume's cache, created on first use.
+  static VolumeCache& of(const Volume& volume);
+
+  std::mutex m_mutex;
+  std::vector<std::pair<int, AnyBlocked>> m_blocked;
+  std::vector<std::pair<int, std::shared_ptr<const detail::Macrocells>>> m_macrocells;
+};
+
+template <class T>
+std::shared_ptr<const detail::BlockedVoxels<T>> VolumeCache::blocked(const Volume& volume, int blockSize) {
+  VolumeCache& cache = of(volume);
+  std::lock_guard lock(cache.m_mutex);
+  for (auto& [size, data] : cache.m_blocked)
+    if (size == blockSize) return std::get<BlockedPtr<T>>(data);
+  auto data = std::make_shared<const detail::BlockedVoxels<T>>(volume, blockSize);
+  cache.m_blocked.emplace_back(blockSize, data);
+  return data;
+}
+
+}  // namespace tilecast
