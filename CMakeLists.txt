@@ -36,6 +36,21 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# DICOM through GDCM (Debian's libgdcm-dev) rather than DCMTK: one package brings the codecs for
+# every compressed transfer syntax we meet (JPEG baseline/lossless, JPEG-LS, JPEG 2000, RLE),
+# reads data sets written without the preamble, and its CMake config works as installed.
+# Its ImageReader asserts (and aborts, Debian builds it with assertions) on some inconsistent
+# headers, e.g. an RTDOSE with FrameIncrementPointer but no NumberOfFrames, so the engine parses
+# headers itself and hands GDCM's codecs only a checked gdcm::Image (engine/src/io/dicom_image.cpp).
+find_package(GDCM REQUIRED)
+# NIfTI through Debian's libnifti2-dev. Its NIFTIConfig.cmake names /usr/lib/libnifti2.so.2.1.0,
+# which Debian installs under the multiarch directory, so find the library and header directly.
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+add_library(tilecast_nifti INTERFACE)
+target_include_directories(tilecast_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(tilecast_nifti INTERFACE ${NIFTI2_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB m)
 
 add_subdirectory(engine)
 add_subdirectory(transport)

@@ -8,6 +8,16 @@ add_library(tilecast_engine SHARED
   src/io/metaimage.cpp
   src/io/raw.cpp
   src/io/image_stack.cpp
+  src/io/rescale.cpp
+  src/io/dicom_object.cpp
+  src/io/dicom_image.cpp
+  src/io/dicom_series.cpp
+  src/io/dicom_rtdose.cpp
+  src/io/nifti.cpp
+  src/io/dicom_rtstruct.cpp
+  src/analysis/rasterize.cpp
+  src/analysis/frame_of_reference.cpp
+  src/analysis/dvh.cpp
   src/phantom.cpp
   src/transfer_function.cpp
   src/camera.cpp
@@ -45,7 +55,9 @@ target_link_libraries(tilecast_engine
     TBB::tbb
     PkgConfig::OIIO
     ZLIB::ZLIB
-    nlohmann_json::nlohmann_json)
+    nlohmann_json::nlohmann_json
+    gdcmMSFF
+    $<BUILD_INTERFACE:tilecast_nifti>)
 
 install(TARGETS tilecast_engine EXPORT tilecastTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

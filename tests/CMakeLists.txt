@@ -17,13 +17,18 @@ add_executable(tilecast_tests
   engine/test_image_metrics.cpp
   engine/test_reference.cpp
   engine/test_stability.cpp
+  engine/test_dicom.cpp
+  engine/test_rtdose.cpp
+  engine/test_rtstruct.cpp
+  engine/test_nifti.cpp
+  engine/test_dvh.cpp
   transport/test_packet.cpp
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
   transport/test_server.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb
-  cppzmq nlohmann_json::nlohmann_json)
+  cppzmq nlohmann_json::nlohmann_json gdcmMSFF tilecast_nifti)
 # The engine's internals (sampler, TF tables) are tested directly through its private headers.
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE

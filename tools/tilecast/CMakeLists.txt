@@ -3,6 +3,8 @@ add_executable(tilecast_cli
   cli_common.cpp
   render_command.cpp
   info_command.cpp
+  dvh_command.cpp
+  dvh_plot.cpp
   volume_commands.cpp
   simulate_command.cpp
   serve_command.cpp
@@ -10,5 +12,5 @@ add_executable(tilecast_cli
   diff_command.cpp)
 set_target_properties(tilecast_cli PROPERTIES OUTPUT_NAME tilecast)
 target_link_libraries(tilecast_cli PRIVATE tilecast::engine tilecast::transport CLI11::CLI11
-  nlohmann_json::nlohmann_json tilecast_flags)
+  nlohmann_json::nlohmann_json PkgConfig::OIIO tilecast_flags)
 install(TARGETS tilecast_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

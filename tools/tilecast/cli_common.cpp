@@ -82,9 +82,10 @@ std::string jsonEscape(const std::string& s) {
 
 void InputOptions::addTo(CLI::App& app) {
   app.add_option("INPUT", input,
-                 "Volume file (.nrrd .nhdr .mhd .mha .tif, a folder of slices, a raw file with --raw-*) "
-                 "or a phantom: phantom:NAME[:SIZE]")
+                 "Volume file (.nrrd .nhdr .mhd .mha .tif .nii .nii.gz, a DICOM file such as an RTDOSE, a folder "
+                 "of image slices or of DICOM files, a raw file with --raw-*) or a phantom: phantom:NAME[:SIZE]")
       ->required();
+  app.add_option("--series", seriesUid, "SeriesInstanceUID to load from a DICOM folder holding several series");
   auto* group = app.add_option_group("Raw input", "Describe a headerless raw file");
   group->add_option("--raw-dims", rawDims, "Voxel counts NXxNYxNZ (makes INPUT a raw file)");
   group->add_option("--raw-type", rawType, "Voxel type: u8, i16, u16, f32");
@@ -95,7 +96,9 @@ void InputOptions::addTo(CLI::App& app) {
   group->add_option("--raw-offset", rawOffset, "Bytes to skip before the voxels");
 }
 
-Volume InputOptions::open(const LoadOptions& load) const {
+Volume InputOptions::open(const LoadOptions& loadOptions) const {
+  LoadOptions load = loadOptions;
+  load.seriesUid = seriesUid;
   if (rawDims.empty()) {
     if (!rawType.empty()) throw UsageError("--raw-type needs --raw-dims");
     return openVolume(input, load);

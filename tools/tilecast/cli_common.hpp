@@ -25,6 +25,7 @@ struct InputOptions {
   std::string input;
   std::string rawDims, rawType, rawSpacing = "1,1,1", rawEndian = "little";
   std::uint64_t rawOffset = 0;
+  std::string seriesUid;  // --series: which series of a DICOM folder
 
   void addTo(CLI::App& app);
   Volume open(const LoadOptions& load) const;
@@ -64,6 +65,7 @@ std::string jsonEscape(const std::string& s);
 
 void addRenderCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
+void addDvhCommand(CLI::App& app);
 void addVolumeCommands(CLI::App& app);  // phantom, convert
 
 }  // namespace tilecast::cli

@@ -1,8 +1,11 @@
-// `tilecast info`: what a volume is, and how its values are distributed.
+// `tilecast info`: what a volume is, and how its values are distributed; as text or JSON.
 #include <algorithm>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "cli_common.hpp"
 
@@ -14,23 +17,63 @@ struct InfoOptions {
   InputOptions input;
   int bins = 16;
   bool quiet = false;
+  bool json = false;
 };
 
-template <class T> std::vector<std::uint64_t> histogram(std::span<const T> v, ValueRange r, int bins, std::uint64_t& nonFinite) {
-  std::vector<std::uint64_t> h(bins, 0);
+struct Histogram {
+  std::vector<std::uint64_t> counts;
+  std::uint64_t nonFinite = 0;
+};
+
+template <class T> void count(std::span<const T> v, ValueRange r, Histogram& h) {
+  int bins = int(h.counts.size());
   double scale = r.hi > r.lo ? bins / (r.hi - r.lo) : 0.0;
   for (T x : v) {
     double d = double(x);
-    if (!std::isfinite(d)) { ++nonFinite; continue; }
-    int b = std::clamp(int((d - r.lo) * scale), 0, bins - 1);
-    ++h[b];
+    if (!std::isfinite(d)) {
+      ++h.nonFinite;
+      continue;
+    }
+    ++h.counts[std::size_t(std::clamp(int((d - r.lo) * scale), 0, bins - 1))];
+  }
+}
+
+Histogram histogramOf(const Volume& v, int bins) {
+  Histogram h{std::vector<std::uint64_t>(std::size_t(bins), 0), 0};
+  switch (v.type()) {
+    case VoxelType::U8: count(v.voxels<std::uint8_t>(), v.range(), h); break;
+    case VoxelType::I16: count(v.voxels<std::int16_t>(), v.range(), h); break;
+    case VoxelType::U16: count(v.voxels<std::uint16_t>(), v.range(), h); break;
+    case VoxelType::F32: count(v.voxels<float>(), v.range(), h); break;
   }
   return h;
 }
 
-void run(const InfoOptions& o) {
-  if (o.bins < 1 || o.bins > 256) throw UsageError("--bins: expected 1..256");
-  Volume v = o.input.load(o.quiet);
+nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
+
+nlohmann::json toJson(const Volume& v, const Histogram& h) {
+  const Grid& g = v.grid();
+  nlohmann::json j;
+  j["file"] = v.name;
+  j["dims"] = {g.dims[0], g.dims[1], g.dims[2]};
+  j["spacing"] = vec(g.spacingMm);
+  j["origin"] = vec(g.originMm);
+  // Columns, not rows: element j is the world (LPS) direction of voxel axis j.
+  j["direction"] = {vec(g.direction.column(0)), vec(g.direction.column(1)), vec(g.direction.column(2))};
+  j["patient_space"] = g.hasPatientSpace;
+  j["type"] = std::string(toString(v.type()));
+  j["range"] = {v.range().lo, v.range().hi};
+  const VolumeMetadata& m = v.metadata;
+  if (!m.modality.empty()) j["modality"] = m.modality;
+  if (!m.seriesUid.empty()) j["series_uid"] = m.seriesUid;
+  if (!m.frameOfReferenceUid.empty()) j["frame_of_reference_uid"] = m.frameOfReferenceUid;
+  if (!m.units.empty()) j["units"] = m.units;
+  if (!m.notes.empty()) j["notes"] = m.notes;
+  j["histogram"] = {{"lo", v.range().lo}, {"hi", v.range().hi}, {"counts", h.counts}, {"non_finite", h.nonFinite}};
+  return j;
+}
+
+void printText(const Volume& v, const Histogram& hist) {
   const Grid& g = v.grid();
   ValueRange r = v.range();
   std::printf("file:       %s\n", v.name.c_str());
@@ -47,24 +90,60 @@ void run(const InfoOptions& o) {
   Vec3 ext = hadamard(g.voxelBounds().extent(), g.spacingMm);
   std::printf("extent:     %g x %g x %g mm\n", ext.x, ext.y, ext.z);
   std::printf("range:      %g .. %g\n", r.lo, r.hi);
-  std::uint64_t nonFinite = 0;
-  std::vector<std::uint64_t> h;
-  const Volume& cv = v;
-  switch (v.type()) {
-    case VoxelType::U8: h = histogram(cv.voxels<std::uint8_t>(), r, o.bins, nonFinite); break;
-    case VoxelType::I16: h = histogram(cv.voxels<std::int16_t>(), r, o.bins, nonFinite); break;
-    case VoxelType::U16: h = histogram(cv.voxels<std::uint16_t>(), r, o.bins, nonFinite); break;
-    case VoxelType::F32: h = histogram(cv.voxels<float>(), r, o.bins, nonFinite); break;
-  }
-  if (nonFinite) std::printf("non-finite: %llu voxels (NaN or Inf)\n", (unsigned long long)nonFinite);
-  std::uint64_t peak = *std::max_element(h.begin(), h.end());
+  const VolumeMetadata& m = v.metadata;
+  if (!m.modality.empty()) std::printf("modality:   %s\n", m.modality.c_str());
+  if (!m.seriesUid.empty()) std::printf("series:     %s\n", m.seriesUid.c_str());
+  if (!m.frameOfReferenceUid.empty()) std::printf("frame of reference: %s\n", m.frameOfReferenceUid.c_str());
+  if (!m.units.empty()) std::printf("units:      %s\n", m.units.c_str());
+  for (const std::string& note : m.notes) std::printf("note:       %s\n", note.c_str());
+  if (hist.nonFinite) std::printf("non-finite: %llu voxels (NaN or Inf)\n", (unsigned long long)hist.nonFinite);
+  std::uint64_t peak = *std::max_element(hist.counts.begin(), hist.counts.end());
   std::printf("histogram (log scale):\n");
-  double width = (r.hi - r.lo) / o.bins;
-  for (int b = 0; b < o.bins; ++b) {
-    int bar = peak > 0 && h[b] > 0 ? int(std::round(40.0 * std::log1p(double(h[b])) / std::log1p(double(peak)))) : 0;
-    std::printf("  %12.6g .. %-12.6g %12llu |%s\n", r.lo + b * width, r.lo + (b + 1) * width,
-                (unsigned long long)h[b], std::string(std::size_t(bar), '#').c_str());
+  int bins = int(hist.counts.size());
+  double width = (r.hi - r.lo) / bins;
+  for (int b = 0; b < bins; ++b) {
+    std::uint64_t c = hist.counts[std::size_t(b)];
+    int bar = peak > 0 && c > 0 ? int(std::round(40.0 * std::log1p(double(c)) / std::log1p(double(peak)))) : 0;
+    std::printf("  %12.6g .. %-12.6g %12llu |%s\n", r.lo + b * width, r.lo + (b + 1) * width, (unsigned long long)c,
+                std::string(std::size_t(bar), '#').c_str());
   }
+}
+
+// A DICOM folder of several series, when none was chosen: the list, instead of an error.
+bool listSeries(const InfoOptions& o) {
+  std::error_code ec;
+  if (!o.input.seriesUid.empty() || !std::filesystem::is_directory(o.input.input, ec)) return false;
+  std::vector<DicomSeriesInfo> series;
+  try {
+    series = listDicomSeries(o.input.input);
+  } catch (const VolumeError&) {
+    return false;  // not a DICOM folder: loaded as any other input
+  }
+  if (series.size() < 2) return false;
+  if (o.json) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const DicomSeriesInfo& s : series)
+      list.push_back({{"series_uid", s.uid}, {"modality", s.modality}, {"description", s.description},
+                      {"slices", s.slices}, {"files", s.files}});
+    std::cout << nlohmann::json{{"file", o.input.input}, {"series", list}}.dump(2) << "\n";
+    return true;
+  }
+  std::printf("%s holds %zu series; choose one with --series UID:\n", o.input.input.c_str(), series.size());
+  for (const DicomSeriesInfo& s : series)
+    std::printf("  %s  %-6s %5lld slices  %s\n", s.uid.c_str(), s.modality.c_str(), (long long)s.slices,
+                s.description.c_str());
+  return true;
+}
+
+void run(const InfoOptions& o) {
+  if (o.bins < 1 || o.bins > 256) throw UsageError("--bins: expected 1..256");
+  if (listSeries(o)) return;
+  Volume v = o.input.load(o.quiet || o.json);
+  Histogram h = histogramOf(v, o.bins);
+  if (o.json)
+    std::cout << toJson(v, h).dump(2) << "\n";
+  else
+    printText(v, h);
 }
 
 }  // namespace
@@ -75,6 +154,10 @@ void addInfoCommand(CLI::App& app) {
   o->input.addTo(*cmd);
   cmd->add_option("--bins", o->bins, "Histogram bins")->capture_default_str();
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
+  cmd->add_flag("--json", o->json,
+                "One JSON object: dims, spacing (mm), origin (mm), direction (an array of 3 columns: column j is "
+                "the world direction of voxel axis j, in LPS), type, range, and for DICOM modality, series_uid, "
+                "units; a folder of several DICOM series lists them");
   cmd->callback([o] { run(*o); });
 }
 

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "tilecast 0.1.0");
   tilecast::cli::addRenderCommand(app);
   tilecast::cli::addInfoCommand(app);
+  tilecast::cli::addDvhCommand(app);
   tilecast::cli::addVolumeCommands(app);
   tilecast::cli::addSimulateCommand(app);
   tilecast::cli::addServeCommand(app);

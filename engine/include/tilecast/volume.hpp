@@ -59,6 +59,16 @@ struct Grid {
   Vec3 viewDirection() const;
 };
 
+// What a loader knew about a volume beyond its grid. Empty strings: not known (NRRD, raw, ...).
+// Never holds a patient's name or ID.
+struct VolumeMetadata {
+  std::string modality;             // DICOM Modality: "CT", "MR", "RTDOSE", ...
+  std::string seriesUid;            // DICOM SeriesInstanceUID
+  std::string frameOfReferenceUid;  // DICOM FrameOfReferenceUID: volumes that share it share LPS
+  std::string units;                // of the voxel values after rescaling: "HU", "Gy", "RELATIVE", ...
+  std::vector<std::string> notes;   // what the loader decided on the file's behalf, one sentence each
+};
+
 // A scalar volume. Owns its voxels; copyable (deep copy) and movable.
 // Not synchronised: share a const Volume across threads, never mutate it while shared.
 class Volume {
@@ -104,6 +114,7 @@ class Volume {
   void updateRange();
 
   std::string name;  // where the volume came from, for messages
+  VolumeMetadata metadata;
 
   // Internal to the renderers: data derived from the voxels, built once and shared by every frame.
   // Any mutable access above drops it, so never mutate a volume while it is being rendered.

@@ -51,6 +51,15 @@ bool isSliceImage(const std::filesystem::path& p) {
   return std::any_of(std::begin(kExtensions), std::end(kExtensions), [&](const char* e) { return ext == e; });
 }
 
+bool holdsDicom(const std::filesystem::path& dir) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    std::error_code typeError;
+    if (entry.is_regular_file(typeError) && isDicomFile(entry.path())) return true;
+  }
+  return false;
+}
+
 Volume loadDirectory(const std::filesystem::path& dir, const LoadOptions& options) {
   std::vector<std::filesystem::path> files;
   std::error_code ec;
@@ -59,8 +68,10 @@ Volume loadDirectory(const std::filesystem::path& dir, const LoadOptions& option
     if (entry.is_regular_file(typeError) && isSliceImage(entry.path())) files.push_back(entry.path());
   }
   if (ec) throw VolumeError(dir, "", "cannot list the directory: " + ec.message());
+  if (files.empty() && holdsDicom(dir)) return loadDicomSeries(dir, options);
   if (files.empty())
-    throw VolumeError(dir, "", "the directory holds no image slices (.png, .tif, .tiff, .pgm, .jpg, .exr)");
+    throw VolumeError(dir, "",
+                      "the directory holds no image slices (.png, .tif, .tiff, .pgm, .jpg, .exr) and no DICOM files");
   std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
     return naturalLess(a.filename().string(), b.filename().string());
   });
@@ -82,6 +93,9 @@ Volume loadVolume(const std::filesystem::path& path, const LoadOptions& options)
   std::string ext = io::toLower(path.extension().string());
   if (ext == ".nrrd" || ext == ".nhdr") return loadNrrd(path, options);
   if (ext == ".mhd" || ext == ".mha") return loadMetaImage(path, options);
+  std::string name = io::toLower(path.filename().string());
+  if (ext == ".nii" || (name.size() > 7 && name.ends_with(".nii.gz"))) return loadNifti(path, options);
+  if (ext == ".dcm" || ext == ".dicom" || isDicomFile(path)) return loadDicomFile(path, options);
   if (ext == ".tif" || ext == ".tiff") {
     Volume volume = loadImageStack({path}, options);
     volume.name = path.string();
@@ -90,7 +104,8 @@ Volume loadVolume(const std::filesystem::path& path, const LoadOptions& options)
   throw VolumeError(path, "",
                     "unknown volume format '" + ext +
                         "'; known: .nrrd/.nhdr (NRRD), .mhd/.mha (MetaImage), .tif/.tiff (multi-page), "
-                        "or a directory of image slices; raw files need explicit raw options (dims, type, "
+                        ".nii/.nii.gz (NIfTI), DICOM files (.dcm, RTDOSE or one slice), or a directory of image "
+                        "slices or DICOM files; raw files need explicit raw options (dims, type, "
                         "spacing, endianness)");
 }
 
