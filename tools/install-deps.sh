@@ -11,6 +11,7 @@ packages=(
   liblz4-dev libzstd-dev zlib1g-dev
   catch2 libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
+  libgdcm-dev libnifti2-dev fonts-dejavu-core
   python3 python3-zmq python3-lz4 python3-numpy python3-matplotlib
 )
 

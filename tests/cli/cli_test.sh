@@ -32,7 +32,7 @@ PY
 case $case_name in
 help)
   expect 0 "render" -- "$tc" --help
-  for sub in render info phantom convert; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
+  for sub in render info phantom convert dvh; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
   expect 2 "subcommand is required" -- "$tc"
   ;;
 render-default)
@@ -143,6 +143,88 @@ raw-input)
       --raw-dims 256x256x113 --raw-type i16 --raw-endian big --raw-spacing 1,1,2
   else
     echo "skipped the CT head raw check: $data not found"
+  fi
+  ;;
+info-json)
+  # Every input kind through the same JSON: keys, types and the direction written as columns.
+  jq_check() { /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); $2" "$1" || fail "$3: $(head -c 400 "$1")"; }
+  "$tc" info --json phantom:sphere:16 > ph.json || fail "info --json phantom failed"
+  jq_check ph.json "assert d['dims']==[16,16,16] and d['type'] and len(d['direction'])==3 and len(d['range'])==2" "phantom JSON"
+  "$tc" phantom shepp-logan --size 12 -o sl.nrrd && "$tc" info --json sl.nrrd > nrrd.json || fail "info --json nrrd failed"
+  jq_check nrrd.json "assert d['dims']==[12,12,12] and d['type']=='i16' and 'modality' not in d" "NRRD JSON"
+  head -c 2000 /dev/urandom > r.raw
+  "$tc" info --json r.raw --raw-dims 10x10x10 --raw-type u16 > raw.json || fail "info --json raw failed"
+  jq_check raw.json "assert d['dims']==[10,10,10] and d['type']=='u16'" "raw JSON"
+  printf 'ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementSpacing = 1 2 3\nTransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 6 7\nElementDataFile = LOCAL\n' > m.mha
+  head -c 8 /dev/zero >> m.mha
+  "$tc" info --json m.mha > mha.json || fail "info --json mha failed"
+  jq_check mha.json "assert d['spacing']==[1,2,3] and d['direction'][0]==[0,1,0] and d['direction'][1]==[-1,0,0] and d['origin']==[5,6,7]" "MetaImage direction columns"
+  mkdir -p pgm && for k in 1 2 3; do printf 'P5\n4 3\n255\n' > pgm/s$k.pgm; head -c 12 /dev/zero >> pgm/s$k.pgm; done
+  "$tc" info --json pgm > pgm.json || fail "info --json on a slice folder failed"
+  jq_check pgm.json "assert d['dims']==[4,3,3]" "slice folder JSON"
+  /usr/bin/python3 - <<'PY'
+import struct
+h = bytearray(348)
+struct.pack_into('<i', h, 0, 348)
+struct.pack_into('<8h', h, 40, 3, 3, 2, 2, 1, 1, 1, 1)
+struct.pack_into('<2h', h, 70, 4, 16)                      # int16
+struct.pack_into('<8f', h, 76, 1, 2, 2, 2, 0, 0, 0, 0)
+struct.pack_into('<3f', h, 108, 352, 1, -1000)             # vox_offset, scl_slope, scl_inter
+h[123] = 2                                                 # mm
+struct.pack_into('<2h', h, 252, 0, 1)                      # qform 0, sform 1
+struct.pack_into('<12f', h, 280, -2, 0, 0, 10, 0, 2, 0, 20, 0, 0, 2, 30)
+h[344:348] = b'n+1\0'
+open('v.nii', 'wb').write(bytes(h) + bytes(4) + struct.pack('<12h', *range(12)))
+PY
+  "$tc" info --json v.nii > nii.json || fail "info --json nii failed"
+  jq_check nii.json "assert d['dims']==[3,2,2] and d['type']=='i16' and d['range']==[-1000,-989] and d['direction'][0]==[1,0,0] and d['origin']==[-10,-20,30]" "NIfTI JSON (sform, RAS to LPS)"
+  if [ -d "$data/dicom-rt" ] && [ -d "$data/mr-dicom-series" ]; then
+    "$tc" info --json "$data/dicom-rt/rtdose.dcm" > dose.json || fail "info --json RTDOSE failed"
+    jq_check dose.json "assert d['dims']==[10,10,15] and d['spacing']==[10,10,5] and d['modality']=='RTDOSE' and d['units']=='RELATIVE' and d['series_uid']" "RTDOSE JSON"
+    "$tc" info --json "$data/mr-dicom-series/dicom" > mr.json || fail "info --json MR series failed"
+    jq_check mr.json "assert d['dims']==[512,512,120] and d['modality']=='MR' and d['type']=='u16' and abs(d['spacing'][2]-1.5)<1e-9" "MR series JSON"
+    expect 0 "holds 2 series" -- "$tc" info "$data/dicom-rt"
+    "$tc" info --json "$data/dicom-rt" > list.json || fail "info --json on two series failed"
+    jq_check list.json "assert len(d['series'])==2 and {s['modality'] for s in d['series']}=={'CT','RTDOSE'}" "series list JSON"
+    expect 0 "modality: +CT" -- "$tc" info "$data/dicom-rt" --series 1.3.6.1.4.1.5962.1.3.1.1.20040119072730.12322
+    expect 1 "rtstruct.dcm.*no image" -- "$tc" info "$data/dicom-rt/rtstruct.dcm"
+    if "$tc" info --json "$data/dicom-rt/rtdose.dcm" | grep -qiE 'lastname|firstname|phantom30sep'; then fail "patient name in info output"; fi
+  else
+    echo "skipped the DICOM checks: $data not found"
+  fi
+  expect 0 "columns" -- "$tc" info --help
+  ;;
+dvh)
+  hn="$data/hn-ct-dose"
+  expect 2 "dose" -- "$tc" dvh --structures x.nrrd
+  expect 2 "--v" -- "$tc" dvh --dose phantom:ramp --structures phantom:box --v 20,abc
+  expect 2 "exclude" -- "$tc" dvh --dose phantom:ramp --structures phantom:box --json --csv
+  if [ -d "$hn" ]; then
+    names=Brainstem,SpinalCord,RightParotid,LeftParotid,Esophagus,Larynx,Mandible,PTV56,PTV63,PTV70
+    "$tc" dvh --dose "$hn/dose_Gy_128x128x128_float32.raw.nhdr" --structures "$hn/structures_bitmask_128x128x128_uint16.raw.nhdr" \
+      --names $names --v 20,50 --json --plot dvh.png > dvh.json || fail "dvh --json failed"
+    /usr/bin/python3 - dvh.json <<'PY' || fail "dvh JSON: $(head -c 600 dvh.json)"
+import json, sys
+s = json.load(open(sys.argv[1]))['structures']
+assert [x['name'] for x in s][-1] == 'PTV70' and len(s) == 10
+keys = {'name', 'voxels', 'volume_cc', 'min_gy', 'mean_gy', 'max_gy', 'D99_gy', 'D98_gy', 'D95_gy', 'D50_gy',
+        'D2_gy', 'D1_gy', 'D0.1cc_gy', 'V20Gy_pct', 'V20Gy_cc', 'V50Gy_pct', 'V50Gy_cc'}
+assert keys <= set(s[0]), set(s[0]) ^ keys
+assert [x['voxels'] for x in s] == [795, 596, 1094, 976, 299, 207, 2201, 25423, 11220, 4150]
+assert 66 < s[9]['D95_gy'] < 72 and s[9]['D99_gy'] <= s[9]['D95_gy'] <= s[9]['D50_gy'] <= s[9]['D2_gy']
+PY
+    [ "$(png_size dvh.png)" = "900x560" ] || fail "dvh.png missing or of the wrong size"
+    expect 0 "^name,voxels,volume_cc" -- "$tc" dvh --dose "$hn/dose_Gy_128x128x128_float32.raw.nhdr" \
+      --structures "$hn/structures_bitmask_128x128x128_uint16.raw.nhdr" --names Brainstem --csv
+  else
+    echo "skipped the OpenKBP DVH: $hn not found"
+  fi
+  if [ -d "$data/dicom-rt" ]; then
+    expect 1 "different frames of reference" -- "$tc" dvh --dose "$data/dicom-rt/rtdose.dcm" --structures "$data/dicom-rt/rtstruct.dcm"
+    expect 0 "combined anyway" -- "$tc" dvh --dose "$data/dicom-rt/rtdose.dcm" --structures "$data/dicom-rt/rtstruct.dcm" \
+      --allow-frame-mismatch --names patient --json
+    expect 1 "no ROI 'liver'" -- "$tc" dvh --dose "$data/dicom-rt/rtdose.dcm" --structures "$data/dicom-rt/rtstruct.dcm" \
+      --allow-frame-mismatch --names liver
   fi
   ;;
 *) fail "unknown case $case_name" ;;

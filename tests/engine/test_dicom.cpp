@@ -78,7 +78,8 @@ TEST_CASE("a DICOM series is sorted by position along the normal, spaced by the 
   CHECK(v.metadata.seriesUid == "1.2.3.4");
   CHECK(v.metadata.frameOfReferenceUid == "1.2.3.9");
   bool notedThickness = false;
-  for (const auto& n : v.metadata.notes) notedThickness = notedThickness || n.find("SliceThickness") != std::string::npos;
+  for (const auto& n : v.metadata.notes)
+    notedThickness = notedThickness || n.find("SliceThickness") != std::string::npos;
   CHECK(notedThickness);
 }
 

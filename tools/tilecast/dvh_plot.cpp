@@ -48,16 +48,20 @@ double niceStep(double span, int ticks) {
 
 class Canvas {
  public:
-  explicit Canvas(double maxDoseGy) : m_buf(OIIO::ImageSpec(kWidth, kHeight, 3, OIIO::TypeDesc::UINT8)), m_xMax(maxDoseGy) {
+  explicit Canvas(double maxDoseGy)
+      : m_buf(OIIO::ImageSpec(kWidth, kHeight, 3, OIIO::TypeDesc::UINT8)), m_xMax(maxDoseGy) {
     const float white[3] = {1, 1, 1};
     OIIO::ImageBufAlgo::fill(m_buf, white);
   }
   int x(double doseGy) const { return kLeft + int(std::lround((kWidth - kLeft - kRight) * doseGy / m_xMax)); }
-  int y(double percent) const { return kHeight - kBottom - int(std::lround((kHeight - kTop - kBottom) * percent / 100)); }
+  int y(double percent) const {
+    return kHeight - kBottom - int(std::lround((kHeight - kTop - kBottom) * percent / 100));
+  }
   void line(int x0, int y0, int x1, int y1, const std::array<float, 3>& c) {
     OIIO::ImageBufAlgo::render_line(m_buf, x0, y0, x1, y1, c);
   }
-  void text(int px, int py, const std::string& s, OIIO::ImageBufAlgo::TextAlignX ax = OIIO::ImageBufAlgo::TextAlignX::Left) {
+  void text(int px, int py, const std::string& s,
+            OIIO::ImageBufAlgo::TextAlignX ax = OIIO::ImageBufAlgo::TextAlignX::Left) {
     const float black[3] = {0, 0, 0};
     if (m_fontOk && !OIIO::ImageBufAlgo::render_text(m_buf, px, py, s, 14, fontPath(), black, ax))
       m_fontOk = false;

@@ -2,6 +2,8 @@
 #pragma once
 
 #include "tilecast/camera.hpp"
+#include "tilecast/dicom.hpp"
+#include "tilecast/dvh.hpp"
 #include "tilecast/geometry.hpp"
 #include "tilecast/image.hpp"
 #include "tilecast/image_metrics.hpp"
