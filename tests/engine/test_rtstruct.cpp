@@ -153,7 +153,10 @@ TEST_CASE("a dose grid that misses the CT grid is refused with both boxes", "[di
   CHECK(b.hi.z == Approx(9.5));
   dose.originMm = {0, 0, 50};
   CHECK_THAT(errorOf([&] { checkGridsOverlap(dose, ct); }), Contains("does not overlap") && Contains("z 49.5..54.5"));
-  if (!fs::exists(rtDir() / "CT_small.dcm")) return;
+  if (!fs::exists(rtDir() / "CT_small.dcm")) {
+    WARN("skipped the shared-data part: " << rtDir() << " not found");
+    return;
+  }
   // The shared dose (z -761.87..-691.87) and CT slice (z about -75.7) are of different scans.
   Volume rtDose = loadVolume(rtDir() / "rtdose.dcm"), ctSlice = loadVolume(rtDir() / "CT_small.dcm");
   CHECK_THROWS_AS(checkGridsOverlap(rtDose.grid(), ctSlice.grid()), GeometryMismatchError);
