@@ -19,6 +19,13 @@ add_library(tilecast_engine SHARED
   src/io/metaimage.cpp
   src/io/raw.cpp
   src/io/image_stack.cpp
+  src/io/rescale.cpp
+  src/io/dicom_object.cpp
+  src/io/dicom_image.cpp
+  src/io/dicom_series.cpp
+  src/io/dicom_rtdose.cpp
+  src/io/nifti.cpp
+  src/io/rt_struct.cpp
   src/setup/transfer_function.cpp
   src/setup/scene.cpp
   src/setup/tf_table.cpp
@@ -43,6 +50,9 @@ add_library(tilecast_engine SHARED
   src/analysis/trace.cpp
   src/analysis/schedule_sim.cpp
   src/analysis/schedule_sim_events.cpp
+  src/analysis/rasterize.cpp
+  src/analysis/frame_of_reference.cpp
+  src/analysis/dvh.cpp
 )
 add_library(tilecast::engine ALIAS tilecast_engine)
 set_target_properties(tilecast_engine PROPERTIES
@@ -63,7 +73,9 @@ target_link_libraries(tilecast_engine
     TBB::tbb
     PkgConfig::OIIO
     ZLIB::ZLIB
-    nlohmann_json::nlohmann_json)
+    nlohmann_json::nlohmann_json
+    gdcmMSFF
+    $<BUILD_INTERFACE:tilecast_nifti>)
 
 # For services that run frames in their own oneTBB arena (tilecast/engine_tbb.hpp).
 add_library(tilecast_engine_tbb INTERFACE)

@@ -60,6 +60,16 @@ struct Grid {
   Vec3 viewDirection() const;
 };
 
+/// What a loader knew about a volume beyond its grid. Empty strings: not known (NRRD, raw, ...).
+/// Never holds a patient's name or ID.
+struct VolumeMetadata {
+  std::string modality;             ///< DICOM Modality: "CT", "MR", "RTDOSE", ...
+  std::string seriesUid;            ///< DICOM SeriesInstanceUID
+  std::string frameOfReferenceUid;  ///< DICOM FrameOfReferenceUID: volumes that share it share LPS
+  std::string units;                ///< of the voxel values after rescaling: "HU", "Gy", "RELATIVE", ...
+  std::vector<std::string> notes;   ///< what the loader decided on the file's behalf, one sentence each
+};
+
 /// A scalar volume. Owns its voxels; copyable (deep copy) and movable.
 /// Not synchronised: share a const Volume across threads, never mutate it while shared.
 class Volume {
@@ -105,6 +115,7 @@ class Volume {
   void updateRange();
 
   std::string name;  ///< where the volume came from, for messages
+  VolumeMetadata metadata;  ///< what the loader knew beyond the grid (DICOM: modality, UIDs, units)
 
  private:
   /// The renderers' data derived from the voxels (macrocells, blocked copies), built once and
