@@ -118,6 +118,21 @@ diff-reference)
   expect 0 '"identical": false' -- "$tc" diff coarse.exr coarse_pi.exr
   expect 2 "preintegrate" -- "$tc" render phantom:shepp-logan:32 --preintegrate maybe -o x.png
   ;;
+render-repeat)
+  # A warm-up frame, then N timed ones: render_ms is their median, the image the same as one frame.
+  "$tc" render phantom:shepp-logan:32 --size 24x20 -q -o one.png || fail "one-frame render failed"
+  out=$("$tc" render phantom:shepp-logan:32 --size 24x20 --repeat 3 --stats -q -o r3.png)
+  grep -Eq '"render_ms_runs": \[[0-9.]+, [0-9.]+, [0-9.]+\]' <<<"$out" || fail "--repeat 3 did not report 3 runs: $out"
+  python3 - "$out" <<'PY' || fail "render_ms is not the median of render_ms_runs: $out"
+import json, statistics, sys
+stats = json.loads(sys.argv[1])
+assert abs(stats['render_ms'] - statistics.median(stats['render_ms_runs'])) < 1e-3
+PY
+  cmp -s one.png r3.png || fail "r3.png differs from the one-frame image"
+  expect 0 '"render_ms_runs": \[[0-9.]+\]' -- "$tc" render phantom:shepp-logan:32 --size 24x20 --stats -o one.png
+  expect 2 "repeat" -- "$tc" render phantom:shepp-logan:32 --size 24x20 --repeat -1 -o a.png
+  expect 2 "repeat" -- "$tc" render phantom:shepp-logan:32 --size 24x20 --reference --repeat 2 -o a.exr
+  ;;
 load-errors)
   expect 1 "missing.nrrd" -- "$tc" info missing.nrrd
   printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > trunc.nrrd

@@ -1,9 +1,12 @@
 // `tilecast render`: one image of a volume.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cli_common.hpp"
 #include "tilecast/engine.hpp"
@@ -45,7 +48,20 @@ struct RenderOptions {
   std::string output;
   bool stats = false;
   bool quiet = false;
+  int repeat = 0;  // 0: one frame; N: a warm-up frame, then N timed frames
 };
+
+double medianOf(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string formatMs(double ms) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3f", ms);
+  return text;
+}
 
 Refinement chooseRefinement(const RenderOptions& o) {
   try {
@@ -87,6 +103,8 @@ void run(const RenderOptions& o) {
   auto ext = std::filesystem::path(o.output).extension().string();
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
+  if (o.repeat < 0) throw UsageError("--repeat: expected a non-negative number of frames");
+  if (o.reference && o.repeat > 0) throw UsageError("--repeat does not apply to --reference");
   RenderSettings s;
   s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
   s.stepMm = o.stepMm;
@@ -134,26 +152,35 @@ void run(const RenderOptions& o) {
   auto shared = std::make_shared<const Volume>(std::move(volume));
   FrameStats stats;
   Image image;
+  std::vector<double> runsMs;
   try {
     Engine engine(shared, EngineOptions{o.threads});
-    auto assembler = std::make_shared<ImageAssembler>(size, request.refinement, s.background);
-    RenderHandle frame = engine.render(request, assembler);
-    frame.wait();
-    stats = frame.stats();
-    image = assembler->image();
+    // With --repeat the first frame is a warm-up (caches, page faults) and is not reported.
+    const int frames = o.repeat > 0 ? o.repeat + 1 : 1;
+    for (int i = 0; i < frames; ++i) {
+      auto assembler = std::make_shared<ImageAssembler>(size, request.refinement, s.background);
+      RenderHandle frame = engine.render(request, assembler);
+      frame.wait();
+      stats = frame.stats();
+      if (o.repeat == 0 || i > 0) runsMs.push_back(stats.totalMs);
+      if (i + 1 == frames) image = assembler->image();
+    }
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
   writeImage(image, o.output);
   if (!o.trace.empty()) writeChromeTrace(stats, o.trace, o.input.input);
   if (o.stats) {
+    // The other fields describe the last frame; render_ms is the median of the timed frames.
     double seconds = stats.totalMs / 1000;
+    std::string runs;
+    for (double ms : runsMs) runs += (runs.empty() ? "" : ", ") + formatMs(ms);
     std::printf(
-        "{\"render_ms\": %.3f, \"level0_ms\": %.3f, \"setup_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
+        "{\"render_ms\": %.3f, \"render_ms_runs\": [%s], \"level0_ms\": %.3f, \"setup_ms\": %.3f, \"rays\": %llu, \"samples\": %llu, \"samples_per_s\": %.0f, "
         "\"threads\": %d, \"width\": %d, \"height\": %d, \"levels\": %d, \"tile\": %d, \"tile_levels\": %d, "
         "\"empty_tiles\": %d, "
         "\"scheduler\": \"%s\", \"layout\": \"%s\", \"input\": \"%s\", \"mode\": \"%s\", \"tf\": \"%s\"}\n",
-        stats.totalMs, stats.level0Ms, stats.setupMs, static_cast<unsigned long long>(stats.rays),
+        medianOf(runsMs), runs.c_str(), stats.level0Ms, stats.setupMs, static_cast<unsigned long long>(stats.rays),
         static_cast<unsigned long long>(stats.samples), seconds > 0 ? double(stats.samples) / seconds : 0.0,
         stats.threads, size.width, size.height, request.refinement.levels, request.refinement.tileSize,
         stats.tileLevels, stats.emptyTiles, toString(request.scheduler), o.layout.c_str(),
@@ -220,6 +247,9 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
   cmd->add_option("--mu-zero", o->muZero, "X-ray: data value of zero attenuation (default: data minimum)");
   cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
+  cmd->add_option("--repeat", o->repeat,
+                  "Render a warm-up frame, then N timed frames of the same request; writes the last, "
+                  "--stats reports the median render_ms and every run in render_ms_runs");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o] { run(*o); });
 }
