@@ -66,7 +66,7 @@ def write_chart(rows, path, date):
     ax.invert_yaxis()
     ax.set_xscale("log")
     ax.set_xlabel("ms per frame (median, log scale; shorter is faster)")
-    ax.set_title(f"Tilecast and VTK's CPU ray casters, same scenes, 2 threads ({date})")
+    ax.set_title(f"Tilecast and VTK's CPU ray casters, same scenes, 2 threads\n{date}", fontsize=10)
     ax.grid(axis="x", which="both", alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
