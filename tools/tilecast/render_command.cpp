@@ -137,7 +137,7 @@ nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& req
                       {"input", o.input.input},
                       {"mode", o.mode},
                       {"tf", tf.name}};
-  if (o.repeat > 0) j["render_ms_runs"] = ms;
+  j["render_ms_runs"] = ms;
   return j;
 }
 
@@ -146,6 +146,7 @@ void run(const RenderOptions& o) {
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
   if (o.repeat < 0) throw UsageError("--repeat: expected a count >= 0");
+  if (o.repeat > 0 && o.reference) throw UsageError("--repeat: the reference renders once (drop --repeat or --reference)");
   RenderSettings s;
   s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
   s.stepMm = o.stepMm;
