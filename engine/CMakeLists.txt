@@ -35,6 +35,7 @@ add_library(tilecast_engine SHARED
   src/setup/empty_cells.cpp
   src/setup/empty_tiles.cpp
   src/render/reference_render.cpp
+  src/render/quality.cpp
   src/sink/tile_sink.cpp
   src/sink/image_assembler.cpp
   src/schedule/schedulers.cpp

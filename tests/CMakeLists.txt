@@ -20,6 +20,7 @@ add_executable(tilecast_tests
   engine/test_scene.cpp
   engine/test_tile_grid.cpp
   engine/test_check.cpp
+  engine/test_quality.cpp
   engine/test_dicom.cpp
   engine/test_rtdose.cpp
   engine/test_rtstruct.cpp

@@ -43,7 +43,11 @@ TransferFunction bone(const Volume& v) { return presetTransferFunction("ct-bone"
 FrameSetup setupFor(const Volume& v, const TransferFunction& tf, const Camera& camera, const RenderSettings& s,
                     ImageSize size) {
   const Scene scene = sceneOf(v, tf);
-  return makeFrameSetup(scene, camera, resolveSettings(s, scene, size), size);
+  RenderSettings r = resolveSettings(s, scene, size);
+  const SamplingChoice sampling = chooseSampling(scene, r);
+  r.stepMm = sampling.stepMm;
+  r.ertAlpha = sampling.ertAlpha;
+  return makeFrameSetup(scene, camera, r, size);
 }
 
 struct NamedCamera {

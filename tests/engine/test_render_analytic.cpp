@@ -120,6 +120,7 @@ TEST_CASE("early ray termination stops at the threshold and saves samples", "[en
   TransferFunction tf = constantTf({1, 1, 1}, 0.5);
   RenderSettings s;
   s.shade = false;
+  s.qualityDb = 0;  // the fixed default step: a homogeneous slab would let the quality control take huge ones
   RenderStats withErt, without;
   s.ertAlpha = 0.99;
   Image a = render(slab, tf, orthoAlongZ(6), s, {4, 4}, &withErt);

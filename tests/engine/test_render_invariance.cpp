@@ -45,6 +45,7 @@ TEST_CASE("image sizes: 1x1, odd and non-square share the centre ray", "[engine]
   Camera cam = Camera::orbit(v.grid(), 10, 5, 1);
   RenderSettings s;
   s.tileSize = 8;
+  s.qualityDb = 0;  // one fixed step: the quality control would judge each image size on its own pixels
   Image one = render(v, tf, cam, s, {1, 1});
   REQUIRE(one.width == 1);
   // The centre pixel of any odd-sized image looks along the same ray as a 1×1 image.
@@ -91,12 +92,17 @@ TEST_CASE("empty-space skipping changes no pixel and saves samples", "[engine][r
       for (std::int64_t i = 0; i < v.grid().dims[0]; ++i)
         holes.setValue(i, j, k, (i * 7 + j * 3 + k) % 97 == 0 ? NAN : v.value(i, j, k));
   holes.updateRange();
+  // Besides the presets, a function whose first point is the foot of its ramp: its table starts
+  // there, and everything below reads the table's first entry alone.
+  std::vector<std::string> names = presetNames();
+  names.push_back("foot");
+  const TransferFunction foot({{300, {1, 0.9, 0.8}}, {1500, {1, 1, 1}}}, {{300, 0}, {500, 0.5}, {1500, 0.95}});
   for (const Volume* vol : {&v, static_cast<const Volume*>(&holes)})
-    for (const std::string& name : presetNames())
+    for (const std::string& name : names)
       for (bool shade : {true, false})
         for (bool preint : {false, true})
           for (int cell : {2, 5, 8, 16}) {
-            TransferFunction tf = presetTransferFunction(name, vol->range(), guessHuOffset(*vol));
+            TransferFunction tf = name == "foot" ? foot : presetTransferFunction(name, vol->range(), guessHuOffset(*vol));
             Camera cam = Camera::orbit(vol->grid(), 35, 25, 1.3);
             RenderSettings s;
             s.shade = shade;
@@ -111,7 +117,7 @@ TEST_CASE("empty-space skipping changes no pixel and saves samples", "[engine][r
             REQUIRE(bitEqual(a, b));
             REQUIRE(with.samples <= without.samples);
             // Fine cells on the 48³ phantom skip its air and brain (16-voxel cells are too coarse).
-            if (name == "ct-bone" && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
+            if ((name == "ct-bone" || name == "foot") && vol == &v && cell <= 8) CHECK(with.samples < without.samples / 2);
           }
 }
 

@@ -2,6 +2,8 @@
 // that a request draws only the engine's own fields.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "render_test_util.hpp"
 
 using namespace tilecast;
@@ -47,7 +49,13 @@ TEST_CASE("resolveSettings makes every default concrete from the primary field a
   const Volume box = makeBox({10, 12, 8}, {0.8, 0.5, 2.0}, 7.0);
   const Scene scene = sceneOf(box, constantTf({1, 1, 1}, 0.1));
   const RenderSettings r = resolveSettings(RenderSettings{}, scene, {16, 16});
-  CHECK(r.stepMm == 0.25);  // half the smallest spacing
+  CHECK(r.stepMm == 0);  // under a quality target the frame chooses the step and early termination
+  CHECK(std::isnan(r.ertAlpha));
+  RenderSettings fixed;
+  fixed.qualityDb = 0;
+  const RenderSettings f = resolveSettings(fixed, scene, {16, 16});
+  CHECK(f.stepMm == 0.25);  // without one: half the smallest spacing, and 0.99
+  CHECK(f.ertAlpha == 0.99);
   CHECK(r.window.lo == box.range().lo);
   CHECK(r.window.hi == box.range().hi);
   CHECK(r.muZeroValue == box.range().lo);
@@ -61,9 +69,14 @@ TEST_CASE("resolveSettings makes every default concrete from the primary field a
   CHECK(kept.window.hi == 5);
   CHECK(kept.muZeroValue == 2);
   // Resolving twice changes nothing: what the renderers take as given is a fixed point.
-  const RenderSettings twice = resolveSettings(r, scene, {16, 16});
-  CHECK(twice.stepMm == r.stepMm);
-  CHECK(twice.window.lo == r.window.lo);
+  const RenderSettings twice = resolveSettings(f, scene, {16, 16});
+  CHECK(twice.stepMm == f.stepMm);
+  CHECK(twice.window.lo == f.window.lo);
+  for (double bad : {-1.0, 10.0, 100.0, double(NAN)}) {
+    RenderSettings q;
+    q.qualityDb = bad;
+    CHECK_THROWS_WITH(resolveSettings(q, scene, {16, 16}), Catch::Contains("quality"));
+  }
 
   CHECK_THROWS_WITH(resolveSettings({}, sceneOf(box), {16, 16}), Catch::Contains("transfer function") && Catch::Contains("volume"));
   RenderSettings mip;

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <random>
 
 #include "setup/tf_table.hpp"
 #include "tilecast/transfer_function.hpp"
@@ -83,4 +84,30 @@ TEST_CASE("transfer function JSON: valid and malformed", "[engine][tf]") {
   CHECK_THROWS_WITH(parseTransferFunction(R"({"colour": [[0,2,0,0]], "opacity": [[0, 1]]})", {0, 1}),
                     Catch::Contains("colour"));
   CHECK_THROWS_WITH(loadTransferFunction("/nonexistent/tf.json", {0, 1}), Catch::Contains("/nonexistent/tf.json"));
+}
+
+TEST_CASE("the entries a value range reads are exactly those its lookups weigh", "[engine][tf][skip]") {
+  const TransferFunction tf({{-200, {0, 0, 0}}, {900, {1, 1, 1}}}, {{-200, 0}, {100, 0.3}, {900, 0.9}});
+  const detail::TfTable table(tf, {-1000, 3000}, 0.5);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> value(-1100, 3100), width(0, 40);
+  for (int trial = 0; trial < 20000; ++trial) {
+    const float lo = value(rng), hi = trial % 10 == 0 ? lo : lo + width(rng);
+    const detail::TfTable::EntrySpan span = table.entriesRead(lo, hi);
+    for (int k = 0; k <= 8; ++k) {
+      const float v = k == 8 ? hi : lo + (hi - lo) * float(k) / 8;  // includes both ends
+      const float u = table.position(v);
+      const int i = int(u);
+      INFO("range [" << lo << ", " << hi << "], value " << v << ", position " << u);
+      REQUIRE(span.first <= i);
+      REQUIRE(i <= span.last);
+      if (u > float(i)) REQUIRE(i + 1 <= span.last);  // the next entry has weight
+    }
+  }
+  // Wholly below the table (its first point is the function's first): entry 0 alone.
+  const detail::TfTable::EntrySpan below = table.entriesRead(-1000, -200);
+  CHECK(below.first == 0);
+  CHECK(below.last == 0);
+  CHECK(table.entry(0).alpha == 0.f);
+  CHECK(table.entriesReadIntegrated(-1000, -200).last == 0);
 }

@@ -27,7 +27,8 @@ struct RenderOptions {
   std::string skip = "on";
   int macrocell = 8;
   std::string preintegrate = "off";
-  double ert = 0.99;
+  double ert = NAN;  // chosen for the quality
+  double qualityDb = 45;
   int threads = 0;
   int levels = 0;  // 0: not given
   int tile = 0;    // 0: not given
@@ -122,6 +123,9 @@ nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& req
   nlohmann::ordered_json j = {{"render_ms", renderMs},
                       {"level0_ms", stats.level0Ms},
                       {"setup_ms", stats.setupMs},
+                      {"step_mm", stats.stepMm},
+                      {"ert", stats.ertAlpha},
+                      {"predicted_psnr_db", std::isinf(stats.predictedPsnrDb) ? nlohmann::ordered_json() : nlohmann::ordered_json(stats.predictedPsnrDb)},
                       {"rays", stats.rays},
                       {"samples", stats.samples},
                       {"samples_per_s", renderMs > 0 ? double(stats.samples) / (renderMs / 1000) : 0.0},
@@ -155,6 +159,7 @@ void run(const RenderOptions& o) {
   s.macrocellSize = o.macrocell;
   s.preIntegrate = o.preintegrate == "on";
   s.ertAlpha = o.ert;
+  s.qualityDb = o.qualityDb;
   s.background = parseVec3(o.background, "--background");
   if (!o.window.empty()) s.window = parseRange(o.window, "--window");
   s.muPerMm = o.mu;
@@ -226,7 +231,11 @@ void addRenderCommand(CLI::App& app) {
   look->add_option("--up", o->up, "Up vector X,Y,Z");
   cmd->add_flag("--ortho", o->ortho, "Orthographic projection");
   cmd->add_option("--fov", o->fovDeg, "Vertical field of view in degrees (perspective)")->capture_default_str();
-  cmd->add_option("--step", o->stepMm, "Sample step in mm (default: half the smallest spacing)");
+  cmd->add_option("--quality", o->qualityDb,
+                  "Target PSNR in dB against the reference; the step and early termination are chosen for it "
+                  "(20..80; 0: fixed defaults, half the smallest spacing and 0.99)")
+      ->capture_default_str();
+  cmd->add_option("--step", o->stepMm, "Sample step in mm (default: chosen for --quality)");
   cmd->add_option("--shade", o->shade, "Blinn-Phong shading: on or off")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
@@ -238,7 +247,7 @@ void addRenderCommand(CLI::App& app) {
                   "Composite: pre-integrated transfer function, classifying each segment by both ends: on or off")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
-  cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
+  cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables; default: chosen for --quality)");
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   auto* prog = cmd->add_option_group("Progressive refinement", "Tiles of T = 2^(L-1) pixels refined over L levels");
   prog->add_option("--levels", o->levels, "Refinement levels L (1: one-shot; default 1)");

@@ -170,6 +170,7 @@ struct Server::Impl {
     s.isoValue = number(req, "iso", s.isoValue);
     s.stepMm = number(req, "stepMm", s.stepMm);
     s.ertAlpha = number(req, "ert", s.ertAlpha);
+    s.qualityDb = number(req, "quality", s.qualityDb);
     auto flag = [&](const char* field, bool& target) {
       if (!req.contains(field)) return;
       if (!req[field].is_boolean()) throw RequestError(std::string("field '") + field + "': expected true or false");

@@ -78,6 +78,9 @@ struct FrameStats {
   /// classification of the macrocells for it and the search for empty tiles, all redone every
   /// frame (with no Engine built first, a volume's first frame also builds its macrocells).
   double setupMs = 0;
+  double stepMm = 0;           ///< the step the frame sampled with (chosen or given)
+  double ertAlpha = 1;         ///< the early termination it used (composite)
+  double predictedPsnrDb = 0;  ///< what the quality control predicted (0: the settings fixed both)
   std::uint64_t rays = 0, samples = 0;
   int tileLevels = 0;       ///< delivered (a fill counts once)
   int emptyTiles = 0;       ///< delivered as a fill: their finer levels were never scheduled

@@ -41,11 +41,18 @@ struct Lighting {
 /// resolveSettings() makes every default concrete and checks every value.
 struct RenderSettings {
   BlendMode mode = BlendMode::Composite;
-  double stepMm = 0;  ///< sample spacing along a ray; 0: half the smallest voxel spacing
+  /// The image quality the engine aims for, as PSNR in dB against the reference renderer: when
+  /// the step or early termination is left to it (stepMm 0, ertAlpha NaN), it chooses them for
+  /// this target from the scene's data and transfer function (see quality.hpp). 0: no target, the
+  /// fixed defaults (half the smallest voxel spacing, early termination at 0.99).
+  double qualityDb = 45;
+  /// Sample spacing along a ray; 0: chosen for qualityDb.
+  double stepMm = 0;
   bool shade = true;  ///< composite and iso: Blinn–Phong with a headlight
   Lighting lighting;
-  /// Composite: stop a ray once its opacity reaches this (1 disables early termination).
-  double ertAlpha = 0.99;
+  /// Composite: stop a ray once its opacity reaches this (1 disables early termination); NaN:
+  /// chosen for qualityDb.
+  double ertAlpha = NAN;
   double isoValue = 0;
   Vec3 background{0, 0, 0};
   /// MIP, MinIP and average: the data window mapped to black..white (lo == hi: the volume's range).
@@ -67,12 +74,14 @@ struct RenderSettings {
   int tileSize = 16;  ///< one-shot render(): pixels per tile, the unit of parallel work
 };
 
-/// The settings a frame of `scene` at `size` is rendered with: every default made concrete for
-/// the scene's first field (stepMm, window, muZeroValue) and every value checked. The one place
-/// where defaults are chosen and settings validated; render(), Engine::render() and the
-/// reference renderer all go through it. Throws std::invalid_argument naming the field that is
-/// wrong (a non-positive size or step, a NaN parameter, composite mode without a transfer
-/// function, ...). Thread-safe.
+/// The settings a frame of `scene` at `size` is rendered with: every value checked and the
+/// defaults that do not need the renderer made concrete for the scene's first field (window,
+/// muZeroValue; with qualityDb 0 also stepMm and ertAlpha). Under a quality target, stepMm 0 and
+/// ertAlpha NaN stay as they are: the frame chooses them when it starts (chooseSampling() in
+/// quality.hpp says what it will choose). The one place where settings are validated;
+/// render(), Engine::render() and the reference renderer all go through it. Throws
+/// std::invalid_argument naming the field that is wrong (a non-positive size or step, a NaN
+/// parameter, composite mode without a transfer function, ...). Thread-safe.
 RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size);
 
 }  // namespace tilecast

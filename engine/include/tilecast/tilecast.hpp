@@ -14,6 +14,7 @@
 #include "tilecast/image_assembler.hpp"
 #include "tilecast/image_metrics.hpp"
 #include "tilecast/phantom.hpp"
+#include "tilecast/quality.hpp"
 #include "tilecast/rasterize.hpp"
 #include "tilecast/reference_render.hpp"
 #include "tilecast/refinement.hpp"

@@ -220,13 +220,17 @@ Image renderReference(const Scene& scene, const Camera& camera, const RenderSett
   const Field& field = scene.primary();
   const Grid& grid = field.volume->grid();
   // The fast path's frame geometry (pixel rays, voxel transforms), then everything else in double.
+  const double finest = minComponent(grid.spacingMm) / 16;
+  const double step = options.stepMm > 0 ? options.stepMm : s.stepMm > 0 ? std::min(s.stepMm, finest) : finest;
   RenderSettings geometryOnly = s;
   geometryOnly.skipEmptySpace = false;
+  geometryOnly.stepMm = step;
+  geometryOnly.ertAlpha = 1;
   const detail::FrameSetup f = detail::makeFrameSetup(scene, camera, geometryOnly, size);
   const ValueRange range = field.volume->range();
   Reference ref{s, field.transferFunction, {*field.volume, {grid.dims[0], grid.dims[1], grid.dims[2]}},
                 grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z})};
-  ref.step = options.stepMm > 0 ? options.stepMm : std::min(s.stepMm, minComponent(grid.spacingMm) / 16);
+  ref.step = step;
   ref.ertTransmission = options.ertAlpha < 1 ? 1 - options.ertAlpha : -1;
   ref.muPerUnit = range.hi > s.muZeroValue ? s.muPerMm / (range.hi - s.muZeroValue) : 0.0;
   ref.windowScale = s.window.hi > s.window.lo ? 1 / (s.window.hi - s.window.lo) : 0;

@@ -56,29 +56,43 @@ TileResult renderTileLevel(const FrameSetup& f, const S& sampler, const TileJob&
   return r;
 }
 
+// fn(sampler, integrator, keepAlive) for the frame's sampler (the primary field's voxel type, in
+// blocks of blockSize³ from the volume's cache or, for blockSize 0, linear) and integrator (the
+// setup's mode); keepAlive owns what the sampler reads. Picked once, at compile time.
+template <class F> decltype(auto) withFrameSampler(const FrameSetup& setup, const Volume& volume, int blockSize, F&& fn) {
+  return withVoxelType(volume.type(), [&](auto type) {
+    using T = decltype(type);
+    return withIntegrator(setup, [&](auto integrator) {
+      if (blockSize > 0) {
+        auto voxels = VolumeCache::blocked<T>(volume, blockSize);
+        return fn(BlockedSampler<T>(*voxels, volume.grid()), integrator, voxels);
+      }
+      return fn(Sampler<T>(volume), integrator, nullptr);
+    });
+  });
+}
+
 // Renders one tile-level of a frame; thread-safe, any number of calls at once.
 using TileRenderer = std::function<TileResult(const TileJob&, const std::atomic<bool>* cancel)>;
 
-// The tile renderer of a frame: the sampler for the primary field's voxel type, over the voxels in
-// blocks of blockSize³ (from the volume's cache, kept alive by the renderer) or, for blockSize 0,
-// in their linear layout; and the integrator for the setup's mode. `setup` must outlive the
-// renderer.
+// The tile renderer of a frame. `setup` must outlive it.
 inline TileRenderer makeTileRenderer(const FrameSetup& setup, const Volume& volume, int blockSize) {
-  auto bind = [&setup](auto sampler, auto keepAlive) {
-    return withIntegrator(setup, [&](auto integrator) {
-      using I = decltype(integrator);
-      return TileRenderer([&setup, sampler, keepAlive](const TileJob& job, const std::atomic<bool>* cancel) {
-        return renderTileLevel<I>(setup, sampler, job, cancel);
-      });
+  return withFrameSampler(setup, volume, blockSize, [&setup](auto sampler, auto integrator, auto keepAlive) {
+    using I = decltype(integrator);
+    return TileRenderer([&setup, sampler, keepAlive](const TileJob& job, const std::atomic<bool>* cancel) {
+      return renderTileLevel<I>(setup, sampler, job, cancel);
     });
-  };
-  return withVoxelType(volume.type(), [&](auto type) {
-    using T = decltype(type);
-    if (blockSize > 0) {
-      auto voxels = VolumeCache::blocked<T>(volume, blockSize);
-      return bind(BlockedSampler<T>(*voxels, volume.grid()), voxels);
-    }
-    return bind(Sampler<T>(volume), nullptr);
+  });
+}
+
+// Traces any world-space rays with the frame's sampler and integrator; thread-safe. `setup` must
+// outlive it. For probes off the image (the quality control), not for pixels.
+using RayTracer = std::function<PixelResult(const Ray&)>;
+
+inline RayTracer makeRayTracer(const FrameSetup& setup, const Volume& volume) {
+  return withFrameSampler(setup, volume, 0, [&setup](auto sampler, auto integrator, auto) {
+    using I = decltype(integrator);
+    return RayTracer([&setup, sampler](const Ray& ray) { return tracePixel<I>(setup, sampler, ray); });
   });
 }
 

@@ -9,6 +9,7 @@
 #include "schedule/schedulers.hpp"
 #include "setup/empty_tiles.hpp"
 #include "setup/frame_setup.hpp"
+#include "tilecast/quality.hpp"
 
 namespace tilecast::detail {
 
@@ -16,14 +17,21 @@ namespace {
 
 // What every task of a frame reads, fixed before the first one starts.
 struct FramePlan {
+  SamplingChoice sampling;
   FrameSetup setup;
   TileGrid tiles;
   std::vector<std::uint8_t> emptyTile;  // per tile: rendered as one pixel and delivered as a fill
   std::vector<int> tileLevels;          // per tile: the levels scheduled (1 for an empty tile)
 };
 
+// The sampling (chosen for the quality target where the settings leave it open), the set-up and
+// the empty tiles. Runs in the frame's arena: the quality control's probes are parallel.
 void planFrame(FramePlan& plan, const FrameRequest& r) {
-  plan.setup = makeFrameSetup(r.scene, r.camera, r.settings, r.size);
+  plan.sampling = chooseSampling(r.scene, r.settings, r.camera, r.size);
+  RenderSettings s = r.settings;
+  s.stepMm = plan.sampling.stepMm;
+  s.ertAlpha = plan.sampling.ertAlpha;
+  plan.setup = makeFrameSetup(r.scene, r.camera, s, r.size);
   plan.tiles = TileGrid(r.size.width, r.size.height, r.refinement.tileSize);
   plan.emptyTile = r.emptyTiles ? findEmptyTiles(plan.setup, plan.tiles)
                                 : std::vector<std::uint8_t>(std::size_t(plan.tiles.count()), 0);
@@ -152,7 +160,10 @@ FrameStats runFrame(FrameState& frame, tbb::task_arena& arena) {
   }
   const double setupStart = frame.msSinceStart();
   FramePlan plan;
-  planFrame(plan, r);
+  arena.execute([&] { planFrame(plan, r); });
+  stats.stepMm = plan.sampling.stepMm;
+  stats.ertAlpha = plan.sampling.ertAlpha;
+  stats.predictedPsnrDb = plan.sampling.predictedPsnrDb;
   const TileRenderer renderTile = makeTileRenderer(plan.setup, *r.scene.primary().volume, r.layout == VoxelLayout::Blocked ? r.blockSize : 0);
   stats.setupMs = frame.msSinceStart() - setupStart;
 

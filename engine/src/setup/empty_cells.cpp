@@ -4,7 +4,7 @@
 
 namespace tilecast::detail {
 
-EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table) : m_grid(cells.grid()) {
+EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated) : m_grid(cells.grid()) {
   m_prefix = table.opaquePrefix();
   m_empty.assign(std::size_t(cells.cellCount()), 0);
   // A cell with an unknown range reads every entry.
@@ -12,12 +12,10 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table) : m_grid(c
   for (std::int64_t c = 0; c < cells.cellCount(); ++c) {
     const float lo = cells.minOf(c), hi = cells.maxOf(c);
     if (!(lo <= hi) || std::isinf(lo) || std::isinf(hi)) continue;
-    // The lookups of any value in [lo, hi] read entries from index(lo) to index(hi) + 1; one more
-    // on each side absorbs float rounding in the index computation.
-    const int i0 = std::max(table.indexOf(lo) - 1, 0);
-    const int i1 = std::min(table.indexOf(hi) + 2, TfTable::kEntries);
-    m_entries[std::size_t(c)] = {std::uint16_t(i0), std::uint16_t(i1)};
-    m_empty[std::size_t(c)] = m_prefix[std::size_t(i1) + 1] - m_prefix[std::size_t(i0)] == 0;
+    const TfTable::EntrySpan read = preIntegrated ? table.entriesReadIntegrated(lo, hi) : table.entriesRead(lo, hi);
+    TILECAST_DCHECK(0 <= read.first && read.first <= read.last && read.last <= TfTable::kEntries);
+    m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
+    m_empty[std::size_t(c)] = m_prefix[std::size_t(read.last) + 1] - m_prefix[std::size_t(read.first)] == 0;
   }
 }
 

@@ -16,7 +16,9 @@ namespace tilecast::detail {
 class EmptyCells {
  public:
   EmptyCells() = default;
-  EmptyCells(const Macrocells& cells, const TfTable& table);
+  // `preIntegrated`: the frame classifies segments with PreIntegratedTable, which reads the table
+  // at positions computed in double.
+  EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated);
 
   bool enabled() const { return !m_empty.empty(); }
   const CellGrid& grid() const { return m_grid; }

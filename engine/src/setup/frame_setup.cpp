@@ -60,7 +60,7 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
   if (!s.skipEmptySpace) return;
   switch (s.mode) {
     case BlendMode::Composite:
-      f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table);
+      f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table, f.preint.enabled());
       break;
     case BlendMode::Mip:
     case BlendMode::MinIp:

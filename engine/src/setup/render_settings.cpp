@@ -35,7 +35,10 @@ void checkValues(const RenderSettings& s, ImageSize size) {
   if (std::int64_t(size.width) * size.height > (std::int64_t(1) << 28))
     throw std::invalid_argument("render: image larger than 2^28 pixels");
   if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("render: step must be positive");
-  if (!(s.ertAlpha > 0 && s.ertAlpha <= 1)) throw std::invalid_argument("render: early termination alpha must be in (0, 1]");
+  if (!std::isnan(s.ertAlpha) && !(s.ertAlpha > 0 && s.ertAlpha <= 1))
+    throw std::invalid_argument("render: early termination alpha must be in (0, 1] (or NaN: chosen for the quality)");
+  if (!(s.qualityDb == 0 || (s.qualityDb >= 20 && s.qualityDb <= 80)))
+    throw std::invalid_argument("render: quality must be 0 (off) or in 20..80 dB");
   if (s.tileSize <= 0) throw std::invalid_argument("render: tile size must be positive");
   if (s.threads < 0) throw std::invalid_argument("render: thread count must not be negative");
   if (s.macrocellSize < 2 || s.macrocellSize > 64)
@@ -61,7 +64,10 @@ RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scen
   RenderSettings s = settings;
   const Grid& grid = field.volume->grid();
   const ValueRange range = field.volume->range();
-  if (s.stepMm == 0) s.stepMm = 0.5 * minComponent(grid.spacingMm);
+  if (s.qualityDb == 0) {  // no target: the fixed defaults
+    if (s.stepMm == 0) s.stepMm = 0.5 * minComponent(grid.spacingMm);
+    if (std::isnan(s.ertAlpha)) s.ertAlpha = 0.99;
+  }
   if (!(s.window.hi > s.window.lo)) s.window = range;
   if (std::isnan(s.muZeroValue)) s.muZeroValue = range.lo;
   return s;

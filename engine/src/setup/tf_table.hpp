@@ -29,14 +29,40 @@ class TfTable {
   // NaN is missing data: fully transparent, whatever the function says. Without a branch: NaN
   // fails both comparisons and reads the transparent entry kept just before the table.
   TILECAST_HOT TfEntry lookup(float v) const {
-    const float x = (v - m_lo) * m_scale;
-    const float u = x >= 0.f ? minOf(x, float(kEntries - 1)) : (x < 0.f ? 0.f : -1.f);
+    const float u = position(v);
     const int i = int(u);
     const float f = u - float(i);
     const TfEntry& a = table()[i];
     const TfEntry& b = table()[i + 1];
     return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b),
             a.alpha + f * (b.alpha - a.alpha)};
+  }
+  // Where a lookup of v reads: entry int(u) and, with weight u − int(u), the next one; −1 for
+  // NaN (the transparent entry kept before the table).
+  TILECAST_HOT float position(float v) const {
+    const float x = (v - m_lo) * m_scale;
+    return x >= 0.f ? minOf(x, float(kEntries - 1)) : (x < 0.f ? 0.f : -1.f);
+  }
+  struct EntrySpan {
+    int first, last;  // inclusive
+  };
+  // The entries that lookups of the values in [lo, hi] read with a non-zero weight, exactly (no
+  // margin): position() is monotone in the value, and a value at a whole position k reads entry k
+  // alone (a + 0·(b − a) is a). A range below the table reads entry 0 alone. Precondition:
+  // lo ≤ hi, both finite.
+  EntrySpan entriesRead(float lo, float hi) const {
+    const float a = position(lo), b = position(hi);
+    const int whole = int(b);
+    return {int(a), b > float(whole) ? whole + 1 : whole};
+  }
+  // The same for pre-integration, whose positions are computed in double: one entry of margin each
+  // side for the rounding between double and float, except for a range wholly below or above the
+  // table, where the function is constant in both.
+  EntrySpan entriesReadIntegrated(float lo, float hi) const {
+    const double a = (double(lo) - double(m_lo)) * double(m_scale), b = (double(hi) - double(m_lo)) * double(m_scale);
+    if (b <= 0) return {0, 0};
+    if (a >= double(kEntries - 1)) return {kEntries - 1, kEntries};
+    return {std::max(indexOf(lo) - 1, 0), std::min(indexOf(hi) + 2, kEntries)};
   }
   double stepMm() const { return m_stepMm; }
   float lo() const { return m_lo; }

@@ -20,4 +20,24 @@ std::shared_ptr<const detail::Macrocells> VolumeCache::macrocells(const Volume& 
   return cells;
 }
 
+std::vector<double> VolumeCache::memo(const Volume& volume, const std::string& key) {
+  VolumeCache& cache = of(volume);
+  std::lock_guard lock(cache.m_mutex);
+  for (const auto& [k, values] : cache.m_memo)
+    if (k == key) return values;
+  return {};
+}
+
+void VolumeCache::remember(const Volume& volume, const std::string& key, std::vector<double> values) {
+  VolumeCache& cache = of(volume);
+  std::lock_guard lock(cache.m_mutex);
+  for (auto& [k, v] : cache.m_memo)
+    if (k == key) {
+      v = std::move(values);
+      return;
+    }
+  if (cache.m_memo.size() >= kMemoEntries) cache.m_memo.pop_front();
+  cache.m_memo.emplace_back(key, std::move(values));
+}
+
 }  // namespace tilecast

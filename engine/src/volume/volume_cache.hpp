@@ -4,7 +4,9 @@
 // the same voxels), so whichever copy asks, the data is the same.
 #pragma once
 
+#include <deque>
 #include <memory>
+#include <string>
 #include <mutex>
 #include <utility>
 #include <variant>
@@ -24,6 +26,12 @@ class VolumeCache {
   static std::shared_ptr<const detail::BlockedVoxels<T>> blocked(const Volume& volume, int blockSize);
   // The min/max macrocell grid for empty-space skipping.
   static std::shared_ptr<const detail::Macrocells> macrocells(const Volume& volume, int cellSize);
+  // Numbers a renderer worked out from the voxels and keeps with them (e.g. the sampling chosen
+  // for a quality target), under a key of its own; empty when nothing is kept under it. At most
+  // kMemoEntries are kept (the oldest go first).
+  static std::vector<double> memo(const Volume& volume, const std::string& key);
+  static void remember(const Volume& volume, const std::string& key, std::vector<double> values);
+  static constexpr std::size_t kMemoEntries = 64;
 
  private:
   template <class T> using BlockedPtr = std::shared_ptr<const detail::BlockedVoxels<T>>;
@@ -36,6 +44,7 @@ class VolumeCache {
   std::mutex m_mutex;
   std::vector<std::pair<int, AnyBlocked>> m_blocked;
   std::vector<std::pair<int, std::shared_ptr<const detail::Macrocells>>> m_macrocells;
+  std::deque<std::pair<std::string, std::vector<double>>> m_memo;
 };
 
 template <class T>

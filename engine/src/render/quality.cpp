@@ -1,0 +1,251 @@
+// Error-controlled sampling (tilecast/quality.hpp): probe rays at candidate steps against the same
+// rays at a fine step, coarsest candidate first.
+#include "tilecast/quality.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <tbb/parallel_for.h>
+
+#include "core/check.hpp"
+#include "render/tile_render.hpp"
+#include "setup/frame_setup.hpp"
+#include "volume/volume_cache.hpp"
+
+namespace tilecast {
+
+namespace {
+
+// Enough probes that the mean squared error over them is within about ±15 % (±0.6 dB) of the
+// mean over a view's pixels, for the scenes of docs/BENCHMARKS.md; the margin covers that.
+constexpr int kProbes = 768;
+constexpr double kMarginDb = 1.0;
+// A view is checked on about this many of its own pixels (a regular lattice), with a margin for
+// the sampling noise of the estimate over so many pixels.
+constexpr int kViewProbes = 1024;
+constexpr double kViewMarginDb = 1.0;
+// Candidate steps, in units of the smallest voxel spacing: 4 down to 1/16 by factors of 2^(1/4).
+constexpr double kCoarsestStep = 4.0, kFinestStep = 1.0 / 16, kLadder = 1.189207115002721;  // 2^(1/4)
+// The probes' reference: a step four times finer than the candidate it judges, at most a quarter
+// voxel, and early termination so late that what it leaves (1e-4) is far below any target.
+constexpr double kReferenceErt = 0.9999;
+constexpr double kRichardson = 16.0 / 15.0;
+
+// A deterministic generator (splitmix64): the probes must be the same on every machine and run.
+struct Rng {
+  std::uint64_t state;
+  double next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return double(z >> 11) * 0x1.0p-53;  // [0, 1)
+  }
+};
+
+// Rays from uniformly random directions through uniformly random points of the disc of the
+// volume's bounding sphere across each direction: orthographic views from every side, as many
+// as meet the volume's cell box.
+std::vector<Ray> probeRays(const Grid& grid) {
+  const Vec3 centre = grid.centreMm();
+  const double radius = grid.radiusMm();
+  const Mat3 voxelFromWorld = grid.worldFromVoxelLinear().inverse();
+  const Bounds3 box = grid.voxelBounds();
+  Rng rng{0x7157ca57ull};
+  std::vector<Ray> rays;
+  for (int attempt = 0; attempt < 8 * kProbes && int(rays.size()) < kProbes; ++attempt) {
+    const double z = 2 * rng.next() - 1, phi = 2 * std::numbers::pi * rng.next();
+    const double s = std::sqrt(std::max(0.0, 1 - z * z));
+    const Vec3 dir{s * std::cos(phi), s * std::sin(phi), z};
+    const Vec3 helper = std::fabs(dir.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    const Vec3 e1 = normalize(cross(dir, helper)), e2 = cross(dir, e1);
+    const double r = radius * std::sqrt(rng.next()), theta = 2 * std::numbers::pi * rng.next();
+    const Vec3 origin = centre + e1 * (r * std::cos(theta)) + e2 * (r * std::sin(theta)) - dir * (2 * radius);
+    const Ray voxelRay{voxelFromWorld * (origin - grid.originMm), voxelFromWorld * dir};
+    if (!clipRay(voxelRay, box).empty()) rays.push_back({origin, dir});
+  }
+  return rays;
+}
+
+// The probes' colours as a frame with `s` (step and early termination concrete) would give them,
+// over the background.
+std::vector<detail::Vec3f> traceProbes(const Scene& scene, const RenderSettings& s, const std::vector<Ray>& rays) {
+  const Grid& grid = scene.primary().volume->grid();
+  const detail::FrameSetup f = detail::makeFrameSetup(scene, Camera::orbit(grid, 0, 0), s, {1, 1});
+  const detail::RayTracer trace = detail::makeRayTracer(f, *scene.primary().volume);
+  std::vector<detail::Vec3f> rgb(rays.size());
+  const float bgR = float(s.background.x), bgG = float(s.background.y), bgB = float(s.background.z);
+  tbb::parallel_for(std::size_t(0), rays.size(), [&](std::size_t i) {
+    const detail::PixelResult p = trace(rays[i]);
+    const float t = 1.f - p.a;
+    rgb[i] = {p.r + t * bgR, p.g + t * bgG, p.b + t * bgB};
+  });
+  return rgb;
+}
+
+// Root mean square over the probes and the three channels; summed in probe order, so the result
+// does not depend on the thread count.
+double rmsError(const std::vector<detail::Vec3f>& a, const std::vector<detail::Vec3f>& b) {
+  TILECAST_CHECK_EQ(a.size(), b.size());
+  if (a.empty()) return 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double dr = a[i].x - b[i].x, dg = a[i].y - b[i].y, db = a[i].z - b[i].z;
+    sum += dr * dr + dg * dg + db * db;
+  }
+  return std::sqrt(sum / (3.0 * double(a.size())));
+}
+
+double psnrOf(double rms) { return rms > 0 ? -20 * std::log10(rms) : std::numeric_limits<double>::infinity(); }
+
+// Early termination that leaves at most a quarter of the target's error (−12 dB) behind.
+double ertFor(double qualityDb) { return 1 - std::pow(10.0, -(qualityDb + 12) / 20); }
+
+// What changes the image and so the choice; the camera does not. Hexadecimal floats: exact.
+std::string lookKey(const Scene& scene, const RenderSettings& s) {
+  std::string key;
+  char buf[64];
+  auto num = [&](double v) {
+    std::snprintf(buf, sizeof buf, "%a,", v);
+    key += buf;
+  };
+  key += "sampling:" + std::string(toString(s.mode)) + (s.shade ? ",shade," : ",flat,") +
+         (s.preIntegrate ? "preint," : "point,");
+  for (double v : {s.qualityDb, s.stepMm, s.ertAlpha, s.lighting.ambient, s.lighting.diffuse, s.lighting.specular,
+                   s.lighting.shininess, s.isoValue, s.background.x, s.background.y, s.background.z, s.window.lo,
+                   s.window.hi, s.muPerMm, s.muZeroValue})
+    num(v);
+  const TransferFunction& tf = scene.primary().transferFunction;
+  num(tf.unitLengthMm());
+  for (const ColourPoint& p : tf.colourPoints()) num(p.value), num(p.rgb.x), num(p.rgb.y), num(p.rgb.z);
+  key += "|";
+  for (const OpacityPoint& p : tf.opacityPoints()) num(p.value), num(p.alpha);
+  return key;
+}
+
+// Probe colours against a reference of the same probes at a quarter of the finest step judged so
+// far, without (practically) early termination: the reference is traced once and refined only
+// when a candidate comes within four times its step.
+class ProbeJudge {
+ public:
+  ProbeJudge(const Scene& scene, const RenderSettings& s, std::vector<Ray> rays, double spacingMm)
+      : m_scene(scene), m_settings(s), m_rays(std::move(rays)), m_spacing(spacingMm) {}
+
+  // The root-mean-square error of the probes traced at `stepMm` with early termination `ert`.
+  double rms(double stepMm, double ert) {
+    const double wanted = std::min(0.25 * m_spacing, 0.25 * stepMm);
+    if (m_reference.empty() || m_referenceStep > wanted * 1.001) {
+      RenderSettings fine = m_settings;
+      fine.stepMm = m_referenceStep = wanted;
+      fine.ertAlpha = kReferenceErt;
+      m_reference = traceProbes(m_scene, fine, m_rays);
+    }
+    RenderSettings probe = m_settings;
+    probe.stepMm = stepMm;
+    probe.ertAlpha = ert;
+    // The reference's own error is about (1/4)² of the candidate's, and mostly of the same sign,
+    // so the difference understates the candidate's error by that much (Richardson).
+    return rmsError(traceProbes(m_scene, probe, m_rays), m_reference) * kRichardson;
+  }
+
+ private:
+  const Scene& m_scene;
+  const RenderSettings& m_settings;
+  std::vector<Ray> m_rays;
+  double m_spacing;
+  double m_referenceStep = 0;
+  std::vector<detail::Vec3f> m_reference;
+};
+
+double allowedRms(double qualityDb, double marginDb) { return std::pow(10.0, -(qualityDb + marginDb) / 20); }
+
+// The camera-independent choice: the coarsest step of the ladder whose probes from every side
+// meet the target with the margin.
+SamplingChoice search(const Scene& scene, const RenderSettings& s) {
+  SamplingChoice c;
+  c.chosen = true;
+  c.ertAlpha = std::isnan(s.ertAlpha) ? (s.mode == BlendMode::Composite ? ertFor(s.qualityDb) : 1.0) : s.ertAlpha;
+  const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
+  if (s.stepMm > 0) {  // only early termination was left to us: no probe needed
+    c.stepMm = s.stepMm;
+    return c;
+  }
+  ProbeJudge judge(scene, s, probeRays(scene.primary().volume->grid()), spacing);
+  for (double h = kCoarsestStep * spacing; h >= kFinestStep * spacing * 0.999; h /= kLadder) {
+    c.stepMm = h;
+    const double rms = judge.rms(h, c.ertAlpha);
+    c.predictedPsnrDb = psnrOf(rms);
+    if (rms <= allowedRms(s.qualityDb, kMarginDb)) return c;
+  }
+  c.belowTarget = true;
+  return c;
+}
+
+// The pixel centres of a regular lattice over the image, about kViewProbes of them (all pixels of
+// a small image); it does not depend on the tiles, so every refinement of a view samples alike.
+std::vector<Ray> viewRays(const Scene& scene, const RenderSettings& s, const Camera& camera, ImageSize size) {
+  RenderSettings geometry = s;
+  geometry.stepMm = 1;
+  geometry.ertAlpha = 1;
+  geometry.skipEmptySpace = false;
+  const detail::FrameSetup f = detail::makeFrameSetup(scene, camera, geometry, size);
+  const double pixels = double(size.width) * size.height;
+  const int stride = std::max(1, int(std::lround(std::sqrt(pixels / kViewProbes))));
+  std::vector<Ray> rays;
+  for (int y = stride / 2; y < size.height; y += stride)
+    for (int x = stride / 2; x < size.width; x += stride) rays.push_back(detail::pixelRay(f, x, y));
+  return rays;
+}
+
+}  // namespace
+
+SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings) {
+  const RenderSettings s = resolveSettings(settings, scene, {1, 1});
+  SamplingChoice c;
+  if (s.stepMm > 0 && !std::isnan(s.ertAlpha)) {  // nothing left to choose (or no quality target)
+    c.stepMm = s.stepMm;
+    c.ertAlpha = s.ertAlpha;
+    return c;
+  }
+  const Volume& volume = *scene.primary().volume;
+  const std::string key = lookKey(scene, s);
+  const std::vector<double> kept = VolumeCache::memo(volume, key);
+  if (kept.size() == 4) return {kept[0], kept[1], kept[2], true, kept[3] != 0};
+  c = search(scene, s);
+  VolumeCache::remember(volume, key, {c.stepMm, c.ertAlpha, c.predictedPsnrDb, c.belowTarget ? 1.0 : 0.0});
+  return c;
+}
+
+SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings, const Camera& camera,
+                              ImageSize size) {
+  SamplingChoice c = chooseSampling(scene, settings);
+  if (!c.chosen || settings.stepMm > 0) return c;
+  const RenderSettings s = resolveSettings(settings, scene, size);
+  const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
+  ProbeJudge judge(scene, s, viewRays(scene, s, camera, size), spacing);
+  const double allowed = allowedRms(s.qualityDb, kViewMarginDb);
+  // The view's own pixels: finer while they miss the target, coarser (at most two rungs) while
+  // they beat it with room to spare.
+  double rms = judge.rms(c.stepMm, c.ertAlpha);
+  while (rms > allowed && c.stepMm / kLadder >= kFinestStep * spacing * 0.999) {
+    c.stepMm /= kLadder;
+    rms = judge.rms(c.stepMm, c.ertAlpha);
+  }
+  for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= kCoarsestStep * spacing * 1.001; ++rung) {
+    const double coarser = judge.rms(c.stepMm * kLadder, c.ertAlpha);
+    if (coarser > allowed) break;
+    c.stepMm *= kLadder;
+    rms = coarser;
+  }
+  c.predictedPsnrDb = psnrOf(rms);
+  c.belowTarget = rms > allowed;
+  return c;
+}
+
+}  // namespace tilecast
