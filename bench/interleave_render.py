@@ -4,7 +4,10 @@ so that a noisy, shared machine slows both alike. Reads render_ms from each run'
 (the engine's request-to-last-tile time, without loading) and prints, per case, the medians and
 the ratio B/A of the medians.
 
-  bench/interleave_render.py OLD_TILECAST NEW_TILECAST [--rounds 9] [--data ../shared/data]
+  bench/interleave_render.py OLD_TILECAST NEW_TILECAST [--rounds 9] [--repeat 0] [--data ../shared/data]
+
+With --repeat N each run renders a warm-up frame and N timed ones (a session's steady state, the
+volume's derived data built) and contributes the median of those N.
 """
 import argparse
 import json
@@ -28,10 +31,12 @@ def cases(data):
     ]
 
 
-def render_ms(binary, args):
-    out = subprocess.run([binary, "render", *args, "--stats", "-q", "-o", "/tmp/interleave.png"],
+def render_ms(binary, args, repeat):
+    extra = ["--repeat", str(repeat)] if repeat > 0 else []
+    out = subprocess.run([binary, "render", *args, *extra, "--stats", "-q", "-o", "/tmp/interleave.png"],
                          check=True, capture_output=True, text=True).stdout
-    return json.loads(out.strip().splitlines()[-1])["render_ms"]
+    stats = json.loads(out.strip().splitlines()[-1])
+    return statistics.median(stats["render_ms_runs"]) if repeat > 0 else stats["render_ms"]
 
 
 def main():
@@ -39,18 +44,20 @@ def main():
     ap.add_argument("old")
     ap.add_argument("new")
     ap.add_argument("--rounds", type=int, default=9)
+    ap.add_argument("--repeat", type=int, default=0, help="timed frames per run after a warm-up one")
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "../../shared/data"))
     o = ap.parse_args()
     volume, todo = cases(o.data)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     print(f"machine: {cpu}, {os.cpu_count()} cores, {platform.system()}; 2 render threads; volume {volume}")
-    print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms\n")
+    frames = f", each the median of {o.repeat} frames after a warm-up" if o.repeat > 0 else ""
+    print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms{frames}\n")
     print(f"| case | A ms | B ms | B/A |\n|---|---|---|---|")
     for name, args in todo:
         a, b = [], []
         for _ in range(o.rounds):
-            a.append(render_ms(o.old, args))
-            b.append(render_ms(o.new, args))
+            a.append(render_ms(o.old, args, o.repeat))
+            b.append(render_ms(o.new, args, o.repeat))
         ma, mb = statistics.median(a), statistics.median(b)
         print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} |", flush=True)
 

@@ -7,6 +7,7 @@ add_executable(tilecast_tests
   engine/test_geometry.cpp
   engine/test_volume_io.cpp
   engine/test_sampler.cpp
+  engine/test_cell_walk.cpp
   engine/test_transfer_function.cpp
   engine/test_render_analytic.cpp
   engine/test_render_invariance.cpp

@@ -17,12 +17,14 @@ def matched(lighting, light_option, lights, threads, ert_alpha):
         "white: vtkLight's default black one would cancel the ambient term. Tilecast: a two-sided headlight.",
         f"{threads} threads: vtkMultiThreader.SetGlobalMaximumNumberOfThreads({threads}) and the fixed-point "
         f"mapper's SetNumberOfThreads; `tilecast render --threads {threads}`.",
-        "Step: Tilecast's default, half the smallest voxel spacing, given to both (`--step`, SetSampleDistance); "
-        "AutoAdjustSampleDistances off, ImageSampleDistance 1. The CT head also at one voxel (FP's default 1.0).",
+        "Step: VTK at one voxel, the smallest spacing (SetSampleDistance; the fixed-point mapper's default 1.0 "
+        "on unit spacing), AutoAdjustSampleDistances off, ImageSampleDistance 1; Tilecast at its defaults "
+        "(the step and early termination its --quality 45 chooses, in the table). The CT head also with "
+        "Tilecast at one voxel (`--step`), the same step as VTK.",
         "Trilinear interpolation, classified after interpolating; the same piecewise-linear colour and opacity "
         "points; opacity per unitLengthMm = ScalarOpacityUnitDistance, corrected for the step by both.",
-        f"Early termination: Tilecast `--ert {ert_alpha:.5f}`, where VTK's fixed-point caster stops "
-        "(transmission below 255/32767).",
+        f"Early termination: at one voxel Tilecast `--ert {ert_alpha:.5f}`, where VTK's fixed-point caster "
+        "stops (transmission below 255/32767); at its defaults, what its quality target chooses.",
         "Camera: set up in VTK (ResetCamera, Azimuth, Elevation, Zoom), passed to Tilecast as --eye/--look-at/"
         "--up/--fov from its Position, FocalPoint, ViewUp and ViewAngle; VTK reads the same file (same origin, "
         "spacing, values: checked against `tilecast info`).",

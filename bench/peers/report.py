@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402 (after choosing the non-interactiv
 
 RENDERERS = ("tilecast", "vtk-fp", "vtk-smart")
 LABELS = {"tilecast": "Tilecast", "vtk-fp": "VTK fixed-point", "vtk-smart": "VTK smart (ray cast)"}
-CSV_FIELDS = ["scene", "size", "step_mm", "smart_step_mm", "iou_fp", "iou_smart"] + [
+CSV_FIELDS = ["scene", "size", "step_mm", "tilecast_step_mm", "smart_step_mm", "iou_fp", "iou_smart"] + [
     f"{r}_{what}" for r in RENDERERS for what in ("ms", "psnr_all_db", "psnr_covered_db", "runs_ms")]
 
 
@@ -29,13 +29,14 @@ def write_csv(rows, path):
 
 
 def table(rows):
-    lines = ["| scene | Tilecast ms | VTK-FP ms | VTK-Smart ms | × vs FP | × vs Smart "
+    lines = ["| scene | step mm: Tilecast / VTK-FP | Tilecast ms | VTK-FP ms | VTK-Smart ms | × vs FP | × vs Smart "
              "| PSNR Tilecast | PSNR VTK-FP | PSNR VTK-Smart | IoU FP / Smart |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ms = [r[f"{k}_ms"] for k in RENDERERS]
         psnr = [f"{db(r[f'{k}_psnr_all_db'])} / {db(r[f'{k}_psnr_covered_db'])}" for k in RENDERERS]
-        lines.append(f"| {r['scene']} ({r['size']}) | {ms[0]:.0f} | {ms[1]:.0f} | {ms[2]:.0f} "
+        steps = f"{r['tilecast_step_mm']:.3g} / {r['step_mm']:.3g}"
+        lines.append(f"| {r['scene']} ({r['size']}) | {steps} | {ms[0]:.0f} | {ms[1]:.0f} | {ms[2]:.0f} "
                      f"| {ms[1] / ms[0]:.2f} | {ms[2] / ms[0]:.2f} | {' | '.join(psnr)} "
                      f"| {r['iou_fp']:.3f} / {r['iou_smart']:.3f} |")
     return "\n".join(lines)

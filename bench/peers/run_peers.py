@@ -96,8 +96,7 @@ class Peers:
         return rows
 
     def prepare(self, scene, image, views):
-        spacing = min(image.GetSpacing())
-        step = spacing / 2 if scene.step == "half" else spacing
+        step = min(image.GetSpacing())  # VTK's: one voxel; Tilecast's too, or its default
         prop = vtk_peer.volume_property(scene.tf, scene.shade, self.lighting)
         for view in views.values():
             view.configure(scene, prop, step)
@@ -108,14 +107,16 @@ class Peers:
         tf_json = os.path.join(self.work, f"tf-{slug(scene)}.json")
         scene.tf.write_json(tf_json)
         light = self.lighting if self.light_option else None
-        return step, tc.scene_args(tf_json, camera, scene.size, scene.shade, step, light)
+        tilecast_step = step if scene.step == "voxel" else None
+        return step, tc.scene_args(tf_json, camera, scene.size, scene.shade, tilecast_step, light)
 
     def time_rounds(self, path, targs, views, png):
         for view in views.values():  # the first render computes gradients and tables
             view.render_ms(), view.render_ms()
         runs = {k: [] for k in report.RENDERERS}
         for _ in range(self.args.rounds):
-            runs["tilecast"] += tc.timed_render(self.tilecast, path, targs, self.args.threads, 1, png)
+            ms, self.tilecast_step = tc.timed_render(self.tilecast, path, targs, self.args.threads, 1, png)
+            runs["tilecast"] += ms
             for kind, view in views.items():
                 runs[kind].append(view.render_ms())
         return runs
@@ -129,6 +130,7 @@ class Peers:
         for kind in vtk_peer.MAPPERS:
             images.write_png(os.path.join(self.work, f"{slug(scene)}-{kind}.png"), shots[kind])
         row = {"scene": scene.name, "size": f"{scene.size[0]}×{scene.size[1]}", "step_mm": step,
+               "tilecast_step_mm": self.tilecast_step,
                "smart_step_mm": vtk_peer.smart_step_mm(image),
                "iou_fp": images.silhouette_iou(shots["vtk-fp"], shots["tilecast"]),
                "iou_smart": images.silhouette_iou(shots["vtk-smart"], shots["tilecast"])}

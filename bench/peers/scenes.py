@@ -38,11 +38,13 @@ class Scene:
     azimuth: float = 30.0
     elevation: float = 20.0
     zoom: float = 1.3
-    step: str = "half"  # "half": half the smallest spacing (Tilecast's default); "voxel": the smallest spacing
+    # "default": Tilecast at its defaults (step and early termination chosen for --quality 45), VTK
+    # at one voxel (the smallest spacing, its own default); "voxel": both at one voxel.
+    step: str = "default"
 
     @property
     def name(self):
-        step = "" if self.step == "half" else ", 1-voxel step"
+        step = "" if self.step == "default" else ", 1-voxel step"
         return f"{self.volume}, {self.tf.name}, shade {'on' if self.shade else 'off'}{step}"
 
 

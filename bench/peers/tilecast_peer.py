@@ -38,10 +38,14 @@ def fmt(values):
 
 
 def scene_args(tf_json, camera, size, shade, step_mm, lighting):
-    """Everything that defines the image, shared by the timed renders and the reference."""
+    """Everything that defines the image, shared by the timed renders and the reference. With
+    step_mm None, Tilecast chooses its step and early termination (its defaults, --quality 45);
+    with a step, it also stops where VTK's fixed-point caster does."""
     eye, look_at, up, fov = camera
     args = ["--tf", tf_json, "--eye", fmt(eye), "--look-at", fmt(look_at), "--up", fmt(up), "--fov", repr(fov),
-            "--size", f"{size[0]}x{size[1]}", "--shade", "on" if shade else "off", "--step", repr(step_mm)]
+            "--size", f"{size[0]}x{size[1]}", "--shade", "on" if shade else "off"]
+    if step_mm is not None:
+        args += ["--step", repr(step_mm), "--ert", repr(VTK_ERT_ALPHA)]
     if lighting is not None:
         args += ["--light", fmt(lighting)]
     return args
@@ -49,16 +53,19 @@ def scene_args(tf_json, camera, size, shade, step_mm, lighting):
 
 def timed_render(tilecast, volume, args, threads, repeat, out_png):
     """One process: a warm-up frame, then `repeat` timed frames; returns their render_ms."""
-    stats = run(tilecast, ["render", volume, *args, "--ert", repr(VTK_ERT_ALPHA), "--threads", str(threads),
+    stats = run(tilecast, ["render", volume, *args, "--threads", str(threads),
                            "--repeat", str(repeat), "--stats", "-q", "-o", out_png])
-    return json.loads(stats.strip().splitlines()[-1])["render_ms_runs"]
+    last = json.loads(stats.strip().splitlines()[-1])
+    return last["render_ms_runs"], last["step_mm"]
 
 
 def reference(tilecast, volume, args, cache_dir):
     """The double-precision reference (step <= 1/16 voxel, no early termination) as EXR, cached
     by its command line and the volume file's size and time, since it takes seconds to minutes."""
     ref_args = list(args)
-    del ref_args[ref_args.index("--step"):ref_args.index("--step") + 2]  # the reference picks its own step
+    for option in ("--step", "--ert"):  # the reference picks its own step and never stops early
+        if option in ref_args:
+            del ref_args[ref_args.index(option):ref_args.index(option) + 2]
     st = os.stat(volume)
     with open(ref_args[ref_args.index("--tf") + 1]) as f:
         tf_text = f.read()

@@ -56,7 +56,7 @@ template <bool Shade> struct CompositeIntegrator {
         if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, t), ert)) return false;
       }
       return true;
-    });
+    }, f.empty.enabled() ? f.empty.reach() : nullptr);
     return acc.result(taken);
   }
 };

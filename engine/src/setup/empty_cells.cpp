@@ -4,6 +4,54 @@
 
 namespace tilecast::detail {
 
+// The chessboard distance transform of the non-empty cells, by two raster passes over the 13
+// neighbours already visited (Rosenfeld & Pfaltz 1966): exact for this metric, since a path of
+// steps to any of the 26 neighbours is as long as the largest coordinate difference. The grid is
+// padded by a cell of "empty" on every side, so the passes need no bounds checks; in each row the
+// twelve neighbours in the rows before are taken first (independent, so the compiler vectorises
+// them), then the one before in the row, in order.
+std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<std::uint8_t>& empty) {
+  const std::int64_t nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const std::int64_t px = nx + 2, py = ny + 2, pz = nz + 2, plane = px * py;
+  constexpr std::uint8_t kFar = EmptyCells::kMaxReach;
+  std::vector<std::uint8_t> d(std::size_t(px * py * pz), kFar);
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i)
+        if (!empty[std::size_t(i + nx * (j + ny * k))]) d[std::size_t(i + 1 + px * (j + 1) + plane * (k + 1))] = 0;
+  std::vector<std::uint8_t> fromRowsBefore(static_cast<std::size_t>(nx));
+  auto pass = [&](std::int64_t dir) {
+    const std::int64_t row = dir * px, slab = dir * plane;
+    for (std::int64_t kk = 0; kk < nz; ++kk)
+      for (std::int64_t jj = 0; jj < ny; ++jj) {
+        const std::int64_t k = dir > 0 ? kk + 1 : nz - kk, j = dir > 0 ? jj + 1 : ny - jj;
+        std::uint8_t* line = d.data() + px * j + plane * k;  // cell i of the row is line[i + 1]
+        for (std::int64_t ii = 0; ii < nx; ++ii) {
+          const std::int64_t i = dir > 0 ? ii + 1 : nx - ii;
+          const std::uint8_t* p = line + i;
+          int m = kFar;
+          for (std::int64_t di = -1; di <= 1; ++di) {
+            m = std::min({m, int(p[-slab - row + di]), int(p[-slab + di]), int(p[-slab + row + di]), int(p[-row + di])});
+          }
+          fromRowsBefore[std::size_t(ii)] = std::uint8_t(std::min(m + 1, int(kFar)));
+        }
+        for (std::int64_t ii = 0; ii < nx; ++ii) {
+          const std::int64_t i = dir > 0 ? ii + 1 : nx - ii;
+          const int m = std::min({int(line[i]), int(fromRowsBefore[std::size_t(ii)]), int(line[i - dir]) + 1});
+          line[i] = std::uint8_t(std::min(m, int(kFar)));
+        }
+      }
+  };
+  pass(+1);
+  pass(-1);
+  std::vector<std::uint8_t> out(empty.size());
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i)
+        out[std::size_t(i + nx * (j + ny * k))] = d[std::size_t(i + 1 + px * (j + 1) + plane * (k + 1))];
+  return out;
+}
+
 EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated) : m_grid(cells.grid()) {
   m_prefix = table.opaquePrefix();
   m_empty.assign(std::size_t(cells.cellCount()), 0);
@@ -17,6 +65,7 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
     m_empty[std::size_t(c)] = m_prefix[std::size_t(read.last) + 1] - m_prefix[std::size_t(read.first)] == 0;
   }
+  m_reach = chessboardReach(m_grid, m_empty);
 }
 
 }  // namespace tilecast::detail

@@ -11,6 +11,10 @@
 
 namespace tilecast::detail {
 
+// Per cell of g, its chessboard distance in cells to the nearest cell with empty[c] == 0, capped
+// at EmptyCells::kMaxReach (outside the grid counts as empty).
+std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<std::uint8_t>& empty);
+
 // Per frame: which cells the transfer function makes fully transparent, read off the very table
 // the composite loop uses, so a skipped sample is one that would have had opacity exactly 0.
 class EmptyCells {
@@ -24,6 +28,11 @@ class EmptyCells {
   const CellGrid& grid() const { return m_grid; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
   bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }
+  // Per cell, its chessboard distance in cells to the nearest cell that is not empty (0 for those,
+  // at most kMaxReach; outside the grid counts as empty): every cell less than reach(c) cells
+  // from c on every axis is empty, so a ray may leap across that cube at once (space leaping).
+  static constexpr int kMaxReach = 255;
+  const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between
   // them: then a pre-integrated segment from one cell to the other is transparent too.
   bool emptyTogether(std::int64_t a, std::int64_t b) const {
@@ -37,6 +46,7 @@ class EmptyCells {
   };
   CellGrid m_grid;
   std::vector<std::uint8_t> m_empty;
+  std::vector<std::uint8_t> m_reach;
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
 };

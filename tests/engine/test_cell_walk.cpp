@@ -1,0 +1,107 @@
+// The macrocell walk: space leaping visits exactly the runs of the cell-by-cell walk.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <tuple>
+#include <vector>
+
+#include "render/cell_walk.hpp"
+#include "setup/empty_cells.hpp"
+
+using namespace tilecast;
+using namespace tilecast::detail;
+
+namespace {
+
+CellGrid gridOf(std::int64_t nx, std::int64_t ny, std::int64_t nz, int size) {
+  CellGrid g;
+  g.size = size;
+  g.invSize = 1.f / float(size);
+  g.n[0] = nx, g.n[1] = ny, g.n[2] = nz;
+  return g;
+}
+
+// Random emptiness: a few solid blobs in empty space, or scattered cells.
+std::vector<std::uint8_t> randomEmptiness(const CellGrid& g, std::mt19937& rng, double scatter) {
+  std::vector<std::uint8_t> empty(std::size_t(g.count()), 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::uniform_int_distribution<std::int64_t> x(0, g.n[0] - 1), y(0, g.n[1] - 1), z(0, g.n[2] - 1);
+  for (int blob = 0; blob < 3; ++blob) {
+    const std::int64_t cx = x(rng), cy = y(rng), cz = z(rng);
+    for (std::int64_t k = std::max<std::int64_t>(0, cz - 1); k <= std::min(g.n[2] - 1, cz + 1); ++k)
+      for (std::int64_t j = std::max<std::int64_t>(0, cy - 1); j <= std::min(g.n[1] - 1, cy + 1); ++j)
+        for (std::int64_t i = std::max<std::int64_t>(0, cx - 2); i <= std::min(g.n[0] - 1, cx + 2); ++i)
+          empty[std::size_t(i + g.n[0] * (j + g.n[1] * k))] = 0;
+  }
+  for (auto& e : empty)
+    if (u(rng) < scatter) e = 0;
+  return empty;
+}
+
+}  // namespace
+
+TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", "[engine][skip]") {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    const CellGrid g = gridOf(7 + trial % 5, 5 + trial % 3, 6, 8);
+    const auto empty = randomEmptiness(g, rng, trial % 2 ? 0.01 : 0.0);
+    const auto reach = chessboardReach(g, empty);
+    for (std::int64_t k = 0; k < g.n[2]; ++k)
+      for (std::int64_t j = 0; j < g.n[1]; ++j)
+        for (std::int64_t i = 0; i < g.n[0]; ++i) {
+          std::int64_t best = EmptyCells::kMaxReach;
+          for (std::int64_t c = 0; c < g.count(); ++c) {
+            if (empty[std::size_t(c)]) continue;
+            const std::int64_t ci = c % g.n[0], cj = c / g.n[0] % g.n[1], ck = c / (g.n[0] * g.n[1]);
+            best = std::min(best, std::max({std::abs(ci - i), std::abs(cj - j), std::abs(ck - k)}));
+          }
+          REQUIRE(int(reach[std::size_t(i + g.n[0] * (j + g.n[1] * k))]) == best);
+        }
+  }
+}
+
+TEST_CASE("space leaping visits the same runs in cells that are not empty", "[engine][skip]") {
+  // Rays from random points in random directions (axis-aligned and diagonal ones included, where
+  // face crossings tie), through grids with blobs and scattered cells: the runs in non-empty
+  // cells, samples and cells, are those of the walk that visits every cell; every sample is in
+  // one run.
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> u(0, 1), dir(-1, 1);
+  int leapt = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int size = trial % 3 == 0 ? 4 : 8;
+    const CellGrid g = gridOf(12, 9, 10, size);
+    const auto empty = randomEmptiness(g, rng, trial % 4 == 0 ? 0.02 : 0.0);
+    const auto reach = chessboardReach(g, empty);
+    const float ext[3] = {float(12 * size), float(9 * size), float(10 * size)};
+    Vec3f o{u(rng) * ext[0] - 0.5f, u(rng) * ext[1] - 0.5f, u(rng) * ext[2] - 0.5f};
+    Vec3f d{dir(rng), dir(rng), dir(rng)};
+    if (trial % 7 == 0) d = {1, 0, 0};
+    if (trial % 7 == 1) d = {0.5f, -0.5f, 0.5f};
+    if (trial % 7 == 2) d = {0, 1, 0};
+    const float step = 0.3f + u(rng);
+    const std::int64_t n = 400;
+    auto firstAtOrAfter = [&](float t) {
+      const float k = std::ceil(t / step);
+      return k <= 0.f ? std::int64_t(0) : k >= float(n) ? n : std::int64_t(k);
+    };
+    using Run = std::tuple<std::int64_t, std::int64_t, std::int64_t>;
+    auto walk = [&](const std::uint8_t* r) {
+      std::vector<Run> full;
+      std::int64_t covered = 0;
+      forEachCellRun(&g, o, d, 0.f, n, firstAtOrAfter, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+        REQUIRE(b == covered);
+        covered = e;
+        if (e > b && !empty[std::size_t(cell)]) full.emplace_back(b, e, cell);
+        return true;
+      }, r);
+      REQUIRE(covered == n);
+      return full;
+    };
+    const auto plain = walk(nullptr), leaping = walk(reach.data());
+    INFO("trial " << trial);
+    REQUIRE(plain == leaping);
+    leapt += reach[std::size_t(g.cellAt(o.x, o.y, o.z))] > 1;
+  }
+  CHECK(leapt > 1000);  // most rays start with a leap
+}
