@@ -53,6 +53,7 @@ add_library(tilecast_engine SHARED
   src/analysis/rasterize.cpp
   src/analysis/frame_of_reference.cpp
   src/analysis/dvh.cpp
+  src/analysis/histogram.cpp
 )
 add_library(tilecast::engine ALIAS tilecast_engine)
 set_target_properties(tilecast_engine PROPERTIES

@@ -20,38 +20,9 @@ struct InfoOptions {
   bool json = false;
 };
 
-struct Histogram {
-  std::vector<std::uint64_t> counts;
-  std::uint64_t nonFinite = 0;
-};
-
-template <class T> void count(std::span<const T> v, ValueRange r, Histogram& h) {
-  int bins = int(h.counts.size());
-  double scale = r.hi > r.lo ? bins / (r.hi - r.lo) : 0.0;
-  for (T x : v) {
-    double d = double(x);
-    if (!std::isfinite(d)) {
-      ++h.nonFinite;
-      continue;
-    }
-    ++h.counts[std::size_t(std::clamp(int((d - r.lo) * scale), 0, bins - 1))];
-  }
-}
-
-Histogram histogramOf(const Volume& v, int bins) {
-  Histogram h{std::vector<std::uint64_t>(std::size_t(bins), 0), 0};
-  switch (v.type()) {
-    case VoxelType::U8: count(v.voxels<std::uint8_t>(), v.range(), h); break;
-    case VoxelType::I16: count(v.voxels<std::int16_t>(), v.range(), h); break;
-    case VoxelType::U16: count(v.voxels<std::uint16_t>(), v.range(), h); break;
-    case VoxelType::F32: count(v.voxels<float>(), v.range(), h); break;
-  }
-  return h;
-}
-
 nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
 
-nlohmann::json toJson(const Volume& v, const Histogram& h) {
+nlohmann::json toJson(const Volume& v, const ValueHistogram& h) {
   const Grid& g = v.grid();
   nlohmann::json j;
   j["file"] = v.name;
@@ -73,7 +44,7 @@ nlohmann::json toJson(const Volume& v, const Histogram& h) {
   return j;
 }
 
-void printText(const Volume& v, const Histogram& hist) {
+void printText(const Volume& v, const ValueHistogram& hist) {
   const Grid& g = v.grid();
   ValueRange r = v.range();
   std::printf("file:       %s\n", v.name.c_str());
@@ -139,7 +110,7 @@ void run(const InfoOptions& o) {
   if (o.bins < 1 || o.bins > 256) throw UsageError("--bins: expected 1..256");
   if (listSeries(o)) return;
   Volume v = o.input.load(o.quiet || o.json);
-  Histogram h = histogramOf(v, o.bins);
+  ValueHistogram h = computeHistogram(v, o.bins);
   if (o.json)
     std::cout << toJson(v, h).dump(2) << "\n";
   else

@@ -10,6 +10,7 @@
 #include "tilecast/frame.hpp"
 #include "tilecast/frame_of_reference.hpp"
 #include "tilecast/geometry.hpp"
+#include "tilecast/histogram.hpp"
 #include "tilecast/image.hpp"
 #include "tilecast/image_assembler.hpp"
 #include "tilecast/image_metrics.hpp"

@@ -82,5 +82,8 @@ double guessHuOffset(const Volume& volume);
 TransferFunction loadTransferFunction(const std::filesystem::path& file, ValueRange range);
 TransferFunction parseTransferFunction(std::string_view json, ValueRange range,
                                        const std::string& source = "<json>");
+/// The JSON parseTransferFunction reads back to an equal function (absolute values, "name" and
+/// "unitLengthMm" included; every number printed exactly).
+std::string transferFunctionJson(const TransferFunction& tf);
 
 }  // namespace tilecast

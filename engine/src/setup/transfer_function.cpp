@@ -202,6 +202,14 @@ TransferFunction parseTransferFunction(std::string_view text, ValueRange range, 
   }
 }
 
+std::string transferFunctionJson(const TransferFunction& tf) {
+  nlohmann::json colour = nlohmann::json::array(), opacity = nlohmann::json::array();
+  for (const ColourPoint& p : tf.colourPoints()) colour.push_back({p.value, p.rgb.x, p.rgb.y, p.rgb.z});
+  for (const OpacityPoint& p : tf.opacityPoints()) opacity.push_back({p.value, p.alpha});
+  return nlohmann::json{{"name", tf.name}, {"unitLengthMm", tf.unitLengthMm()}, {"colour", colour}, {"opacity", opacity}}
+      .dump();
+}
+
 TransferFunction loadTransferFunction(const std::filesystem::path& file, ValueRange range) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw TransferFunctionError(file.string() + ": cannot open the transfer function file");
