@@ -8,7 +8,8 @@ add_library(tilecast_transport SHARED
   src/progressive_image.cpp
   src/publisher.cpp
   src/server.cpp
-  src/subscriber.cpp)
+  src/subscriber.cpp
+  src/viewer_requests.cpp)
 add_library(tilecast::transport ALIAS tilecast_transport)
 set_target_properties(tilecast_transport PROPERTIES
   OUTPUT_NAME tilecast_transport

@@ -91,3 +91,21 @@ TEST_CASE("a snapshot's fill replaces what the tile had", "[transport][progressi
   CHECK(img.bestLevel(0, 0) == 0);
   CHECK(pixelAt(img.rgba8(), 4, 4)[0] == 70);
 }
+
+TEST_CASE("one tile written alone is that tile of the whole image, in either fill", "[transport][progressive-image]") {
+  ProgressiveImage img(1, kW, kH, kRef);
+  img.apply(level(0, 0, 0, 10));
+  img.apply(level(0, 0, 1, 50));
+  img.apply(fill(2, 1, {1, 2, 3, 4}));
+  for (Fill f : {Fill::Replicate, Fill::Bilinear}) {
+    const std::vector<std::uint8_t> whole = img.rgba8(f);
+    std::vector<std::uint8_t> one(whole.size(), 77);
+    const std::vector<std::uint8_t> untouched(4, 77);
+    img.tileRgba8(0, f, one.data());
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        const bool inTile = x < 8 && y < 8;
+        CHECK(std::memcmp(pixelAt(one, x, y), inTile ? pixelAt(whole, x, y) : untouched.data(), 4) == 0);
+      }
+  }
+}

@@ -65,31 +65,35 @@ void ProgressiveImage::apply(const TileRecord& r, bool fromSnapshot) {
 }
 
 std::vector<std::uint8_t> ProgressiveImage::rgba8(Fill fill) const {
-  std::vector<std::uint8_t> out = m_pixels;
-  for (int t = 0; t < m_tiles.count(); ++t) {
-    const int level = m_best[std::size_t(t)];
-    if (level < 0 || level == m_refinement.levels - 1) continue;
-    const int s = m_refinement.stride(level);
-    const TileRect tile = m_tiles.tile(t);
-    auto known = [&](int x, int y) { return &m_pixels[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4]; };
-    forEachReplicatedPixel(m_refinement, tile.width, tile.height, level, [&](int x, int y, int sx, int sy) {
-      std::uint8_t* dst = &out[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4];
-      if (fill == Fill::Replicate) {
-        std::memcpy(dst, known(sx, sy), 4);
-        return;
-      }
-      // Bilinear between the lattice points of this tile around (x, y), clamped at its edge.
-      const int sx1 = std::min(sx + s, ((tile.width - 1) / s) * s), sy1 = std::min(sy + s, ((tile.height - 1) / s) * s);
-      const float fx = sx1 > sx ? float(x - sx) / float(sx1 - sx) : 0.f;
-      const float fy = sy1 > sy ? float(y - sy) / float(sy1 - sy) : 0.f;
-      for (int c = 0; c < 4; ++c) {
-        float top = known(sx, sy)[c] + fx * float(known(sx1, sy)[c] - known(sx, sy)[c]);
-        float bottom = known(sx, sy1)[c] + fx * float(known(sx1, sy1)[c] - known(sx, sy1)[c]);
-        dst[c] = std::uint8_t(std::lround(top + fy * (bottom - top)));
-      }
-    });
-  }
+  std::vector<std::uint8_t> out(m_pixels.size());
+  for (int t = 0; t < m_tiles.count(); ++t) tileRgba8(t, fill, out.data());
   return out;
+}
+
+void ProgressiveImage::tileRgba8(int t, Fill fill, std::uint8_t* image) const {
+  const TileRect tile = m_tiles.tile(t);
+  auto known = [&](int x, int y) { return &m_pixels[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4]; };
+  auto out = [&](int x, int y) { return &image[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4]; };
+  const int level = m_best[std::size_t(t)];
+  for (int y = 0; y < tile.height; ++y) std::memcpy(out(0, y), known(0, y), std::size_t(tile.width) * 4);
+  if (level < 0 || level == m_refinement.levels - 1) return;
+  const int s = m_refinement.stride(level);
+  forEachReplicatedPixel(m_refinement, tile.width, tile.height, level, [&](int x, int y, int sx, int sy) {
+    std::uint8_t* dst = out(x, y);
+    if (fill == Fill::Replicate) {
+      std::memcpy(dst, known(sx, sy), 4);
+      return;
+    }
+    // Bilinear between the lattice points of this tile around (x, y), clamped at its edge.
+    const int sx1 = std::min(sx + s, ((tile.width - 1) / s) * s), sy1 = std::min(sy + s, ((tile.height - 1) / s) * s);
+    const float fx = sx1 > sx ? float(x - sx) / float(sx1 - sx) : 0.f;
+    const float fy = sy1 > sy ? float(y - sy) / float(sy1 - sy) : 0.f;
+    for (int c = 0; c < 4; ++c) {
+      float top = known(sx, sy)[c] + fx * float(known(sx1, sy)[c] - known(sx, sy)[c]);
+      float bottom = known(sx, sy1)[c] + fx * float(known(sx1, sy1)[c] - known(sx, sy1)[c]);
+      dst[c] = std::uint8_t(std::lround(top + fy * (bottom - top)));
+    }
+  });
 }
 
 }  // namespace tilecast::transport

@@ -8,6 +8,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "viewer_requests.hpp"
 #include "zmq_context.hpp"
 
 namespace tilecast::transport {
@@ -197,6 +198,7 @@ struct Server::Impl {
       }
     }
     try {
+      applyTileAndLight(req, next);  // the viewer's additions (viewer_requests.cpp)
       validateRequest(next);
     } catch (const std::invalid_argument& e) {
       throw RequestError(e.what());
@@ -245,6 +247,12 @@ struct Server::Impl {
       Publisher::Snapshot snap = publisher->snapshot();
       jsonReply({{"type", "snapshot"}, {"epoch", snap.epoch}, {"sequence", snap.sequence}, {"parts", snap.messages.size()}});
       for (auto& m : snap.messages) reply.emplace_back(m.data(), m.size());
+    } else if (type == "histogram") {
+      try {
+        jsonReply(histogramReply(volume(), request, req));
+      } catch (const std::invalid_argument& e) {
+        throw RequestError(e.what());
+      }
     } else if (type == "bye") {
       jsonReply({{"type", "bye"}});
     } else {

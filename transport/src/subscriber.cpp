@@ -170,6 +170,7 @@ struct Subscriber::Impl {
       applyLocked(m, fromSnapshot, wireBytes);
     }
     changed.notify_all();
+    if (options.onMessage) options.onMessage(m, fromSnapshot, wireBytes);
     // Only this thread writes `image`, so the callback may read it without the lock (and
     // without a copy per message).
     if (callback) callback(image);

@@ -46,6 +46,9 @@ class ProgressiveImage {
 
   /// RGBA8, row 0 at the top, missing pixels filled as asked (unknown tiles are zero).
   std::vector<std::uint8_t> rgba8(Fill fill = Fill::Replicate) const;
+  /// Writes tile `tileIndex` as rgba8() shows it into `image`, a width() × height() RGBA8 buffer,
+  /// so a viewer can refresh only the tiles a message touched. Precondition: 0 ≤ tileIndex < tiles().count().
+  void tileRgba8(int tileIndex, Fill fill, std::uint8_t* image) const;
 
  private:
   std::uint64_t m_epoch = 0;

@@ -23,6 +23,11 @@ struct SubscriberOptions {
   /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
   double idleRepairMs = 150;
   DecodeLimits limits;
+  /// Called on the network thread with every decoded message in the order it is applied
+  /// (snapshot parts with fromSnapshot set, wireBytes as received), before onUpdate's callback:
+  /// a viewer whose model lives on another thread takes the records from here instead of copying
+  /// images. Given here, not later, so that not even the first message is missed. Keep it short.
+  std::function<void(const Message& message, bool fromSnapshot, std::size_t wireBytes)> onMessage;
 };
 
 /// Per frame, times from the moment the frame was asked for (the set_* request that started it,

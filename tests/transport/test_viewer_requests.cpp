@@ -1,0 +1,130 @@
+// The control requests the interactive viewer needs: the histogram (with what a viewer starts
+// from) and set_params' tile size and lighting.
+#include <catch2/catch.hpp>
+
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "tilecast/tilecast.hpp"
+#include "tilecast/transport/server.hpp"
+#include "tilecast/transport/subscriber.hpp"
+
+using namespace tilecast;
+using namespace tilecast::transport;
+using nlohmann::json;
+
+namespace {
+
+std::shared_ptr<const Volume> phantom() {
+  static const auto v = std::make_shared<const Volume>(makeSheppLogan(40));
+  return v;
+}
+
+class RunningServer {
+ public:
+  explicit RunningServer(ServerOptions o) {
+    o.controlEndpoint = "tcp://127.0.0.1:*";
+    o.threads = 2;
+    server = std::make_unique<Server>(Scene::single(phantom()), o);
+    thread = std::thread([this] { server->run(); });
+  }
+  ~RunningServer() {
+    server->stop();
+    thread.join();
+  }
+  std::unique_ptr<Server> server;
+  std::thread thread;
+};
+
+ServerOptions smallFrames() {
+  ServerOptions o;
+  o.initial.size = {64, 48};
+  o.initial.refinement = Refinement::fromLevels(3);
+  return o;
+}
+
+json ask(Subscriber& s, const json& request) { return json::parse(s.request(request.dump())); }
+
+SubscriberOptions viewer(const std::string& endpoint) {
+  SubscriberOptions o;
+  o.controlEndpoint = endpoint;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("histogram: every voxel counted once, with the grid, transfer function and settings of the frame",
+          "[transport][server][histogram]") {
+  RunningServer rs(smallFrames());
+  Subscriber s(viewer(rs.server->controlEndpoint()));
+  const json h = ask(s, {{"type", "histogram"}, {"bins", 64}});
+  REQUIRE(h["type"] == "histogram");
+  REQUIRE(h["counts"].size() == 64);
+  std::uint64_t total = 0;
+  for (const json& c : h["counts"]) total += c.get<std::uint64_t>();
+  CHECK(total == std::uint64_t(phantom()->grid().voxelCount()));
+  CHECK(h["range"][0] == phantom()->range().lo);
+  CHECK(h["range"][1] == phantom()->range().hi);
+  CHECK(h["huOffset"] == guessHuOffset(*phantom()));
+  CHECK(h["grid"]["dims"] == json({40, 40, 40}));
+  CHECK(h["grid"]["patientSpace"] == phantom()->grid().hasPatientSpace);
+  CHECK(h["tf"]["name"] == defaultTransferFunction(*phantom()).name);
+  CHECK(h["params"]["mode"] == "composite");
+  CHECK(h["params"]["light"].size() == 4);
+  // The same counts as the engine's histogram.
+  const ValueHistogram direct = computeHistogram(*phantom(), 64);
+  CHECK(h["counts"].get<std::vector<std::uint64_t>>() == direct.counts);
+  // The current transfer function follows set_transfer_function.
+  ask(s, {{"type", "set_transfer_function"}, {"preset", "ct-glass"}});
+  CHECK(ask(s, {{"type", "histogram"}})["tf"]["name"] == "ct-glass");
+  CHECK(ask(s, {{"type", "histogram"}})["counts"].size() == 256);
+  const json bad = ask(s, {{"type", "histogram"}, {"bins", 0}});
+  CHECK(bad["type"] == "error");
+  CHECK_THAT(bad["message"].get<std::string>(), Catch::Contains("bins"));
+}
+
+TEST_CASE("set_params tile sets the tile size; with levels, tiles of several cells", "[transport][server][tile]") {
+  RunningServer rs(smallFrames());
+  Subscriber s(viewer(rs.server->controlEndpoint()));
+  json ok = ask(s, {{"type", "set_params"}, {"tile", 8}});
+  REQUIRE(ok["type"] == "ok");
+  REQUIRE(s.waitForComplete(ok["epoch"], 20000));
+  CHECK(s.image().refinement() == Refinement{4, 8});
+  ok = ask(s, {{"type", "set_params"}, {"levels", 2}, {"tile", 16}});
+  REQUIRE(ok["type"] == "ok");
+  REQUIRE(s.waitForComplete(ok["epoch"], 20000));
+  CHECK(s.image().refinement() == Refinement{2, 16});
+  for (const json& bad : {json{{"type", "set_params"}, {"tile", 3}}, json{{"type", "set_params"}, {"tile", "big"}},
+                          json{{"type", "set_params"}, {"levels", 4}, {"tile", 4}}}) {
+    const json r = ask(s, bad);
+    INFO(bad.dump() << " -> " << r.dump());
+    CHECK(r["type"] == "error");
+    CHECK_THAT(r["message"].get<std::string>(), Catch::Contains("tile"));
+  }
+}
+
+TEST_CASE("set_params light changes the shading as render's lighting does", "[transport][server][light]") {
+  ServerOptions o = smallFrames();
+  RunningServer rs(o);
+  Subscriber s(viewer(rs.server->controlEndpoint()));
+  const json ok = ask(s, {{"type", "set_params"}, {"light", {0.5, 0.3, 0.9, 8}}});
+  REQUIRE(ok["type"] == "ok");
+  REQUIRE(s.waitForComplete(ok["epoch"], 20000));
+  RenderSettings lit = o.initial.settings;
+  lit.lighting = {0.5, 0.3, 0.9, 8};
+  const Image expected = render(Scene::single(phantom(), defaultTransferFunction(*phantom())),
+                                Camera::orbit(phantom()->grid(), o.azimuthDeg, o.elevationDeg, o.zoom), lit, o.initial.size);
+  TileLevel all;
+  all.rgba = expected.rgba;
+  all.pixelCount = expected.width * expected.height;
+  CHECK(s.image().rgba8() == packPixels(all, PixelFormat::Rgba8));
+  CHECK(ask(s, {{"type", "histogram"}})["params"]["light"] == json({0.5, 0.3, 0.9, 8.0}));
+  for (const json& bad : {json{{"type", "set_params"}, {"light", {1, 2}}},
+                          json{{"type", "set_params"}, {"light", {0.1, -1, 0, 1}}},
+                          json{{"type", "set_params"}, {"light", {0.1, "a", 0, 1}}}}) {
+    const json r = ask(s, bad);
+    CHECK(r["type"] == "error");
+    CHECK_THAT(r["message"].get<std::string>(), Catch::Contains("light"));
+  }
+}

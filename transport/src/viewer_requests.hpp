@@ -1,0 +1,24 @@
+// The control-protocol additions the interactive viewer needs (docs/PROTOCOL.md): the `histogram`
+// request and set_params' `tile` and `light`. Kept apart from server.cpp's parameter parsing so
+// each can change on its own; both throw std::invalid_argument naming the field at fault, which
+// the server turns into an error reply.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "tilecast/frame.hpp"
+#include "tilecast/transfer_function.hpp"
+#include "tilecast/volume.hpp"
+
+namespace tilecast::transport {
+
+/// The reply to {"type": "histogram", "bins": N}: the primary volume's value histogram (N bins,
+/// default 256, 1..4096), its range and 0-HU offset, the grid the orbit camera frames, and the
+/// frame's transfer function and settings, which the editor and panels start from.
+nlohmann::json histogramReply(const Volume& volume, const FrameRequest& current, const nlohmann::json& request);
+
+/// Applies set_params' `tile` (tile size in pixels, with or without `levels`) and `light`
+/// ([ambient, diffuse, specular, shininess]) to `next`.
+void applyTileAndLight(const nlohmann::json& request, FrameRequest& next);
+
+}  // namespace tilecast::transport
