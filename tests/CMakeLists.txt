@@ -29,6 +29,8 @@ add_executable(tilecast_tests
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
   transport/test_server.cpp
+  transport/test_viewer_requests.cpp
+  engine/test_histogram.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb
   cppzmq nlohmann_json::nlohmann_json gdcmMSFF tilecast_nifti)
@@ -39,6 +41,30 @@ target_compile_definitions(tilecast_tests PRIVATE
 catch_discover_tests(tilecast_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   PROPERTIES SKIP_RETURN_CODE 4)
+
+# The viewer's model and link: no window needed.
+add_executable(tilecast_viewer_tests
+  main.cpp
+  viewer/test_annotations.cpp
+  viewer/test_frame_view.cpp
+  viewer/test_orbit_view.cpp
+  viewer/test_script.cpp
+  viewer/test_server_link.cpp
+  viewer/test_session.cpp
+  viewer/test_tf_model.cpp
+  viewer/test_view_stats.cpp)
+target_link_libraries(tilecast_viewer_tests PRIVATE tilecast_viewer_net Catch2::Catch2 tilecast_flags)
+catch_discover_tests(tilecast_viewer_tests
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  PROPERTIES SKIP_RETURN_CODE 4)
+
+# The window itself, under xvfb-run with Mesa's software OpenGL (skipped without an X server).
+if(TILECAST_BUILD_VIEWER)
+  add_test(NAME viewer.window
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/window_test.sh $<TARGET_FILE:tilecast_cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/work-viewer-window)
+  set_tests_properties(viewer.window PROPERTIES SKIP_RETURN_CODE 4 TIMEOUT 300)
+endif()
 
 add_subdirectory(consumer)
 add_subdirectory(cli)

@@ -1,11 +1,12 @@
 # End-to-end checks of the `tilecast` command: exit codes, messages, files written.
-set(cases help render-default render-modes render-errors render-progressive render-repeat diff-reference phantom-info-convert load-errors raw-input info-json dvh)
+set(cases help render-default render-modes render-errors render-progressive render-repeat diff-reference phantom-info-convert load-errors raw-input info-json dvh render-annotate-session demo-headless)
 foreach(case IN LISTS cases)
   add_test(NAME cli.${case}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${case} $<TARGET_FILE:tilecast_cli>
             ${CMAKE_CURRENT_BINARY_DIR}/work-${case} ${PROJECT_SOURCE_DIR}/../shared/data)
 endforeach()
-add_test(NAME readme.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME readme.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_test.sh ${PROJECT_SOURCE_DIR}
+         $<TARGET_FILE:tilecast_cli> ${CMAKE_CURRENT_BINARY_DIR}/work-readme)
 
 # The Python client, written from docs/PROTOCOL.md alone, against a real server. Debian's python3
 # (with python3-zmq from tools/install-deps.sh), not whichever python3 comes first on PATH.

@@ -242,6 +242,36 @@ PY
       --allow-frame-mismatch --names liver
   fi
   ;;
+render-annotate-session)
+  identical() { "$tc" diff "$1" "$2" | grep -q '"identical": *true'; }
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --size 160x120 --azimuth 40 -q -o plain.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --size 160x120 --azimuth 40 --annotate -q -o annotated.png
+  [ "$(png_size annotated.png)" = "160x120" ] || fail "annotated.png has the wrong size"
+  identical plain.png annotated.png && fail "--annotate drew nothing"
+  # A session holds what the viewer knew: its camera (the pan too), transfer function and settings.
+  cat > session.json <<'JSON'
+{"version": 1, "camera": {"azimuth": 40, "elevation": 0, "zoom": 1.3}, "render": {"size": [160, 120]}}
+JSON
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --session session.json -q -o session.png
+  identical session.png plain.png || fail "render --session differs from the same camera given as flags"
+  cat > panned.json <<'JSON'
+{"version": 1, "camera": {"azimuth": 40, "zoom": 1.3, "panMm": [20, 0]}, "render": {"size": [160, 120], "mode": "mip"}}
+JSON
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --session panned.json --size 80x60 -q -o panned.png
+  [ "$(png_size panned.png)" = "80x60" ] || fail "--size did not win over the session's size"
+  echo '{"version": 1, "camera": {"zoom": -2}}' > bad.json
+  expect 2 "session.*zoom" -- "$tc" render phantom:sphere:16 --session bad.json -o a.png
+  expect 2 "session.*nope.json" -- "$tc" render phantom:sphere:16 --session nope.json -o a.png
+  ;;
+demo-headless)
+  out=$("$tc" demo --headless --frames 2 --bind tcp://127.0.0.1:0 --size 64x48 --out frames 2>&1)
+  [ $? -eq 0 ] || fail "demo --headless --frames 2 failed: $out"
+  grep -q '"frame": *2' <<<"$out" || fail "demo did not report its second frame: $out"
+  [ "$(png_size frames/frame-az000.png)" = "64x48" ] || fail "frames/frame-az000.png missing or the wrong size"
+  [ -s frames/frame-az030.png ] || fail "frames/frame-az030.png missing: the camera did not turn"
+  expect 2 "frames" -- "$tc" demo --frames -1 --bind tcp://127.0.0.1:0
+  expect 1 "no display.*--headless" -- env -u DISPLAY -u WAYLAND_DISPLAY "$tc" view tcp://127.0.0.1:1
+  ;;
 *) fail "unknown case $case_name" ;;
 esac
 

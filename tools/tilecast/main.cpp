@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   tilecast::cli::addSimulateCommand(app);
   tilecast::cli::addServeCommand(app);
   tilecast::cli::addViewCommand(app);
+  tilecast::cli::addDemoCommand(app);
   tilecast::cli::addDiffCommand(app);
   try {
     app.parse(argc, argv);

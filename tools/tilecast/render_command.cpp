@@ -5,7 +5,10 @@
 #include <memory>
 #include <vector>
 
+#include "annotate.hpp"
 #include "cli_common.hpp"
+#include "model/orbit_view.hpp"
+#include "model/session.hpp"
 
 namespace tilecast::cli {
 
@@ -44,6 +47,9 @@ struct RenderOptions {
   bool stats = false;
   bool quiet = false;
   int repeat = 0;  // 0: one frame; N: a warm-up frame, then N timed ones
+  std::string session;  // a viewer's saved view
+  bool sizeGiven = false;
+  bool annotate = false;
 };
 
 Refinement chooseRefinement(const RenderOptions& o) {
@@ -80,6 +86,28 @@ Camera chooseCamera(const RenderOptions& o, const Volume& volume) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+}
+
+// A viewer's session replaces the camera, the transfer function and the settings it holds (the
+// size too, unless --size was given), computed as the viewer and server compute them.
+void applySession(const RenderOptions& o, const Volume& volume, RenderSettings& s, ImageSize& size,
+                  TransferFunction& tf, Camera& camera, viewer::DoseDisplay& dose) {
+  viewer::Session session;
+  try {
+    session = viewer::loadSession(o.session, volume.range());
+    camera = viewer::cameraFor(volume.grid(), session.camera);
+    if (session.tf) tf = session.tf->build();
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--session: ") + e.what());
+  }
+  s.mode = session.settings.mode;
+  s.shade = session.settings.shade;
+  s.lighting = session.settings.lighting;
+  s.stepMm = session.settings.stepMm;
+  s.preIntegrate = session.settings.preIntegrate;
+  if (s.mode == BlendMode::Iso) s.isoValue = session.settings.isoValue;
+  if (!o.sizeGiven && session.width > 0 && session.height > 0) size = {session.width, session.height};
+  dose = session.dose;
 }
 
 // The frames to time: one warm-up frame (it builds the caches a long-running server keeps) and
@@ -164,11 +192,14 @@ void run(const RenderOptions& o) {
 
   auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
   if (s.mode == BlendMode::Iso) s.isoValue = std::isnan(o.iso) ? defaultIsoValue(*volume) : o.iso;
-  const TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, *volume);
+  TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, *volume);
+  Camera camera = chooseCamera(o, *volume);
+  viewer::DoseDisplay dose;
+  if (!o.session.empty()) applySession(o, *volume, s, size, tf, camera, dose);
   const Scene scene = Scene::single(volume, tf);
   FrameRequest request;
   request.scene = scene;
-  request.camera = chooseCamera(o, *volume);
+  request.camera = camera;
   request.settings = s;
   request.size = size;
   request.refinement = chooseRefinement(o);
@@ -193,7 +224,8 @@ void run(const RenderOptions& o) {
                  {"height", size.height}});
     return;
   }
-  const Rendered rendered = renderFrames(o, scene, request);
+  Rendered rendered = renderFrames(o, scene, request);
+  if (o.annotate) annotateImage(rendered.image, request.camera, volume->grid(), dose);
   writeImage(rendered.image, o.output);
   if (!o.trace.empty()) writeChromeTrace(rendered.timed.back(), o.trace, o.input.input);
   if (o.stats) printJson(statsJson(o, request, tf, rendered.timed));
@@ -215,7 +247,9 @@ void addRenderCommand(CLI::App& app) {
       ->check(CLI::IsMember({"composite", "mip", "minip", "average", "xray", "iso"}))
       ->capture_default_str();
   cmd->add_option("--iso", o->iso, "Isosurface value (default: middle of the data range)");
-  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str()->each([o](const std::string&) {
+    o->sizeGiven = true;
+  });
   auto* orbit = cmd->add_option_group("Orbit camera", "About the volume centre");
   orbit->add_option("--azimuth", o->azimuth, "Degrees about the volume's up axis")->capture_default_str();
   orbit->add_option("--elevation", o->elevation, "Degrees above the default view")->capture_default_str();
@@ -257,6 +291,10 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--window", o->window, "MIP/MinIP/average: data window LO,HI (default: data range)");
   cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
   cmd->add_option("--mu-zero", o->muZero, "X-ray: data value of zero attenuation (default: data minimum)");
+  cmd->add_option("--session", o->session,
+                  "A viewer's saved session (JSON): its camera, transfer function and settings, and its size unless "
+                  "--size is given");
+  cmd->add_flag("--annotate", o->annotate, "Draw the viewer's orientation marker and dose colour bar into the image");
   cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
   cmd->add_option("--repeat", o->repeat,
                   "Render a warm-up frame, then N timed frames of the same view (--stats: render_ms is their median, "

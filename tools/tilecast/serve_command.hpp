@@ -1,4 +1,4 @@
-// The network sub-commands: `tilecast serve` and `tilecast view`.
+// The network sub-commands: `tilecast serve`, `tilecast view` and `tilecast demo`.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -7,5 +7,6 @@ namespace tilecast::cli {
 
 void addServeCommand(CLI::App& app);
 void addViewCommand(CLI::App& app);
+void addDemoCommand(CLI::App& app);
 
 }  // namespace tilecast::cli

@@ -1,4 +1,5 @@
-// `tilecast view --headless`: a viewer without a window, for scripts, tests and benchmarks.
+// `tilecast view`: the interactive viewer's window, or with --headless a viewer without one, for
+// scripts, tests and benchmarks.
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,9 @@
 #include "cli_common.hpp"
 #include "serve_command.hpp"
 #include "tilecast/transport/subscriber.hpp"
+#ifdef TILECAST_HAVE_VIEWER
+#include "ui/viewer_window.hpp"
+#endif
 
 namespace tilecast::cli {
 
@@ -23,6 +27,10 @@ struct ViewOptions {
   double timeoutS = 30;
   std::string fill = "replicate";
   int hwm = 1000;
+  // The window's.
+  std::string script, session, window = "1400x900";
+  bool follow = false, noStats = false;
+  int frames = 0;
 };
 
 Image toImage(const transport::ProgressiveImage& p, transport::Fill fill) {
@@ -46,8 +54,38 @@ std::vector<double> parsePercents(const std::string& text) {
   return out;
 }
 
+void runWindow(const ViewOptions& o) {
+#ifdef TILECAST_HAVE_VIEWER
+  if (!viewer::displayAvailable())
+    throw std::runtime_error("no display to open the viewer's window on (DISPLAY is not set, or no X server answers): "
+                             "use --headless, or run it under xvfb-run");
+  viewer::WindowOptions w;
+  w.endpoint = o.endpoint;
+  w.script = o.script;
+  w.session = o.session;
+  w.follow = o.follow;
+  w.fill = o.fill;
+  w.receiveHighWaterMark = o.hwm;
+  w.statistics = !o.noStats;
+  w.quitAfterFrames = o.frames;
+  w.scriptTimeoutS = o.timeoutS;
+  w.azimuthDeg = o.azimuth;
+  w.elevationDeg = o.elevation;
+  w.zoom = o.zoom;
+  const ImageSize size = parseSize(o.window, "--window");
+  w.windowWidth = size.width;
+  w.windowHeight = size.height;
+  const int code = viewer::runViewerWindow(w);
+  if (code != 0) throw std::runtime_error("the viewer's script failed (see above)");
+#else
+  (void)o;
+  throw UsageError("this tilecast was built without the viewer's window (GLFW, OpenGL or Dear ImGui were missing: "
+                   "run tools/install-deps.sh and build again): use --headless");
+#endif
+}
+
 void run(const ViewOptions& o) {
-  if (!o.headless) throw UsageError("the interactive viewer is not built yet: use --headless");
+  if (!o.headless) return runWindow(o);
   const transport::Fill fill = o.fill == "bilinear" ? transport::Fill::Bilinear : transport::Fill::Replicate;
   std::vector<double> percents = parsePercents(o.at);
   if (!o.record.empty()) std::filesystem::create_directories(o.record);
@@ -127,8 +165,17 @@ void addViewCommand(CLI::App& app) {
   cmd->add_option("--fill", o->fill, "Missing pixels: replicate or bilinear")
       ->check(CLI::IsMember({"replicate", "bilinear"}))
       ->capture_default_str();
-  cmd->add_option("--timeout", o->timeoutS, "Seconds to wait for the complete frame")->capture_default_str();
+  cmd->add_option("--timeout", o->timeoutS, "Seconds to wait for the complete frame (a script's wait-complete)")
+      ->capture_default_str();
   cmd->add_option("--hwm", o->hwm, "SUB high-water mark in messages")->capture_default_str();
+  cmd->add_option("--script", o->script,
+                  "Window: run these commands (camera, orbit, zoom, pan, drag, tf, mode, overlay, wait, wait-complete, "
+                  "save-frame, screenshot, stats, session-save, session-load, quit), one a line");
+  cmd->add_option("--session", o->session, "Window: load this session once connected");
+  cmd->add_flag("--follow", o->follow, "Window: follow the frames that arrive; never send the camera");
+  cmd->add_option("--window", o->window, "Window size WIDTHxHEIGHT")->capture_default_str();
+  cmd->add_flag("--no-stats", o->noStats, "Window: start with the statistics overlay hidden");
+  cmd->add_option("--frames", o->frames, "Window: close after this many complete frames were shown");
   cmd->callback([o] { run(*o); });
 }
 

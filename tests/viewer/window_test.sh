@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# The viewer's window end to end, under xvfb-run (Mesa's software OpenGL): a real server, a
+# scripted viewer, and the files it writes checked against `tilecast render`.
+#   - after `camera` and `wait-complete`, save-frame is render's image at that camera, bit for bit;
+#   - the frame's region of the window's screenshot is that image (drawn 1:1, nearest);
+#   - the statistics overlay's region differs from a screenshot taken with the overlay off;
+#   - a panned, re-coloured view saved as a session renders offline to the frame the viewer had;
+#   - a second viewer joining as a follower shows the frame the first one asked for.
+# Exit code 4 (the suite's "skipped") when no X server can be started here.
+# Usage: window_test.sh TILECAST_BINARY WORK_DIR
+set -u
+tc=$1 work=$2
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+py() { /usr/bin/python3 -c "$@"; }
+
+command -v xvfb-run >/dev/null || { echo "skipped: xvfb-run is not installed (Debian: xvfb, xauth)"; exit 4; }
+xvfb() { xvfb-run -a -s "-screen 0 1400x900x24" "$@"; }
+xvfb true 2>xvfb.err || { echo "skipped: no X server could be started: $(cat xvfb.err)"; exit 4; }
+
+"$tc" serve phantom:shepp-logan --bind tcp://127.0.0.1:0 --size 256x256 -q >serve.json 2>serve.err &
+server=$!
+trap 'kill $server 2>/dev/null; wait $server 2>/dev/null' EXIT
+# The server prints its endpoints once it listens: wait for that line, at most 30 s.
+for _ in $(seq 300); do [ -s serve.json ] && break; kill -0 $server 2>/dev/null || break; sleep 0.1; done
+endpoint=$(py "import json; print(json.load(open('serve.json'))['control'])") || { echo "FAIL: no server: $(cat serve.err)"; exit 1; }
+
+cat >drive.txt <<'SCRIPT'
+camera 30 10 1.2
+wait-complete
+save-frame frame.png
+screenshot with-overlay.png
+stats stats.json
+overlay off
+screenshot without-overlay.png
+pan 24 -10
+tf ct-glass
+wait-complete
+save-frame panned.png
+session-save session.json
+quit
+SCRIPT
+xvfb timeout 120 "$tc" view "$endpoint" --script drive.txt --window 1400x900 >drive.out 2>&1 ||
+  fail "the scripted viewer failed: $(cat drive.out)"
+
+"$tc" render phantom:shepp-logan --size 256x256 --azimuth 30 --elevation 10 --zoom 1.2 -q -o render.png
+identical() { "$tc" diff "$1" "$2" | grep -q '"identical": *true'; }
+identical frame.png render.png || fail "save-frame differs from tilecast render: $("$tc" diff frame.png render.png)"
+
+# Rectangles from the viewer's own statistics: [x, y, width, height] in window pixels.
+rect() { py "import json; r = json.load(open('stats.json'))['$1']; print('%dx%d+%d+%d' % (r[2], r[3], r[0], r[1]))"; }
+frame_rect=$(rect frame_rect) overlay_rect=$(rect overlay_rect)
+[ "${frame_rect%%+*}" = 256x256 ] || fail "frame_rect is not the frame's size: $frame_rect"
+oiiotool with-overlay.png --cut "$frame_rect" -o frame-region.png
+identical frame-region.png frame.png || fail "the screenshot's frame region differs from save-frame: $("$tc" diff frame-region.png frame.png)"
+[ "${overlay_rect%%x*}" -gt 0 ] || fail "no overlay rectangle in stats.json: $overlay_rect"
+oiiotool with-overlay.png --cut "$overlay_rect" -o overlay-on.png
+oiiotool without-overlay.png --cut "$overlay_rect" -o overlay-off.png
+identical overlay-on.png overlay-off.png && fail "the overlay region is the same with the overlay off"
+oiiotool without-overlay.png --cut "$frame_rect" -o frame-region-off.png
+identical frame-region-off.png frame.png || fail "without the overlay, the frame region changed"
+
+"$tc" render phantom:shepp-logan --session session.json -q -o session.png
+identical session.png panned.png || fail "render --session differs from the viewer's frame: $("$tc" diff session.png panned.png)"
+identical session.png render.png && fail "the panned, re-coloured view is the same image as the first"
+
+printf 'wait-complete\nsave-frame followed.png\nquit\n' >follow.txt
+xvfb timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
+  fail "the following viewer failed: $(cat follow.out)"
+identical followed.png panned.png || fail "the follower does not show the driver's frame"
+
+[ "$failures" -eq 0 ] && echo "window: ok"
+exit $((failures > 0))
