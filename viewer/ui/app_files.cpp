@@ -82,6 +82,7 @@ void ViewerApp::writeStats(const std::string& file) const {
               {"swap_ms_mean", m_dragUi.mean(m_dragUi.swapSumMs)}}},
             {"upload_ms", m_uploadMs},
             {"ui_frame_ms", m_uiFrameMs},
+            {"ui_vertices", m_uiVertices},
             {"malformed_records", m_frame.malformedRecords()},
             {"frame_rect", {m_layout.frameX, m_layout.frameY, m_frame.width(), m_frame.height()}},
             {"overlay_rect", {m_layout.overlayX, m_layout.overlayY, m_layout.overlayWidth, m_layout.overlayHeight}},

@@ -130,6 +130,7 @@ int ViewerApp::run() {
     glClearColor(0.11f, 0.12f, 0.14f, 1.f);
     glClear(GL_COLOR_BUFFER_BIT);
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    m_uiVertices = ImGui::GetDrawData()->TotalVtxCount;
     glFinish();  // so the phases below are told apart (the swap waits for the drawing anyway)
     afterFrameDrawn();
     const auto swapBegin = Clock::now();

@@ -146,6 +146,7 @@ class ViewerApp {
   std::uint64_t m_ticketSent = 0, m_ticketAnswered = 0;
   std::string m_pendingScreenshot, m_lastError;
   double m_lastErrorMs = -1e9, m_uploadMs = 0, m_uiFrameMs = 0;
+  int m_uiVertices = 0;  // of the last UI frame: what the GL draws besides the frame's quad
   Clock::time_point m_start = Clock::now();
   bool m_quit = false, m_changed = true;
   int m_exitCode = 0;
