@@ -72,6 +72,9 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   CHECK(h["tf"]["name"] == defaultTransferFunction(*phantom()).name);
   CHECK(h["params"]["mode"] == "composite");
   CHECK(h["params"]["light"].size() == 4);
+  // The quality target, and the early termination chosen for it: NaN in RenderSettings, null here.
+  CHECK(h["params"]["quality"] == RenderSettings{}.qualityDb);
+  CHECK(h["params"]["ert"].is_null());
   // The same counts as the engine's histogram.
   const ValueHistogram direct = computeHistogram(*phantom(), 64);
   CHECK(h["counts"].get<std::vector<std::uint64_t>>() == direct.counts);
@@ -79,6 +82,11 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   ask(s, {{"type", "set_transfer_function"}, {"preset", "ct-glass"}});
   CHECK(ask(s, {{"type", "histogram"}})["tf"]["name"] == "ct-glass");
   CHECK(ask(s, {{"type", "histogram"}})["counts"].size() == 256);
+  // ... and so do set_params' quality and ert.
+  ask(s, {{"type", "set_params"}, {"quality", 30}, {"ert", 0.95}});
+  const json p = ask(s, {{"type", "histogram"}})["params"];
+  CHECK(p["quality"] == 30.0);
+  CHECK(p["ert"] == 0.95);
   const json bad = ask(s, {{"type", "histogram"}, {"bins", 0}});
   CHECK(bad["type"] == "error");
   CHECK_THAT(bad["message"].get<std::string>(), Catch::Contains("bins"));

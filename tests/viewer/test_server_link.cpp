@@ -3,6 +3,7 @@
 // when the server goes away and comes back.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -114,6 +115,9 @@ TEST_CASE("the link describes the volume, sends the camera and hands every recor
   CHECK(v.volume->grid.dims[0] == 40);
   CHECK(v.volume->range.hi == phantom()->range().hi);
   CHECK(v.volume->tf.name == defaultTransferFunction(*phantom()).name);
+  // The server's quality target, with the early termination left to it (null on the wire).
+  CHECK(v.volume->settings.qualityDb == RenderSettings{}.qualityDb);
+  CHECK(std::isnan(v.volume->settings.ertAlpha));
   v.link.sendCamera(cameraRequests(&v.volume->grid, OrbitView{40, 10, 1.1}, nullptr), Clock::now());
   REQUIRE(v.waitFor([&] { return v.newestReply > 0 && v.frame.epoch() >= v.newestReply && v.frame.complete(); }, 20000));
   CHECK(v.frame.image().rgba8() == reference(40, 10, 1.1));

@@ -16,6 +16,7 @@ TEST_CASE("a session survives a save and a load", "[viewer][session]") {
   s.settings.mode = BlendMode::Mip;
   s.settings.shade = false;
   s.settings.lighting = {0.1, 0.6, 0.5, 40};
+  s.settings.qualityDb = 32;
   s.settings.stepMm = 0.75;
   s.settings.preIntegrate = true;
   s.width = 320;
@@ -35,6 +36,7 @@ TEST_CASE("a session survives a save and a load", "[viewer][session]") {
   CHECK(back.settings.mode == BlendMode::Mip);
   CHECK_FALSE(back.settings.shade);
   CHECK(back.settings.lighting.shininess == 40);
+  CHECK(back.settings.qualityDb == 32);
   CHECK(back.settings.stepMm == 0.75);
   CHECK(back.settings.preIntegrate);
   CHECK((back.width == 320 && back.height == 200));
@@ -61,5 +63,6 @@ TEST_CASE("a minimal session keeps the defaults and the server's transfer functi
   CHECK(s.camera == OrbitView{});
   CHECK_FALSE(s.tf);
   CHECK(s.settings.mode == BlendMode::Composite);
+  CHECK(s.settings.qualityDb == RenderSettings{}.qualityDb);
   CHECK(s.width == 0);
 }

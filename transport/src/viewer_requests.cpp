@@ -30,7 +30,9 @@ json paramsJson(const RenderSettings& s) {
   const Lighting& l = s.lighting;
   return {{"mode", toString(s.mode)}, {"shade", s.shade},
           {"light", {l.ambient, l.diffuse, l.specular, l.shininess}},
-          {"stepMm", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate}, {"ert", s.ertAlpha}};
+          {"quality", s.qualityDb}, {"stepMm", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate},
+          // NaN (chosen for the quality target) has no JSON spelling: null says the same.
+          {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}};
 }
 
 double finiteNumber(const json& j, const char* field) {

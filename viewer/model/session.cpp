@@ -38,6 +38,7 @@ json renderJson(const Session& s) {
   return {{"mode", toString(s.settings.mode)},
           {"shade", s.settings.shade},
           {"light", {l.ambient, l.diffuse, l.specular, l.shininess}},
+          {"quality", s.settings.qualityDb},
           {"stepMm", s.settings.stepMm},
           {"iso", s.settings.isoValue},
           {"preintegrate", s.settings.preIntegrate},
@@ -61,6 +62,7 @@ void readRender(const json& r, Session& s) {
       bad("render.light", "expected [ambient, diffuse, specular, shininess]");
     s.settings.lighting = {l[0].get<double>(), l[1].get<double>(), l[2].get<double>(), l[3].get<double>()};
   }
+  s.settings.qualityDb = number(r, "quality", s.settings.qualityDb, "render.");
   s.settings.stepMm = number(r, "stepMm", s.settings.stepMm, "render.");
   s.settings.isoValue = number(r, "iso", s.settings.isoValue, "render.");
   s.settings.preIntegrate = flag(r, "preintegrate", s.settings.preIntegrate, "render.");

@@ -64,7 +64,9 @@ RenderSettings parseSettings(const json& p) {
                 finite(l[3], "params.light")};
   s.stepMm = finite(p.value("stepMm", json(0)), "params.stepMm");
   s.isoValue = finite(p.value("iso", json(0)), "params.iso");
-  s.ertAlpha = finite(p.value("ert", json(s.ertAlpha)), "params.ert");
+  s.qualityDb = finite(p.value("quality", json(s.qualityDb)), "params.quality");
+  // null: chosen for the quality target (RenderSettings' NaN, which JSON cannot spell).
+  if (p.contains("ert")) s.ertAlpha = p["ert"].is_null() ? NAN : finite(p["ert"], "params.ert");
   if (p.contains("preintegrate") && p["preintegrate"].is_boolean()) s.preIntegrate = p["preintegrate"].get<bool>();
   return s;
 }

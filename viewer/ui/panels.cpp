@@ -17,6 +17,8 @@ using nlohmann::json;
 // Controls that wait for server features: shown, so the layout is the final one, but disabled.
 constexpr const char* kNoDose = "The server renders no dose or structure field yet (the scene API has them designed in).";
 constexpr const char* kNoCrop = "The server has no crop box yet; the box is kept in sessions.";
+// The slider's span: what resolveSettings() accepts (the server answers anything else with an error).
+constexpr float kMinQualityDb = 20, kMaxQualityDb = 80;
 
 void tooltip(const char* text) {
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("%s", text);
@@ -122,17 +124,28 @@ void renderingSection(ViewerApp& app) {
     l = {light[0], light[1], light[2], std::round(light[3])};
     app.sendParams({{"light", {l.ambient, l.diffuse, l.specular, l.shininess}}}, now);
   }
+  bool target = r.qualityDb > 0;
+  if (ImGui::Checkbox("quality target", &target)) {
+    r.qualityDb = target ? s.qualityDb : 0;
+    app.sendParams({{"quality", r.qualityDb}}, now);
+  }
+  tooltip("The server chooses the step and early termination for a PSNR against its reference renderer.\n"
+          "Off: half the smallest voxel spacing and early termination at 0.99.");
+  if (target) {
+    s.qualityDb = float(r.qualityDb);
+    if (ImGui::SliderFloat("quality (dB)", &s.qualityDb, kMinQualityDb, kMaxQualityDb, "%.0f")) {
+      r.qualityDb = s.qualityDb;
+      app.sendParams({{"quality", r.qualityDb}}, now);
+    }
+  }
   float step = float(r.stepMm);
-  if (ImGui::SliderFloat("step (mm)", &step, 0, 4, step == 0 ? "default" : "%.2f")) {
+  if (ImGui::SliderFloat("step (mm)", &step, 0, 4, step == 0 ? (target ? "chosen" : "default") : "%.2f")) {
     r.stepMm = step;
     app.sendParams({{"stepMm", step}}, now);
   }
-  tooltip("0: half the smallest voxel spacing. Opacity is per mm, so the step trades accuracy, not the look.");
+  tooltip("0: chosen for the quality target, or half the smallest voxel spacing without one.\n"
+          "Opacity is per mm, so the step trades accuracy, not the look.");
   if (ImGui::Checkbox("pre-integration", &r.preIntegrate)) app.sendParams({{"preintegrate", r.preIntegrate}}, now);
-  ImGui::BeginDisabled();
-  ImGui::SliderFloat("quality (dB)", &s.qualityDb, 20, 60, "%.0f");
-  ImGui::EndDisabled();
-  tooltip("A quality target needs a server that takes it (set_params has no 'quality' yet).");
 }
 
 void imageSection(ViewerApp& app) {

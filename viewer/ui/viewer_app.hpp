@@ -62,7 +62,7 @@ struct ViewerSettings {
   std::string codec = "?", format = "?";
   float windowLevelHu = 40, windowWidthHu = 400;
   int sizeEdit[2] = {0, 0};  ///< the size field of the panel, 0 until first shown
-  float qualityDb = 40;      ///< shown disabled until a server takes a quality target
+  float qualityDb = 45;      ///< the target the panel's switch turns back on
   bool showStructures = false;
   DoseDisplay dose;
   CropBox crop;
