@@ -29,7 +29,7 @@ quit
 SCRIPT
 for run in $(seq "$runs"); do
   load=$(cut -d' ' -f1 /proc/loadavg)
-  xvfb-run -a -s "-screen 0 1400x900x24" timeout 300 "$tc" view "$endpoint" --script drag.txt --window 1400x900 >view.log 2>&1
+  xvfb-run -a -n $((100 + RANDOM % 20000)) -s "-screen 0 1400x900x24" timeout 300 "$tc" view "$endpoint" --script drag.txt --window 1400x900 >view.log 2>&1
   /usr/bin/python3 - "$run" "$load" <<'PY'
 import json, sys
 d, s = json.load(open("drag.json")), json.load(open("still.json"))

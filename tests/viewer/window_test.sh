@@ -5,7 +5,8 @@
 #   - the frame's region of the window's screenshot is that image (drawn 1:1, nearest);
 #   - the statistics overlay's region differs from a screenshot taken with the overlay off;
 #   - a panned, re-coloured view saved as a session renders offline to the frame the viewer had;
-#   - a second viewer joining as a follower shows the frame the first one asked for.
+#   - a second viewer joining as a follower shows the frame the first one asked for;
+#   - `tilecast demo --frames 2` opens the window when there is a display, and ends by itself.
 # Exit code 4 (the suite's "skipped") when no X server can be started here.
 # Usage: window_test.sh TILECAST_BINARY WORK_DIR
 set -u
@@ -16,7 +17,9 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 py() { /usr/bin/python3 -c "$@"; }
 
 command -v xvfb-run >/dev/null || { echo "skipped: xvfb-run is not installed (Debian: xvfb, xauth)"; exit 4; }
-xvfb() { xvfb-run -a -s "-screen 0 1400x900x24" "$@"; }
+# xvfb-run -a looks for a free display from 99 up, so two test runs starting at once on one
+# machine can pick the same one: start each search at a random number.
+xvfb() { xvfb-run -a -n $((100 + RANDOM % 20000)) -s "-screen 0 1400x900x24" "$@"; }
 xvfb true 2>xvfb.err || { echo "skipped: no X server could be started: $(cat xvfb.err)"; exit 4; }
 
 "$tc" serve phantom:shepp-logan --bind tcp://127.0.0.1:0 --size 256x256 -q >serve.json 2>serve.err &
@@ -69,6 +72,13 @@ printf 'wait-complete\nsave-frame followed.png\nquit\n' >follow.txt
 xvfb timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
   fail "the following viewer failed: $(cat follow.out)"
 identical followed.png panned.png || fail "the follower does not show the driver's frame"
+
+# The README's main command with a display: the demo opens the window (not the headless viewer)
+# and --frames ends it.
+xvfb timeout 120 "$tc" demo --frames 2 --bind tcp://127.0.0.1:0 --size 64x64 --window 640x480 >demo.out 2>&1 ||
+  fail "tilecast demo --frames 2 did not end by itself with a display: $(cat demo.out)"
+grep -q "no window" demo.out && fail "tilecast demo ran headless although a display was there: $(cat demo.out)"
+[ -e demo-frames ] && fail "tilecast demo saved PNGs although a display was there"
 
 [ "$failures" -eq 0 ] && echo "window: ok"
 exit $((failures > 0))

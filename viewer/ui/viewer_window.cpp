@@ -82,9 +82,11 @@ bool displayAvailable() {
   const char* wayland = std::getenv("WAYLAND_DISPLAY");
   if ((!x || !*x) && (!wayland || !*wayland)) return false;
   glfwSetErrorCallback(onGlfwError);
-  if (!glfwInit()) return false;
-  glfwTerminate();
-  return true;
+  // GLFW stays initialised for the window that follows (its glfwInit() is then a no-op, and its
+  // end terminates GLFW). Closing this connection first would leave an X server with no client,
+  // which resets itself, and a window opened during the reset fails ("Failed to open display":
+  // one start in three under xvfb-run on a loaded machine).
+  return glfwInit() == GLFW_TRUE;
 }
 
 int runViewerWindow(const WindowOptions& options) {

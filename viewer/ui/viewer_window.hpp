@@ -25,7 +25,8 @@ struct WindowOptions {
   double azimuthDeg = NAN, elevationDeg = NAN, zoom = NAN;
 };
 
-/// True if a window can be opened here (an X or Wayland display is set and answers).
+/// True if a window can be opened here (an X or Wayland display is set and answers). Leaves GLFW
+/// initialised, connected to the display, for runViewerWindow().
 bool displayAvailable();
 
 /// Runs the window until it is closed, the script quits or the frame count is reached. Returns
