@@ -112,6 +112,40 @@ TEST_CASE("set_params tile sets the tile size; with levels, tiles of several cel
   }
 }
 
+TEST_CASE("frame_stats: the engine's numbers of the frame, with the sampling its quality target chose",
+          "[transport][server][frame-stats]") {
+  ServerOptions o = smallFrames();
+  RunningServer rs(o);
+  Subscriber s(viewer(rs.server->controlEndpoint()));
+  const json ok = ask(s, {{"type", "set_params"}, {"quality", 30}});
+  REQUIRE(ok["type"] == "ok");
+  const std::uint64_t epoch = ok["epoch"];
+  REQUIRE(s.waitForComplete(epoch, 20000));
+  // The last tile can arrive just before the engine calls the frame done: ask until it has.
+  json st;
+  for (int i = 0; i < 10000; ++i) {
+    st = ask(s, {{"type", "frame_stats"}});
+    REQUIRE(st["type"] == "frame_stats");
+    REQUIRE(st["epoch"] == epoch);
+    if (st["done"] == true) break;
+  }
+  REQUIRE(st["done"] == true);
+  CHECK(st["cancelled"] == false);
+  CHECK(st["progress"] == 1.0);
+  CHECK(st["renderMs"].get<double>() > 0);
+  CHECK(st["level0Ms"].get<double>() <= st["renderMs"].get<double>());
+  CHECK(st["setupMs"].get<double>() <= st["renderMs"].get<double>());
+  CHECK(st["rays"].get<std::uint64_t>() > 0);
+  // The step and early termination are the ones the engine chooses for this view at 30 dB.
+  RenderSettings settings = o.initial.settings;
+  settings.qualityDb = 30;
+  const SamplingChoice c = chooseSampling(Scene::single(phantom(), defaultTransferFunction(*phantom())), settings,
+                                          Camera::orbit(phantom()->grid(), o.azimuthDeg, o.elevationDeg, o.zoom),
+                                          o.initial.size);
+  CHECK(st["stepMm"] == c.stepMm);
+  CHECK(st["ertAlpha"] == c.ertAlpha);
+}
+
 TEST_CASE("set_params light changes the shading as render's lighting does", "[transport][server][light]") {
   ServerOptions o = smallFrames();
   RunningServer rs(o);

@@ -61,6 +61,10 @@ identical frame-region.png frame.png || fail "the screenshot's frame region diff
 oiiotool with-overlay.png --cut "$overlay_rect" -o overlay-on.png
 oiiotool without-overlay.png --cut "$overlay_rect" -o overlay-off.png
 identical overlay-on.png overlay-off.png && fail "the overlay region is the same with the overlay off"
+# wait-complete also waited for the server's own numbers of the frame on screen.
+py "import json, sys; d = json.load(open('stats.json')); s = d['server']
+sys.exit(0 if s and s['epoch'] == d['epoch'] and s['done'] and s['renderMs'] > 0 and s['stepMm'] > 0 else 1)" ||
+  fail "stats.json lacks the server's frame_stats of the frame shown: $(py "import json; print(json.load(open('stats.json'))['server'])")"
 oiiotool without-overlay.png --cut "$frame_rect" -o frame-region-off.png
 identical frame-region-off.png frame.png || fail "without the overlay, the frame region changed"
 

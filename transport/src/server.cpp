@@ -254,6 +254,8 @@ struct Server::Impl {
       } catch (const std::invalid_argument& e) {
         throw RequestError(e.what());
       }
+    } else if (type == "frame_stats") {
+      jsonReply(frameStatsReply(current));  // viewer_requests.cpp
     } else if (type == "bye") {
       jsonReply({{"type", "bye"}});
     } else {

@@ -63,6 +63,21 @@ json histogramReply(const Volume& volume, const FrameRequest& current, const jso
           {"params", paramsJson(current.settings)}};
 }
 
+json frameStatsReply(const RenderHandle& current) {
+  // done() before stats(): stats taken after a frame is done are its final ones.
+  const bool done = current.done();
+  const FrameStats s = current.stats();
+  json r = {{"type", "frame_stats"}, {"epoch", current.epoch()}, {"done", done}, {"cancelled", s.cancelled},
+            {"progress", current.progress()}};
+  if (!done || s.cancelled) return r;
+  // +infinity (no probe differed) has no JSON spelling: null.
+  const json psnr = std::isfinite(s.predictedPsnrDb) ? json(s.predictedPsnrDb) : json(nullptr);
+  r.update({{"renderMs", s.totalMs}, {"level0Ms", s.level0Ms}, {"setupMs", s.setupMs}, {"stepMm", s.stepMm},
+            {"ertAlpha", s.ertAlpha}, {"predictedPsnrDb", psnr}, {"rays", s.rays},
+            {"samples", s.samples}, {"threads", s.threads}, {"emptyTiles", s.emptyTiles}});
+  return r;
+}
+
 void applyTileAndLight(const json& req, FrameRequest& next) {
   if (req.contains("tile")) {
     const json& t = req["tile"];

@@ -1,11 +1,12 @@
-// The control-protocol additions the interactive viewer needs (docs/PROTOCOL.md): the `histogram`
-// request and set_params' `tile` and `light`. Kept apart from server.cpp's parameter parsing so
-// each can change on its own; both throw std::invalid_argument naming the field at fault, which
-// the server turns into an error reply.
+// The control-protocol additions the interactive viewer needs (docs/PROTOCOL.md): the
+// `histogram` and `frame_stats` requests and set_params' `tile` and `light`. Kept apart from
+// server.cpp's parameter parsing so each can change on its own; they throw std::invalid_argument
+// naming the field at fault, which the server turns into an error reply.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include "tilecast/engine.hpp"
 #include "tilecast/frame.hpp"
 #include "tilecast/transfer_function.hpp"
 #include "tilecast/volume.hpp"
@@ -16,6 +17,12 @@ namespace tilecast::transport {
 /// default 256, 1..4096), its range and 0-HU offset, the grid the orbit camera frames, and the
 /// frame's transfer function and settings, which the editor and panels start from.
 nlohmann::json histogramReply(const Volume& volume, const FrameRequest& current, const nlohmann::json& request);
+
+/// The reply to {"type": "frame_stats"}: the engine's statistics of the frame in flight or last
+/// rendered (its epoch, done, progress; once done and not cancelled also its render, level-0 and
+/// set-up times and the step, early termination and predicted PSNR it used). What the server
+/// alone knows and a viewer's statistics show.
+nlohmann::json frameStatsReply(const RenderHandle& current);
 
 /// Applies set_params' `tile` (tile size in pixels, with or without `levels`) and `light`
 /// ([ambient, diffuse, specular, shininess]) to `next`.

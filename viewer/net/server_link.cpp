@@ -160,7 +160,16 @@ struct ServerLink::Impl {
         return Sent::Lost;
       }
       lastContact = Clock::now();
-      if (reply.value("type", "") == "ok" && reply.contains("epoch") && reply["epoch"].is_number_unsigned()) {
+      if (r.value("type", "") == "frame_stats") {
+        // Whatever the answer: an older server's error says it has none to give.
+        LinkEvent e;
+        e.kind = LinkEvent::Kind::FrameStats;
+        e.generation = generation;
+        e.epoch = reply.value("epoch", std::uint64_t(0));
+        e.reply = std::move(reply);
+        e.ticket = ticket;
+        post(std::move(e));
+      } else if (reply.value("type", "") == "ok" && reply.contains("epoch") && reply["epoch"].is_number_unsigned()) {
         const std::uint64_t epoch = reply["epoch"].get<std::uint64_t>();
         // A frame announced well below what this server already streamed: it was restarted
         // (the margin allows for another viewer's frame overtaking our reply).

@@ -30,11 +30,13 @@ struct LinkEvent {
     Message,       ///< a decoded tile message
     Reply,         ///< a set_* request was accepted: the frame `epoch` shows it (eventTime: its UI event)
     Error,         ///< text: the server refused a request, or a reply made no sense
+    FrameStats,    ///< the reply to a frame_stats request (`reply`; an error from an older server)
   };
   Kind kind = Kind::Message;
   std::uint64_t generation = 0;  ///< +1 per connection: a new one starts the picture afresh
   std::string text;
   std::optional<VolumeInfo> volume;
+  nlohmann::json reply;  ///< FrameStats: the server's reply as it came
   transport::Message message;
   bool fromSnapshot = false;
   std::size_t wireBytes = 0;

@@ -84,6 +84,7 @@ void ViewerApp::writeStats(const std::string& file) const {
             {"ui_frame_ms", m_uiFrameMs},
             {"ui_vertices", m_uiVertices},
             {"malformed_records", m_frame.malformedRecords()},
+            {"server", m_serverStats},
             {"frame_rect", {m_layout.frameX, m_layout.frameY, m_frame.width(), m_frame.height()}},
             {"overlay_rect", {m_layout.overlayX, m_layout.overlayY, m_layout.overlayWidth, m_layout.overlayHeight}},
             {"overlay_shown", m_layout.overlayShown},

@@ -16,6 +16,10 @@ ImU32 colour(const std::array<float, 3>& c, float alpha = 1.f) {
   return ImGui::ColorConvertFloat4ToU32(ImVec4(c[0], c[1], c[2], alpha));
 }
 
+double number(const nlohmann::json& j, const char* key, double fallback) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
+}
+
 std::string ms(double v) {
   if (v < 0) return "-";
   char b[32];
@@ -39,10 +43,24 @@ void drawStatistics(ViewerApp& app, Layout& layout) {
     ImGui::Text("previews %.0f /s   messages %.0f /s   %.2f MB/s", app.stats().previewsPerSecond(now),
                 app.stats().messagesPerSecond(now), app.stats().bytesPerSecond(now) / 1e6);
     ImGui::Text("compression %.2f : 1   frame %.1f kB", f.compressionRatio(), double(f.wireBytes) / 1e3);
-    // The protocol carries no render time; the frame's arrival span is what a viewer can see.
-    ImGui::Text("server: first to last tile %s", f.completeMs >= 0 && f.firstPixelMs >= 0
-                                                      ? ms(f.completeMs - f.firstPixelMs).c_str()
-                                                      : "-");
+    const nlohmann::json& server = app.serverStats();
+    if (server.is_object() && server.value("epoch", std::uint64_t(0)) == f.epoch) {
+      ImGui::Text("server: render %s (set-up %s), level 0 %s", ms(number(server, "renderMs", -1)).c_str(),
+                  ms(number(server, "setupMs", -1)).c_str(), ms(number(server, "level0Ms", -1)).c_str());
+      // null: no probe differed from the finer trace; 0: the settings fixed the step.
+      const double psnr = number(server, "predictedPsnrDb", INFINITY);
+      char predicted[48];
+      if (std::isinf(psnr)) std::snprintf(predicted, sizeof predicted, "as the reference");
+      else if (psnr > 0) std::snprintf(predicted, sizeof predicted, "%.0f dB predicted", psnr);
+      else std::snprintf(predicted, sizeof predicted, "fixed step");
+      ImGui::Text("        step %.3f mm   ERT %.4f   %s", number(server, "stepMm", 0), number(server, "ertAlpha", 1),
+                  predicted);
+    } else {
+      // Until the server's own numbers come (or from a server without frame_stats): what arrived.
+      ImGui::Text("server: first to last tile %s", f.completeMs >= 0 && f.firstPixelMs >= 0
+                                                        ? ms(f.completeMs - f.firstPixelMs).c_str()
+                                                        : "-");
+    }
     const DragSummary d = app.stats().lastDrag();
     if (d.previews > 0)
       ImGui::Text("last drag: %.1f fresh previews/s, camera age median %.0f ms", d.previewFps, d.medianCameraAgeMs);

@@ -145,6 +145,9 @@ int ViewerApp::run() {
     if (m_frame.complete() && m_frame.epoch() != m_shownCompleteEpoch) {
       m_shownCompleteEpoch = m_frame.epoch();
       ++m_completeFramesShown;
+      m_serverStats = nullptr;
+      // Not during a drag: the question would queue in front of the next camera.
+      if (!m_stats.dragging()) askServerStats();
       if (m_options.quitAfterFrames > 0 && int(m_completeFramesShown) >= m_options.quitAfterFrames) quit(0);
       else if (m_options.turntable) turnTable();
     }
@@ -159,7 +162,9 @@ void ViewerApp::drainLink() {
       m_generation = e.generation;
       m_frame.reset();
       m_stats.connected(nowMs());
-      m_newestAsked = m_shownCompleteEpoch = 0;
+      m_newestAsked = m_shownCompleteEpoch = m_serverStatsAsked = 0;
+      m_serverStats = nullptr;
+      m_serverStatsUnsupported = false;
       if (m_viewSent && !m_settings.follow) m_viewSent = false, setView(m_settings.view, Clock::now());
     }
     switch (e.kind) {
@@ -183,6 +188,7 @@ void ViewerApp::drainLink() {
         m_newestAsked = std::max(m_newestAsked, e.epoch);
         m_ticketAnswered = std::max(m_ticketAnswered, e.ticket);
         break;
+      case LinkEvent::Kind::FrameStats: onServerStats(e); break;
       case LinkEvent::Kind::Error:
         m_ticketAnswered = std::max(m_ticketAnswered, e.ticket);
         showError(e.text);
@@ -219,6 +225,25 @@ void ViewerApp::onConnected(const LinkEvent& e) {
     }
     m_options.session.clear();
   }
+}
+
+void ViewerApp::askServerStats() {
+  if (m_serverStatsUnsupported || m_serverStatsAsked != 0) return;
+  m_serverStatsAsked = m_frame.epoch();
+  m_link.send({{"type", "frame_stats"}}, Clock::now());
+}
+
+void ViewerApp::onServerStats(const LinkEvent& e) {
+  const std::uint64_t asked = std::exchange(m_serverStatsAsked, 0);
+  if (e.reply.value("type", "") != "frame_stats") {
+    m_serverStatsUnsupported = true;  // a server from before the request; the overlay says so
+    return;
+  }
+  // The engine marks a frame done just after its last tile-level left, which may be after the
+  // viewer showed it: ask again. A reply about another frame (a newer one has started) ends it.
+  if (e.epoch != asked || e.epoch != m_frame.epoch() || e.reply.value("cancelled", false)) return;
+  if (!e.reply.value("done", false)) return askServerStats();
+  m_serverStats = e.reply;
 }
 
 void ViewerApp::setView(const OrbitView& view, Clock::time_point at) {
@@ -287,7 +312,7 @@ void ViewerApp::wheel(double steps, Clock::time_point at) {
 
 bool ViewerApp::settled() const {
   return m_link.connected() && m_ticketAnswered >= m_ticketSent && m_frame.complete() &&
-         m_frame.epoch() >= m_newestAsked && m_shownCompleteEpoch == m_frame.epoch();
+         m_frame.epoch() >= m_newestAsked && m_shownCompleteEpoch == m_frame.epoch() && m_serverStatsAsked == 0;
 }
 
 void ViewerApp::turnTable() {

@@ -116,6 +116,8 @@ class ViewerApp {
   double frameUploadMs() const { return m_uploadMs; }
   double uiFrameMs() const { return m_uiFrameMs; }
   const nlohmann::json& welcome() const { return m_welcome; }
+  /// The server's statistics of the frame on screen (`frame_stats`), null when it has none.
+  const nlohmann::json& serverStats() const { return m_serverStats; }
 
  private:
   void drainLink();
@@ -124,6 +126,8 @@ class ViewerApp {
   void drawFrame();
   void afterFrameDrawn();
   void turnTable();
+  void askServerStats();
+  void onServerStats(const LinkEvent& e);
   bool wantsRedraw() const;
 
   GLFWwindow* m_window;
@@ -137,6 +141,11 @@ class ViewerApp {
   std::optional<VolumeInfo> m_volume;
   std::optional<Session> m_sessionToApply;
   nlohmann::json m_welcome;
+  /// The server's frame_stats of the complete frame on screen (null until they came), the epoch
+  /// asked about while a question is out (0: none), and whether the server cannot answer.
+  nlohmann::json m_serverStats;
+  std::uint64_t m_serverStatsAsked = 0;
+  bool m_serverStatsUnsupported = false;
   std::unique_ptr<ScriptRunner> m_script;
   Layout m_layout;
   UiFrameTimes m_dragUi;
