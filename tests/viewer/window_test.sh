@@ -4,7 +4,8 @@
 #   - after `camera` and `wait-complete`, save-frame is render's image at that camera, bit for bit;
 #   - the frame's region of the window's screenshot is that image (drawn 1:1, nearest);
 #   - the statistics overlay's region differs from a screenshot taken with the overlay off;
-#   - a panned, re-coloured view saved as a session renders offline to the frame the viewer had;
+#   - a panned, re-coloured view saved as a session renders offline to the frame the viewer had,
+#     and so does the still view after a drag (whose frames used the step chosen before it);
 #   - a second viewer joining as a follower shows the frame the first one asked for;
 #   - `tilecast demo --frames 2` opens the window when there is a display, and ends by itself.
 # Exit code 4 (the suite's "skipped") when no X server can be started here.
@@ -42,6 +43,11 @@ tf ct-glass
 wait-complete
 save-frame panned.png
 session-save session.json
+drag 60 -20 500
+wait-complete
+stats drag.json
+save-frame dragged.png
+session-save dragged.json
 quit
 SCRIPT
 xvfb timeout 120 "$tc" view "$endpoint" --script drive.txt --window 1400x900 >drive.out 2>&1 ||
@@ -71,11 +77,18 @@ identical frame-region-off.png frame.png || fail "without the overlay, the frame
 "$tc" render phantom:shepp-logan --session session.json -q -o session.png
 identical session.png panned.png || fail "render --session differs from the viewer's frame: $("$tc" diff session.png panned.png)"
 identical session.png render.png && fail "the panned, re-coloured view is the same image as the first"
+# A drag's frames use the step chosen for the still frame before it; the still frame after it is
+# again the quality target's own choice, as render chooses it.
+py "import json, sys; d = json.load(open('drag.json'))['drag']; sys.exit(0 if d['step_mm'] > 0 and d['previews'] > 0 else 1)" ||
+  fail "the drag was not rendered at the still frame's step: $(py "import json; print(json.load(open('drag.json'))['drag'])")"
+"$tc" render phantom:shepp-logan --session dragged.json -q -o dragged-render.png
+identical dragged-render.png dragged.png || fail "the still frame after a drag differs from render: $("$tc" diff dragged-render.png dragged.png)"
+identical dragged.png panned.png && fail "the drag did not turn the view"
 
 printf 'wait-complete\nsave-frame followed.png\nquit\n' >follow.txt
 xvfb timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
   fail "the following viewer failed: $(cat follow.out)"
-identical followed.png panned.png || fail "the follower does not show the driver's frame"
+identical followed.png dragged.png || fail "the follower does not show the driver's frame"
 
 # The README's main command with a display: the demo opens the window (not the headless viewer)
 # and --frames ends it.

@@ -66,6 +66,7 @@ void ViewerApp::writeStats(const std::string& file) const {
             {"previews_per_s", m_stats.previewsPerSecond(now)},
             {"drag",
              {{"duration_ms", d.durationMs},
+              {"step_mm", m_lastMotionStepMm},
               {"previews", d.previews},
               {"fresh_previews", d.freshPreviews},
               {"max_camera_age_ms", d.maxCameraAgeMs},

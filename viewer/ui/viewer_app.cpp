@@ -146,6 +146,7 @@ int ViewerApp::run() {
       m_shownCompleteEpoch = m_frame.epoch();
       ++m_completeFramesShown;
       m_serverStats = nullptr;
+      m_chosenStepMm = 0;
       // Not during a drag: the question would queue in front of the next camera.
       if (!m_stats.dragging()) askServerStats();
       if (m_options.quitAfterFrames > 0 && int(m_completeFramesShown) >= m_options.quitAfterFrames) quit(0);
@@ -244,6 +245,30 @@ void ViewerApp::onServerStats(const LinkEvent& e) {
   if (e.epoch != asked || e.epoch != m_frame.epoch() || e.reply.value("cancelled", false)) return;
   if (!e.reply.value("done", false)) return askServerStats();
   m_serverStats = e.reply;
+  // predictedPsnrDb 0: the settings fixed the step; otherwise (a number, or null for "as the
+  // reference") the quality target chose it.
+  const json& predicted = e.reply.value("predictedPsnrDb", json(0));
+  const bool chosen = predicted.is_null() || (predicted.is_number() && predicted.get<double>() != 0);
+  m_chosenStepMm = chosen ? e.reply.value("stepMm", 0.0) : 0.0;
+}
+
+// While a drag turns the view, its frames are rendered at the step the quality target chose for
+// the last still frame, given in set_params: the server then skips the per-view check of the
+// choice (on the CT head at 512x512, 8 of level 0's 11 ms), so level 0 of each camera is on screen
+// sooner; the still frame after the drag chooses afresh. Nothing changes without a target or
+// with a step the user set.
+void ViewerApp::beginMotion(Clock::time_point at) {
+  m_lastMotionStepMm = 0;
+  if (m_settings.follow || m_settings.render.stepMm != 0 || m_settings.render.qualityDb <= 0 || !(m_chosenStepMm > 0))
+    return;
+  m_motionStep = true;
+  m_lastMotionStepMm = m_chosenStepMm;
+  m_ticketSent = m_link.send({{"type", "set_params"}, {"stepMm", m_chosenStepMm}}, at);
+}
+
+void ViewerApp::endMotion(Clock::time_point at) {
+  if (!std::exchange(m_motionStep, false)) return;
+  m_ticketSent = m_link.send({{"type", "set_params"}, {"stepMm", 0}}, at);
 }
 
 void ViewerApp::setView(const OrbitView& view, Clock::time_point at) {
@@ -258,12 +283,14 @@ void ViewerApp::setView(const OrbitView& view, Clock::time_point at) {
 void ViewerApp::resetView(Clock::time_point at) { setView(OrbitView{}, at); }
 
 void ViewerApp::sendParams(const json& fields, Clock::time_point at) {
+  m_chosenStepMm = 0;  // the look may change: the next still frame says what it chose
   json r = fields;
   r["type"] = "set_params";
   m_ticketSent = m_link.send(r, at);
 }
 
 void ViewerApp::sendTf(Clock::time_point at) {
+  m_chosenStepMm = 0;
   try {
     m_ticketSent = m_link.send({{"type", "set_transfer_function"}, {"tf", m_settings.tf.toJson()}}, at);
   } catch (const TransferFunctionError& e) {
@@ -272,6 +299,7 @@ void ViewerApp::sendTf(Clock::time_point at) {
 }
 
 void ViewerApp::sendPreset(const std::string& preset, Clock::time_point at) {
+  m_chosenStepMm = 0;
   if (m_volume) {
     try {
       m_settings.tf = EditableTf::from(presetTransferFunction(preset, m_volume->range, m_volume->huOffset));
@@ -290,13 +318,17 @@ void ViewerApp::pointerPress(PointerButton b, double x, double y, bool shift, Cl
   if (!was && m_gestures.dragging()) {
     m_stats.dragStarted(msOf(at, m_start));
     m_dragUi = {};
+    beginMotion(at);
   }
 }
 
 void ViewerApp::pointerRelease(PointerButton b, Clock::time_point at) {
   const bool was = m_gestures.dragging();
   m_gestures.release(b);
-  if (was && !m_gestures.dragging()) m_stats.dragEnded(msOf(at, m_start));
+  if (was && !m_gestures.dragging()) {
+    m_stats.dragEnded(msOf(at, m_start));
+    endMotion(at);
+  }
 }
 
 void ViewerApp::pointerMove(double x, double y, Clock::time_point at) {

@@ -118,6 +118,8 @@ class ViewerApp {
   const nlohmann::json& welcome() const { return m_welcome; }
   /// The server's statistics of the frame on screen (`frame_stats`), null when it has none.
   const nlohmann::json& serverStats() const { return m_serverStats; }
+  /// The step the last drag's frames were rendered with (0: the server's own choice per frame).
+  double motionStepMm() const { return m_lastMotionStepMm; }
 
  private:
   void drainLink();
@@ -127,6 +129,8 @@ class ViewerApp {
   void afterFrameDrawn();
   void turnTable();
   void askServerStats();
+  void beginMotion(Clock::time_point at);
+  void endMotion(Clock::time_point at);
   void onServerStats(const LinkEvent& e);
   bool wantsRedraw() const;
 
@@ -146,6 +150,10 @@ class ViewerApp {
   nlohmann::json m_serverStats;
   std::uint64_t m_serverStatsAsked = 0;
   bool m_serverStatsUnsupported = false;
+  /// The step the quality target chose for the last still frame (0: unknown), which a drag's
+  /// frames are rendered with, and whether the server was asked to do so.
+  double m_chosenStepMm = 0, m_lastMotionStepMm = 0;
+  bool m_motionStep = false;
   std::unique_ptr<ScriptRunner> m_script;
   Layout m_layout;
   UiFrameTimes m_dragUi;
