@@ -4,7 +4,7 @@
 # DRAG_MS at 60 mouse events per second, then the still view completes again. Prints, per run,
 # one JSON line: the drag's fresh previews per second (epochs whose complete level 0 was on screen
 # with a camera at most 100 ms old), the camera-age medians by phase, the UI frame's phases, and
-# the still view's completion time. Results and the machine are in docs/BENCHMARKS.md §6.
+# the still view's completion time. Results and the machine are in docs/BENCHMARKS.md §8.
 # Usage: bench/viewer_drag.sh TILECAST_BINARY [RUNS] [DRAG_MS] [extra script lines, e.g. "panel off"]
 set -eu
 tc=$(realpath "$1") runs=${2:-5} drag_ms=${3:-3000} extra=${4:-}
@@ -36,7 +36,7 @@ d, s = json.load(open("drag.json")), json.load(open("still.json"))
 g = d["drag"]
 print(json.dumps({"run": int(sys.argv[1]), "load_before": float(sys.argv[2]),
                   "preview_fps": round(d["preview_fps"], 1), "previews": g["previews"], "fresh": g["fresh_previews"],
-                  "drag_ms": round(g["duration_ms"]), "age_median_ms": round(g["median_camera_age_ms"], 1),
+                  "drag_ms": round(g["duration_ms"]), "step_mm": round(g["step_mm"], 3), "age_median_ms": round(g["median_camera_age_ms"], 1),
                   "age_max_ms": round(g["max_camera_age_ms"], 1), "ok_ms": round(g["median_reply_ms"], 1),
                   "first_message_ms": round(g["median_first_message_ms"], 1), "level0_in_ms": round(g["median_level0_in_ms"], 1),
                   "ui_frames": g["ui_frames"], "ui_frame_ms": round(g["ui_frame_ms_mean"], 1),

@@ -387,7 +387,7 @@ void ViewerApp::drawFrame() {
 }
 
 void ViewerApp::afterFrameDrawn() {
-  if (m_pendingScreenshot.empty()) return;
+  if (m_pendingScreenshot.empty() || --m_screenshotFramesLeft > 0) return;
   int w, h;
   glfwGetFramebufferSize(m_window, &w, &h);
   const std::string file = std::exchange(m_pendingScreenshot, {});

@@ -89,8 +89,12 @@ class ViewerApp {
   void saveSession(const std::string& file) const;
   void loadSession(const std::string& file, Clock::time_point eventTime);
   void writeStats(const std::string& file) const;
-  /// Taken after the next UI frame is drawn.
-  void screenshot(const std::string& file) { m_pendingScreenshot = file; }
+  /// Taken after the second UI frame from now is drawn: ImGui fits an auto-sized window (the
+  /// statistics) to new content one frame late, so the next frame may show it cut off.
+  void screenshot(const std::string& file) {
+    m_pendingScreenshot = file;
+    m_screenshotFramesLeft = 2;
+  }
   bool screenshotPending() const { return !m_pendingScreenshot.empty(); }
   void quit(int exitCode);
   void showError(const std::string& message);
@@ -163,7 +167,7 @@ class ViewerApp {
   std::uint64_t m_ticketSent = 0, m_ticketAnswered = 0;
   std::string m_pendingScreenshot, m_lastError;
   double m_lastErrorMs = -1e9, m_uploadMs = 0, m_uiFrameMs = 0;
-  int m_uiVertices = 0;  // of the last UI frame: what the GL draws besides the frame's quad
+  int m_uiVertices = 0, m_screenshotFramesLeft = 0;  // of the last UI frame: what the GL draws besides the frame's quad
   Clock::time_point m_start = Clock::now();
   bool m_quit = false, m_changed = true;
   int m_exitCode = 0;
