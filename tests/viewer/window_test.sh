@@ -6,7 +6,8 @@
 #   - the statistics overlay's region differs from a screenshot taken with the overlay off;
 #   - a panned, re-coloured view saved as a session renders offline to the frame the viewer had,
 #     and so does the still view after a drag (whose frames used the step chosen before it);
-#   - a second viewer joining as a follower shows the frame the first one asked for;
+#   - a second viewer joining as a follower shows the frame the first one asked for, and a third
+#     that loads a session (with another quality target) shows what render --session renders;
 #   - `tilecast demo --frames 2` opens the window when there is a display, and ends by itself.
 # Exit code 4 (the suite's "skipped") when no X server can be started here.
 # Usage: window_test.sh TILECAST_BINARY WORK_DIR
@@ -89,6 +90,13 @@ printf 'wait-complete\nsave-frame followed.png\nquit\n' >follow.txt
 xvfb timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
   fail "the following viewer failed: $(cat follow.out)"
 identical followed.png dragged.png || fail "the follower does not show the driver's frame"
+
+# A session loaded into a viewer sets the server's quality target too, as render --session does.
+py "import json; s = json.load(open('dragged.json')); s['render']['quality'] = 30; json.dump(s, open('q30.json', 'w'))"
+printf 'session-load q30.json\nwait-complete\nsave-frame q30.png\nquit\n' >load.txt
+xvfb timeout 120 "$tc" view "$endpoint" --script load.txt >load.out 2>&1 || fail "the session-loading viewer failed: $(cat load.out)"
+"$tc" render phantom:shepp-logan --session q30.json -q -o q30-render.png
+identical q30.png q30-render.png || fail "a loaded session's frame differs from render --session: $("$tc" diff q30.png q30-render.png)"
 
 # The README's main command with a display: the demo opens the window (not the headless viewer)
 # and --frames ends it.

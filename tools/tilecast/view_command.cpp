@@ -165,7 +165,8 @@ void addViewCommand(CLI::App& app) {
   cmd->add_option("--fill", o->fill, "Missing pixels: replicate or bilinear")
       ->check(CLI::IsMember({"replicate", "bilinear"}))
       ->capture_default_str();
-  cmd->add_option("--timeout", o->timeoutS, "Seconds to wait for the complete frame (a script's wait-complete)")
+  cmd->add_option("--timeout", o->timeoutS,
+                  "Seconds to wait for the complete frame (a script's wait-complete, and for a server before its first command)")
       ->capture_default_str();
   cmd->add_option("--hwm", o->hwm, "SUB high-water mark in messages")->capture_default_str();
   cmd->add_option("--script", o->script,

@@ -29,12 +29,14 @@ void ViewerApp::loadSession(const std::string& file, Clock::time_point at) {
   m_settings.render.mode = s.settings.mode;
   m_settings.render.shade = s.settings.shade;
   m_settings.render.lighting = s.settings.lighting;
+  m_settings.render.qualityDb = s.settings.qualityDb;
   m_settings.render.stepMm = s.settings.stepMm;
   m_settings.render.isoValue = s.settings.isoValue;
   m_settings.render.preIntegrate = s.settings.preIntegrate;
   const Lighting& l = s.settings.lighting;
   json params = {{"mode", toString(s.settings.mode)}, {"shade", s.settings.shade},
-                 {"light", {l.ambient, l.diffuse, l.specular, l.shininess}}, {"stepMm", s.settings.stepMm},
+                 {"light", {l.ambient, l.diffuse, l.specular, l.shininess}}, {"quality", s.settings.qualityDb},
+                 {"stepMm", s.settings.stepMm},
                  {"iso", s.settings.isoValue}, {"preintegrate", s.settings.preIntegrate}};
   if (s.width > 0 && s.height > 0) params["width"] = s.width, params["height"] = s.height;
   sendParams(params, at);

@@ -17,6 +17,16 @@ ScriptRunner::ScriptRunner(std::vector<ScriptCommand> commands, double waitTimeo
     : m_commands(std::move(commands)), m_waitTimeoutS(waitTimeoutS) {}
 
 void ScriptRunner::step(ViewerApp& app) {
+  // Not before the first connection is applied: a pan, a session or a preset needs the volume's
+  // grid and range from it (a session loaded earlier lost its pan).
+  if (!app.welcome().is_object()) {
+    if (active() && std::chrono::duration<double>(Clock::now() - m_createdAt).count() > m_waitTimeoutS) {
+      app.showError("script: no server answered within " + std::to_string(int(m_waitTimeoutS)) + " s (" +
+                    app.linkStatus() + ")");
+      app.quit(1);
+    }
+    return;
+  }
   while (active()) {
     const ScriptCommand& c = m_commands[m_next];
     if (!m_started) {

@@ -35,6 +35,7 @@ class ScriptRunner {
   bool m_requested = false;  // a screenshot was asked for
   double m_dragX0 = 0, m_dragY0 = 0;
   double m_waitTimeoutS;
+  Clock::time_point m_createdAt = Clock::now();  // the script waits this long for a server at most
 };
 
 }  // namespace tilecast::viewer
