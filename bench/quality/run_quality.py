@@ -61,7 +61,7 @@ def peer_cases(cache, smoke):
     paths = scenes.volume_paths(cache, smoke)
     cases = []
     for scene in scenes.all_scenes(smoke):
-        if scene.step != "half" or not paths.get(scene.volume):
+        if scene.step != "default" or not paths.get(scene.volume):
             continue  # the one-voxel variants fix the step: nothing to choose
         tf = os.path.join(cache, f"tf-{scene.volume}-{scene.tf.name}.json")
         scene.tf.write_json(tf)
