@@ -508,9 +508,8 @@ TEST_CASE("image stacks: multi-page TIFF and a directory of PNG slices", "[engin
   auto writePng = [&](const std::string& name, int value, int width) {
     auto out = OIIO::ImageOutput::create("png");
     REQUIRE(out);
-    std::vector<std::uint8_t> px(std::size_t(width * h * 3));
-    for (std::size_t i = 0; i < px.size(); ++i) px[i] = std::uint8_t(i % 3 == 0 ? value : 255);
-    REQUIRE(out->open((dir / "png" / name).string(), OIIO::ImageSpec(width, h, 3, OIIO::TypeDesc::UINT8)));
+    std::vector<std::uint8_t> px(std::size_t(width * h), std::uint8_t(value));
+    REQUIRE(out->open((dir / "png" / name).string(), OIIO::ImageSpec(width, h, 1, OIIO::TypeDesc::UINT8)));
     REQUIRE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
     out->close();
   };
@@ -521,7 +520,8 @@ TEST_CASE("image stacks: multi-page TIFF and a directory of PNG slices", "[engin
   Volume png = loadVolume(dir / "png");
   REQUIRE(png.type() == VoxelType::U8);
   REQUIRE(png.grid().dims == std::array<std::int64_t, 3>{w, h, 3});
-  CHECK(png.value(0, 0, 0) == 10);  // first channel only, natural order
+  CHECK(png.value(0, 0, 0) == 10);  // natural order
+  CHECK(png.metadata.notes.empty());
   CHECK(png.value(2, 1, 1) == 20);
   CHECK(png.value(4, 3, 2) == 30);
   CHECK(png.name == (dir / "png").string());
@@ -529,6 +529,40 @@ TEST_CASE("image stacks: multi-page TIFF and a directory of PNG slices", "[engin
   writePng("slice3.png", 40, w + 1);
   CHECK_THAT(errorOf([&] { loadVolume(dir / "png"); }), Contains("slice3.png") && Contains("same size"));
   CHECK_THAT(errorOf([&] { loadImageStack({}); }), Contains("no image files"));
+}
+
+TEST_CASE("colour slices load as their luminance, with a note, never as one channel", "[engine][io][stack]") {
+  // Finding 8 of issue 12: a folder of RGB PNGs used to load its red channel alone, silently.
+  TempDir dir;
+  const int w = 3, h = 2;
+  auto writeSlice = [&](const std::string& name, int channels, std::vector<std::uint8_t> rgba) {
+    auto out = OIIO::ImageOutput::create("png");
+    REQUIRE(out);
+    std::vector<std::uint8_t> px;
+    for (int i = 0; i < w * h; ++i) px.insert(px.end(), rgba.begin(), rgba.begin() + channels);
+    REQUIRE(out->open((dir / name).string(), OIIO::ImageSpec(w, h, channels, OIIO::TypeDesc::UINT8)));
+    REQUIRE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    out->close();
+  };
+  fs::create_directories(dir / "rgb");
+  writeSlice("rgb/a.png", 3, {200, 100, 50, 0});
+  writeSlice("rgb/b.png", 3, {0, 0, 255, 0});
+  Volume rgb = loadVolume(dir / "rgb");
+  CHECK(rgb.value(1, 1, 0) == std::round(0.2126 * 200 + 0.7152 * 100 + 0.0722 * 50));  // 118, not 200
+  CHECK(rgb.value(2, 0, 1) == std::round(0.0722 * 255));
+  REQUIRE(rgb.metadata.notes.size() == 1);
+  CHECK_THAT(rgb.metadata.notes[0], Contains("luminance"));
+  // RGBA: the alpha is no part of the value.
+  fs::create_directories(dir / "rgba");
+  writeSlice("rgba/a.png", 4, {10, 10, 10, 0});
+  Volume rgba = loadVolume(dir / "rgba");
+  CHECK(rgba.value(0, 0, 0) == 10);
+  CHECK_THAT(rgba.metadata.notes.at(0), Contains("luminance") && Contains("ignored"));
+  // Slices that disagree in their channels are refused, naming the file.
+  fs::create_directories(dir / "mixed");
+  writeSlice("mixed/a.png", 1, {7, 0, 0, 0});
+  writeSlice("mixed/b.png", 3, {7, 7, 7, 0});
+  CHECK_THAT(errorOf([&] { loadVolume(dir / "mixed"); }), Contains("b.png") && Contains("channels"));
 }
 
 TEST_CASE("progress is reported up to completion", "[engine][io]") {

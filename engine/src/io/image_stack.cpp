@@ -1,6 +1,12 @@
 // Image stacks through OpenImageIO: the pages of one multi-page file, or one slice per file.
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <type_traits>
+
 #include "io/io_util.hpp"
 
 namespace tilecast {
@@ -13,7 +19,7 @@ struct Page {
 };
 
 struct PageFormat {
-  int width = 0, height = 0;
+  int width = 0, height = 0, channels = 1;
   OIIO::TypeDesc::BASETYPE basetype = OIIO::TypeDesc::UINT8;
 };
 
@@ -39,7 +45,11 @@ OIIO::TypeDesc::BASETYPE readTypeOf(io::ElementType e, OIIO::TypeDesc::BASETYPE 
 }
 
 std::unique_ptr<OIIO::ImageInput> openImage(const std::filesystem::path& file) {
-  auto in = OIIO::ImageInput::open(file.string());
+  // Alpha is no part of a voxel's value: read colours as stored, not multiplied by it (OIIO's
+  // default for PNG, which would make a transparent pixel's value 0).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(file.string(), &config);
   if (!in) throw VolumeError(file, "", "cannot read the image: " + OIIO::geterror());
   return in;
 }
@@ -48,7 +58,10 @@ PageFormat formatOf(const std::filesystem::path& file, const OIIO::ImageSpec& sp
   if (spec.depth > 1) throw VolumeError(file, "", "volume images (depth > 1) are not supported");
   if (spec.nchannels < 1 || spec.width < 1 || spec.height < 1)
     throw VolumeError(file, "", "the image is empty");
-  return {spec.width, spec.height, OIIO::TypeDesc::BASETYPE(spec.format.basetype)};
+  if (spec.nchannels > 4)
+    throw VolumeError(file, "", "the image has " + std::to_string(spec.nchannels) +
+                                    " channels; a slice is grey, grey and alpha, RGB or RGBA");
+  return {spec.width, spec.height, spec.nchannels, OIIO::TypeDesc::BASETYPE(spec.format.basetype)};
 }
 
 void checkSame(const PageFormat& first, const PageFormat& page, const Page& where, const Page& reference) {
@@ -61,6 +74,50 @@ void checkSame(const PageFormat& first, const PageFormat& page, const Page& wher
                           std::to_string(first.height) + "; all slices must have the same size");
   if (elementTypeOf(page.basetype) != elementTypeOf(first.basetype))
     throw VolumeError(where.file, "", which + " has another pixel type than " + reference.file.string());
+  if (page.channels != first.channels)
+    throw VolumeError(where.file, "",
+                      which + " has " + std::to_string(page.channels) + " channels but " + reference.file.string() +
+                          " has " + std::to_string(first.channels) + "; all slices must be alike");
+}
+
+// A volume holds one value per voxel. Colour slices (3 or more channels) become their luminance,
+// Rec. 709's 0.2126 R + 0.7152 G + 0.0722 B, in the slices' own type; a grey channel with alpha
+// keeps the grey. Alpha is never a voxel value. Each choice is said in the volume's notes.
+template <class T>
+void luminanceOf(const std::byte* src, int channels, std::size_t pixels, std::byte* dst) {
+  for (std::size_t i = 0; i < pixels; ++i) {
+    T c[3];
+    std::memcpy(c, src + i * std::size_t(channels) * sizeof(T), sizeof(T) * std::size_t(std::min(channels, 3)));
+    double v = channels >= 3 ? 0.2126 * double(c[0]) + 0.7152 * double(c[1]) + 0.0722 * double(c[2]) : double(c[0]);
+    if constexpr (std::is_integral_v<T>) {
+      v = std::clamp(std::round(v), double(std::numeric_limits<T>::lowest()), double(std::numeric_limits<T>::max()));
+    }
+    const T out = T(v);
+    std::memcpy(dst + i * sizeof(T), &out, sizeof(T));
+  }
+}
+
+void toOneChannel(const std::byte* src, int channels, io::ElementType e, std::size_t pixels, std::byte* dst) {
+  switch (e) {
+    case io::ElementType::I8: return luminanceOf<std::int8_t>(src, channels, pixels, dst);
+    case io::ElementType::U8: return luminanceOf<std::uint8_t>(src, channels, pixels, dst);
+    case io::ElementType::I16: return luminanceOf<std::int16_t>(src, channels, pixels, dst);
+    case io::ElementType::U16: return luminanceOf<std::uint16_t>(src, channels, pixels, dst);
+    case io::ElementType::I32: return luminanceOf<std::int32_t>(src, channels, pixels, dst);
+    case io::ElementType::U32: return luminanceOf<std::uint32_t>(src, channels, pixels, dst);
+    case io::ElementType::I64: return luminanceOf<std::int64_t>(src, channels, pixels, dst);
+    case io::ElementType::U64: return luminanceOf<std::uint64_t>(src, channels, pixels, dst);
+    case io::ElementType::F32: return luminanceOf<float>(src, channels, pixels, dst);
+    case io::ElementType::F64: return luminanceOf<double>(src, channels, pixels, dst);
+  }
+}
+
+std::string channelNote(int channels) {
+  if (channels >= 3)
+    return "the slices have " + std::to_string(channels) +
+           " channels (colour): loaded as luminance, 0.2126 R + 0.7152 G + 0.0722 B (Rec. 709)" +
+           (channels > 3 ? ", the rest ignored" : "");
+  return "the slices have 2 channels: loaded the first (grey), the second (alpha) ignored";
 }
 
 // Every page, its size and type checked against the first, without reading any pixels.
@@ -107,19 +164,24 @@ Volume loadImageStack(const std::vector<std::filesystem::path>& files, const Loa
                             std::to_string(options.maxBytes));
 
     Volume volume(grid, native);
+    const int channels = format.channels;
     bool convert = io::elementTypeFor(native) != element;
     std::vector<std::byte> slice(convert ? std::size_t(sliceVoxels * io::elementBytes(element)) : 0);
+    // Several channels (at most four) are read a slice at a time, then reduced to one.
+    std::vector<std::byte> page(channels > 1 ? std::size_t(sliceVoxels * io::elementBytes(element)) * std::size_t(channels) : 0);
+    if (channels > 1) volume.metadata.notes.push_back(channelNote(channels));
     std::size_t nativeSlice = std::size_t(sliceVoxels) * voxelBytes(native);
     std::unique_ptr<OIIO::ImageInput> in;
     for (std::size_t k = 0; k < pages.size(); ++k) {
-      const Page& page = pages[k];
-      if (!in || page.file != pages[k - 1].file) in = openImage(page.file);
+      const Page& where = pages[k];
+      if (!in || where.file != pages[k - 1].file) in = openImage(where.file);
       std::span<std::byte> dst = volume.bytes().subspan(k * nativeSlice, nativeSlice);
-      void* target = convert ? static_cast<void*>(slice.data()) : static_cast<void*>(dst.data());
-      if (!in->read_image(page.subimage, 0, 0, 1, OIIO::TypeDesc(readTypeOf(element, format.basetype)),
-                          target))
-        throw VolumeError(page.file, "",
-                          "reading page " + std::to_string(page.subimage) + " failed: " + in->geterror());
+      std::byte* target = convert ? slice.data() : dst.data();
+      if (!in->read_image(where.subimage, 0, 0, channels, OIIO::TypeDesc(readTypeOf(element, format.basetype)),
+                          channels > 1 ? page.data() : target))
+        throw VolumeError(where.file, "",
+                          "reading page " + std::to_string(where.subimage) + " failed: " + in->geterror());
+      if (channels > 1) toOneChannel(page.data(), channels, element, std::size_t(sliceVoxels), target);
       if (convert) io::convertToNative(slice, element, dst);
       if (options.progress) options.progress(double(k + 1) / double(pages.size()));
     }
