@@ -31,6 +31,7 @@ add_library(tilecast_engine SHARED
   src/setup/tf_table.cpp
   src/setup/camera.cpp
   src/setup/render_settings.cpp
+  src/setup/parameters.cpp
   src/setup/frame_setup.cpp
   src/setup/empty_cells.cpp
   src/setup/empty_tiles.cpp
@@ -41,6 +42,7 @@ add_library(tilecast_engine SHARED
   src/schedule/frame_state.cpp
   src/schedule/frame.cpp
   src/schedule/frame_request.cpp
+  src/schedule/frame_parameters.cpp
   src/schedule/frame_runner.cpp
   src/schedule/engine_core.cpp
   src/schedule/engine.cpp

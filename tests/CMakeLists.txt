@@ -25,6 +25,7 @@ add_executable(tilecast_tests
   engine/test_rtstruct.cpp
   engine/test_nifti.cpp
   engine/test_dvh.cpp
+  engine/test_parameters.cpp
   transport/test_packet.cpp
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp

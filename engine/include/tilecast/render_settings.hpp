@@ -42,13 +42,19 @@ struct Lighting {
 struct RenderSettings {
   BlendMode mode = BlendMode::Composite;
   double stepMm = 0;  ///< sample spacing along a ray; 0: half the smallest voxel spacing
+  /// Target accuracy in dB (PSNR against the reference renderer), 20..80. When stepMm is 0 the
+  /// step is to be chosen from it; until that lands, stepMm 0 is half the smallest spacing.
+  double quality = 45;
   bool shade = true;  ///< composite and iso: Blinn–Phong with a headlight
   Lighting lighting;
   /// Composite: stop a ray once its opacity reaches this (1 disables early termination).
   double ertAlpha = 0.99;
   double isoValue = 0;
   Vec3 background{0, 0, 0};
-  /// MIP, MinIP and average: the data window mapped to black..white (lo == hi: the volume's range).
+  /// MIP, MinIP and average: the data window mapped to black..white. Composite: the volume's
+  /// range is mapped onto it, i.e. the transfer function's value axis is shifted and scaled so
+  /// that what it showed at the range's ends it shows at the window's (a narrower window
+  /// compresses the function's features into it). lo == hi: the volume's range, no change.
   ValueRange window{0, 0};
   /// X-ray: μ(v) = muPerMm · max(0, (v − muZeroValue) / (range.hi − muZeroValue)), in 1/mm.
   double muPerMm = 0.02;
@@ -71,8 +77,20 @@ struct RenderSettings {
 /// the scene's first field (stepMm, window, muZeroValue) and every value checked. The one place
 /// where defaults are chosen and settings validated; render(), Engine::render() and the
 /// reference renderer all go through it. Throws std::invalid_argument naming the field that is
-/// wrong (a non-positive size or step, a NaN parameter, composite mode without a transfer
+/// wrong (a size beyond kMaxImageSide, a step below kMinStepVoxels of the smallest spacing or one
+/// that would take more than kMaxSamplesPerPixel along the volume's diagonal, a NaN parameter, composite mode without a transfer
 /// function, ...). Thread-safe.
+/// The smallest step, as a fraction of the smallest voxel spacing. Below it a ray's float
+/// parameter can hardly advance (a step of 1e-300 mm is 0 as a float, and the ray never moves);
+/// the stability tests use steps of 1/1600 voxel.
+inline constexpr double kMinStepVoxels = 1.0 / 4096;
+/// A frame's sample budget, per pixel: a ray across the volume's whole diagonal may take at most
+/// 2^18 samples (the stability tests take 10^5 through a thin slab). It bounds what any step,
+/// given or chosen from a quality target, can make a frame cost: a 128 × 128 frame at most
+/// 2^32 samples, under a minute on two cores, where 1e-4 mm on the CT head would be 4 × 10^6
+/// samples per ray.
+inline constexpr double kMaxSamplesPerPixel = 262144;
+
 RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size);
 
 }  // namespace tilecast

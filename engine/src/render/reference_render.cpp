@@ -224,7 +224,8 @@ Image renderReference(const Scene& scene, const Camera& camera, const RenderSett
   geometryOnly.skipEmptySpace = false;
   const detail::FrameSetup f = detail::makeFrameSetup(scene, camera, geometryOnly, size);
   const ValueRange range = field.volume->range();
-  Reference ref{s, field.transferFunction, {*field.volume, {grid.dims[0], grid.dims[1], grid.dims[2]}},
+  const TransferFunction tf = detail::windowedTransferFunction(field.transferFunction, s, range);
+  Reference ref{s, tf, {*field.volume, {grid.dims[0], grid.dims[1], grid.dims[2]}},
                 grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z})};
   ref.step = options.stepMm > 0 ? options.stepMm : std::min(s.stepMm, minComponent(grid.spacingMm) / 16);
   ref.ertTransmission = options.ertAlpha < 1 ? 1 - options.ertAlpha : -1;

@@ -44,7 +44,7 @@ void setShading(FrameSetup& f, const RenderSettings& s) {
 void setClassification(FrameSetup& f, const Field& field, const RenderSettings& s) {
   const ValueRange range = field.volume->range();
   const TransferFunction& tf = field.transferFunction;
-  if (s.mode == BlendMode::Composite) f.table = TfTable(tf, range, s.stepMm);
+  if (s.mode == BlendMode::Composite) f.table = TfTable(windowedTransferFunction(tf, s, range), range, s.stepMm);
   if (s.mode == BlendMode::Composite && s.preIntegrate) f.preint = PreIntegratedTable(f.table);
   f.windowLo = float(s.window.lo);
   f.windowScale = s.window.hi > s.window.lo ? float(1.0 / (s.window.hi - s.window.lo)) : 0.f;
@@ -80,6 +80,21 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
 }
 
 }  // namespace
+
+TransferFunction windowedTransferFunction(const TransferFunction& tf, const RenderSettings& s, ValueRange range) {
+  if (s.mode != BlendMode::Composite || (s.window.lo == range.lo && s.window.hi == range.hi) ||
+      !(range.hi > range.lo) || tf.colourPoints().empty())
+    return tf;
+  const double scale = (s.window.hi - s.window.lo) / (range.hi - range.lo);
+  auto map = [&](double v) { return s.window.lo + (v - range.lo) * scale; };
+  std::vector<ColourPoint> colour = tf.colourPoints();
+  std::vector<OpacityPoint> opacity = tf.opacityPoints();
+  for (ColourPoint& p : colour) p.value = map(p.value);
+  for (OpacityPoint& p : opacity) p.value = map(p.value);
+  TransferFunction out(std::move(colour), std::move(opacity), tf.unitLengthMm());
+  out.name = tf.name;
+  return out;
+}
 
 FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& s, ImageSize size) {
   const Field& field = scene.primary();

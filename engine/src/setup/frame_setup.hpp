@@ -58,6 +58,12 @@ inline Ray voxelRay(const FrameSetup& f, const Ray& world) {
   return {f.voxelFromWorld * world.origin + f.worldOriginInVoxel, f.voxelFromWorld * world.dir};
 }
 
+// The transfer function a composite frame classifies with: the field's own, with its value axis
+// shifted and scaled so that the volume's range lands on the settings' window (the same function
+// when the window is the range, the default). The table of the fast path and the reference
+// renderer both classify with it, so a window changes both alike.
+TransferFunction windowedTransferFunction(const TransferFunction& tf, const RenderSettings& resolved, ValueRange range);
+
 // Everything per frame that does not depend on the pixel, for settings that resolveSettings()
 // made concrete (they are not checked again), including the skipping data for the settings'
 // mode (from the volume's cache). Throws std::invalid_argument only for a camera whose up vector

@@ -1,9 +1,11 @@
 #include "tilecast/render_settings.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
+#include "tilecast/parameters.hpp"
 #include "tilecast/scene.hpp"
 
 namespace tilecast {
@@ -30,11 +32,19 @@ BlendMode parseBlendMode(std::string_view name) {
 
 namespace {
 
+std::string shortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", v);
+  return text;
+}
+
 void checkValues(const RenderSettings& s, ImageSize size) {
-  if (size.width <= 0 || size.height <= 0) throw std::invalid_argument("render: image size must be positive");
-  if (std::int64_t(size.width) * size.height > (std::int64_t(1) << 28))
-    throw std::invalid_argument("render: image larger than 2^28 pixels");
-  if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("render: step must be positive");
+  if (size.width <= 0 || size.height <= 0 || size.width > kMaxImageSide ||
+      size.height > kMaxImageSide)
+    throw std::invalid_argument("size: " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                                " is outside 1.." + std::to_string(kMaxImageSide) + " a side");
+  if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("step: must be a number >= 0 (mm)");
+  if (!(s.quality >= 20 && s.quality <= 80)) throw std::invalid_argument("quality: must be in 20..80 dB");
   if (!(s.ertAlpha > 0 && s.ertAlpha <= 1)) throw std::invalid_argument("render: early termination alpha must be in (0, 1]");
   if (s.tileSize <= 0) throw std::invalid_argument("render: tile size must be positive");
   if (s.threads < 0) throw std::invalid_argument("render: thread count must not be negative");
@@ -42,6 +52,21 @@ void checkValues(const RenderSettings& s, ImageSize size) {
     throw std::invalid_argument("render: macrocell size must be in 2..64, got " + std::to_string(s.macrocellSize));
   if (!std::isfinite(s.isoValue)) throw std::invalid_argument("render: iso value must be finite");
   if (!(s.muPerMm >= 0) || !std::isfinite(s.muPerMm)) throw std::invalid_argument("render: mu must be a non-negative number");
+}
+
+// A step too small to render with: below kMinStepVoxels of a voxel, or one that would take more
+// than the budget of samples per pixel across the volume. Whoever chose the step (a user, a
+// client, the quality control) gets the same bound.
+void checkStep(double stepMm, const Grid& grid) {
+  const double minStepMm = kMinStepVoxels * minComponent(grid.spacingMm);
+  if (stepMm < minStepMm)
+    throw std::invalid_argument("step: " + shortNumber(stepMm) + " mm is below the smallest step for this volume, " +
+                                shortNumber(minStepMm) + " mm (1/4096 of its smallest voxel spacing)");
+  const double diagonalMm = 2 * grid.radiusMm();
+  if (diagonalMm / stepMm > kMaxSamplesPerPixel)
+    throw std::invalid_argument("step: " + shortNumber(stepMm) + " mm would take " + shortNumber(diagonalMm / stepMm) +
+                                " samples per pixel across this volume, more than the budget of 2^18; the smallest "
+                                "step for it is " + shortNumber(diagonalMm / kMaxSamplesPerPixel) + " mm");
 }
 
 }  // namespace
@@ -62,6 +87,7 @@ RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scen
   const Grid& grid = field.volume->grid();
   const ValueRange range = field.volume->range();
   if (s.stepMm == 0) s.stepMm = 0.5 * minComponent(grid.spacingMm);
+  checkStep(s.stepMm, grid);
   if (!(s.window.hi > s.window.lo)) s.window = range;
   if (std::isnan(s.muZeroValue)) s.muZeroValue = range.lo;
   return s;

@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tilecast/parameters.hpp"
+
 
 namespace tilecast {
 
@@ -154,11 +156,27 @@ TransferFunction defaultTransferFunction(const Volume& volume) {
 
 double guessHuOffset(const Volume& volume) { return volume.range().lo < -500 ? 0.0 : 1000.0; }
 
+namespace {
+
+// A point as a short text for messages; dump() itself would throw on invalid UTF-8.
+std::string shortDump(const nlohmann::json& j) {
+  std::string s = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+}  // namespace
+
 TransferFunction parseTransferFunction(std::string_view text, ValueRange range, const std::string& source) {
   using nlohmann::json;
   auto fail = [&](const std::string& field, const std::string& msg) -> TransferFunctionError {
     return TransferFunctionError(source + ": field '" + field + "': " + msg);
   };
+  // Nesting is bounded before parsing: printing or destroying a deep value recurses per level.
+  try {
+    checkJsonNesting(text);
+  } catch (const ParameterError& e) {
+    throw TransferFunctionError(source + ": " + e.what());
+  }
   json j;
   try {
     j = json::parse(text);
@@ -166,7 +184,15 @@ TransferFunction parseTransferFunction(std::string_view text, ValueRange range, 
     throw TransferFunctionError(source + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw TransferFunctionError(source + ": expected a JSON object");
-  bool relative = j.value("relative", false);
+  // Every field is known: a misspelt one would otherwise be ignored without a word.
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (it.key() != "name" && it.key() != "unitLengthMm" && it.key() != "colour" && it.key() != "color" &&
+        it.key() != "opacity" && it.key() != "relative")
+      throw fail(it.key(), "unknown field (known: name, unitLengthMm, colour or color, opacity, relative)");
+  if (j.contains("colour") && j.contains("color")) throw fail("color", "give 'colour' or 'color', not both");
+  if (j.contains("relative") && !j["relative"].is_boolean()) throw fail("relative", "expected true or false");
+  if (j.contains("name") && !j["name"].is_string()) throw fail("name", "expected a string");
+  const bool relative = j.value("relative", false);
   double unit = 1.0;
   if (j.contains("unitLengthMm")) {
     if (!j["unitLengthMm"].is_number()) throw fail("unitLengthMm", "expected a number");
@@ -180,13 +206,13 @@ TransferFunction parseTransferFunction(std::string_view text, ValueRange range, 
   std::vector<ColourPoint> colour;
   for (const auto& p : j[colourKey]) {
     if (!p.is_array() || p.size() != 4 || !std::all_of(p.begin(), p.end(), [](const json& x) { return x.is_number(); }))
-      throw fail(colourKey, "expected [value, r, g, b] numbers, got " + p.dump());
+      throw fail(colourKey, "expected [value, r, g, b] numbers, got " + shortDump(p));
     colour.push_back({p[0].get<double>(), {p[1].get<double>(), p[2].get<double>(), p[3].get<double>()}});
   }
   std::vector<OpacityPoint> opacity;
   for (const auto& p : j["opacity"]) {
     if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-      throw fail("opacity", "expected [value, alpha] numbers, got " + p.dump());
+      throw fail("opacity", "expected [value, alpha] numbers, got " + shortDump(p));
     opacity.push_back({p[0].get<double>(), p[1].get<double>()});
   }
   if (relative) {

@@ -1,0 +1,394 @@
+#include "tilecast/parameters.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "tilecast/transfer_function.hpp"
+
+namespace tilecast {
+
+namespace {
+
+using T = ParameterType;
+using R = ParameterRequest;
+constexpr ModeMask kComposite = modeBit(BlendMode::Composite);
+constexpr ModeMask kIso = modeBit(BlendMode::Iso);
+constexpr ModeMask kXray = modeBit(BlendMode::Xray);
+constexpr ModeMask kWindowed =
+    kComposite | modeBit(BlendMode::Mip) | modeBit(BlendMode::MinIp) | modeBit(BlendMode::Average);
+// Data values (iso, window, ...) go to float in the renderer; this keeps them far inside its range.
+constexpr double kDataLimit = 1e30;
+constexpr double kWorldLimitMm = 1e6;  // a kilometre: any scene in mm is far smaller
+
+// The one table. Ranges are those a frame can be rendered with; rules that depend on the volume
+// (the smallest step) or on several parameters (levels and tile) are checked where they apply.
+const ParameterDescription kParameters[] = {
+    // set_params: how the frame is rendered
+    {.name = "mode", .option = "mode", .type = T::Choice, .choices = "composite|mip|minip|average|xray|iso",
+     .defaultValue = "composite", .help = "How the samples along a ray become a pixel"},
+    {.name = "iso", .option = "iso", .modes = kIso, .min = -kDataLimit, .max = kDataLimit,
+     .defaultValue = "(middle of the data range)", .help = "Isosurface value, in data units"},
+    {.name = "step", .option = "step", .min = 0, .max = 1000, .unit = "mm",
+     .defaultValue = "0",
+     .help = "Sample spacing along a ray; 0: chosen for the volume (at least 1/64 of the smallest voxel spacing)"},
+    {.name = "quality", .option = "quality", .min = 20, .max = 80, .unit = "dB", .defaultValue = "45",
+     .help = "Target accuracy (PSNR against the reference) from which the step is chosen when step is 0"},
+    {.name = "shade", .option = "shade", .type = T::Flag, .modes = kComposite | kIso, .defaultValue = "on",
+     .help = "Blinn-Phong shading with a headlight"},
+    {.name = "light", .option = "light", .type = T::Numbers, .modes = kComposite | kIso, .min = 0, .max = 256,
+     .count = 4, .defaultValue = "0.25,0.7,0.35,24",
+     .help = "Lighting: ambient, diffuse, specular (each 0..1) and shininess (0..256)"},
+    {.name = "ert", .option = "ert", .modes = kComposite, .min = 0.001, .max = 1, .defaultValue = "0.99",
+     .help = "Early ray termination at this opacity (1 disables it)"},
+    {.name = "preintegrate", .option = "preintegrate", .type = T::Flag, .modes = kComposite, .defaultValue = "off",
+     .help = "Pre-integrated classification: each segment by the values at both ends"},
+    {.name = "skip", .option = "skip", .type = T::Flag, .defaultValue = "on",
+     .help = "Empty-space skipping (exact: the image does not change)"},
+    {.name = "macrocell", .option = "macrocell", .type = T::Integer, .min = 2, .max = 64, .unit = "voxels",
+     .defaultValue = "8", .help = "Empty-space skipping: cell edge"},
+    {.name = "background", .option = "background", .type = T::Numbers, .min = 0, .max = 1, .count = 3,
+     .defaultValue = "0,0,0", .help = "Background colour R,G,B"},
+    {.name = "window", .option = "window", .type = T::Numbers, .modes = kWindowed, .min = -kDataLimit,
+     .max = kDataLimit, .count = 2, .defaultValue = "(the data range)",
+     .help = "Data window LO,HI (LO < HI): MIP, MinIP and average map it to black..white; composite "
+             "maps the data range onto it, shifting and scaling the transfer function's value axis"},
+    {.name = "mu", .option = "mu", .modes = kXray, .min = 0, .max = 100, .unit = "1/mm", .defaultValue = "0.02",
+     .help = "X-ray: attenuation of the densest voxel"},
+    {.name = "muZero", .option = "mu-zero", .modes = kXray, .min = -kDataLimit, .max = kDataLimit,
+     .defaultValue = "(the data minimum)", .help = "X-ray: the data value of zero attenuation"},
+    {.name = "size", .option = "size", .type = T::Numbers, .min = 1, .max = kMaxImageSide, .count = 2,
+     .integer = true, .separator = 'x', .unit = "pixels", .defaultValue = "512x512",
+     .help = "Image size WIDTHxHEIGHT (JSON: [width, height])"},
+    {.name = "levels", .option = "levels", .type = T::Integer, .min = 1, .max = 8, .defaultValue = "5",
+     .help = "Refinement levels L: tiles of 2^(L-1) pixels refined coarse to fine (1: one pass)"},
+    {.name = "tile", .option = "tile", .type = T::Integer, .min = 1, .max = 256, .unit = "pixels",
+     .defaultValue = "(2^(levels-1); 16 for one level)",
+     .help = "Tile size: alone a power of two up to 128 that sets levels = log2(tile) + 1; with levels a "
+             "multiple of 2^(levels-1)"},
+    {.name = "scheduler", .option = "scheduler", .type = T::Choice, .choices = "flowgraph|queues|levels",
+     .defaultValue = "flowgraph", .help = "How tile-levels are spread over the threads"},
+    {.name = "layout", .option = "layout", .type = T::Choice, .choices = "linear|blocked", .defaultValue = "linear",
+     .help = "Voxel layout"},
+    {.name = "blockSize", .option = "block-size", .type = T::Integer, .min = 2, .max = 32, .unit = "voxels",
+     .defaultValue = "8", .help = "Blocked layout: block edge"},
+    // set_transfer_function
+    {.name = "tf", .option = "tf", .type = T::TransferFunction, .request = R::TransferFunction,
+     .modes = kComposite | kIso, .defaultValue = "auto",
+     .help = "Transfer function: a preset, auto (ct-bone for CT-like data, else grayscale), or a function "
+             "(JSON: an object; command line: a .json file)"},
+    {.name = "huOffset", .option = "hu-offset", .type = T::NumberOrAuto, .request = R::TransferFunction,
+     .modes = kComposite | kIso, .min = -1e6, .max = 1e6, .defaultValue = "auto",
+     .help = "CT presets: the stored value of 0 HU (auto: 0 for data with negative values, else 1000)"},
+    // set_camera
+    {.name = "azimuth", .option = "azimuth", .request = R::Camera, .min = -3600, .max = 3600, .unit = "deg",
+     .defaultValue = "0", .help = "Orbit camera: degrees about the volume's up axis"},
+    {.name = "elevation", .option = "elevation", .request = R::Camera, .min = -90, .max = 90, .unit = "deg",
+     .defaultValue = "0", .help = "Orbit camera: degrees above the default view"},
+    {.name = "zoom", .option = "zoom", .request = R::Camera, .min = 0.01, .max = 100, .defaultValue = "1.3",
+     .help = "Orbit camera: 1 fits the volume's bounding sphere, 2 is twice as large"},
+    {.name = "eye", .option = "eye", .type = T::Numbers, .request = R::Camera, .min = -kWorldLimitMm,
+     .max = kWorldLimitMm, .count = 3, .unit = "mm", .help = "Look-at camera: eye position X,Y,Z"},
+    {.name = "lookAt", .option = "look-at", .type = T::Numbers, .request = R::Camera, .min = -kWorldLimitMm,
+     .max = kWorldLimitMm, .count = 3, .unit = "mm", .help = "Look-at camera: the point looked at X,Y,Z"},
+    {.name = "up", .option = "up", .type = T::Numbers, .request = R::Camera, .min = -kWorldLimitMm,
+     .max = kWorldLimitMm, .count = 3, .defaultValue = "(the volume's up direction)",
+     .help = "Look-at camera: up vector X,Y,Z"},
+    {.name = "ortho", .option = "ortho", .type = T::Flag, .request = R::Camera, .bare = true, .defaultValue = "off",
+     .help = "Orthographic projection"},
+    {.name = "fov", .option = "fov", .request = R::Camera, .min = 1, .max = 170, .unit = "deg", .defaultValue = "30",
+     .help = "Perspective: vertical field of view; orthographic look-at: sets the view height at the look-at point"},
+};
+
+// nlohmann's message without its "[json.exception.parse_error.N] " prefix: "parse error at line 1,
+// column 13: number overflow parsing '1e400'".
+std::string jsonParseReason(std::string_view what) {
+  const std::size_t end = what.find("] ");
+  std::string reason(end == std::string_view::npos ? what : what.substr(end + 2));
+  return reason.size() > 120 ? reason.substr(0, 117) + "..." : reason;
+}
+
+// A JSON value as a short text for messages (a request may carry a long string).
+std::string shown(const nlohmann::json& j) {
+  std::string s = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return s.size() > 40 ? s.substr(0, 37) + "..." : s;
+}
+
+std::string inQuotes(std::string_view text) {
+  return "'" + std::string(text.size() > 40 ? text.substr(0, 37) : text) + (text.size() > 40 ? "...'" : "'");
+}
+
+std::string numberText(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string rangeText(const ParameterDescription& p) {
+  return numberText(p.min) + ".." + numberText(p.max) + (p.unit.empty() ? "" : " " + std::string(p.unit));
+}
+
+bool isChoice(const ParameterDescription& p, std::string_view text) {
+  std::string_view rest = p.choices;
+  while (!rest.empty()) {
+    const std::size_t bar = rest.find('|');
+    if (rest.substr(0, bar) == text) return true;
+    if (bar == std::string_view::npos) break;
+    rest.remove_prefix(bar + 1);
+  }
+  return false;
+}
+
+std::string choicesText(const ParameterDescription& p) {
+  std::string out(p.choices);
+  std::replace(out.begin(), out.end(), '|', ',');
+  return out;
+}
+
+bool isPreset(std::string_view text) {
+  if (text == "auto") return true;
+  for (const std::string& n : presetNames())
+    if (n == text) return true;
+  return false;
+}
+
+std::string presetsText() {
+  std::string out = "auto";
+  for (const std::string& n : presetNames()) out += ", " + n;
+  return out;
+}
+
+// Checks one number against its description; `what` names it in messages ("" or "value 2 ").
+double checked(const ParameterDescription& p, double v, bool integer, const std::string& what) {
+  if (!std::isfinite(v)) throw ParameterError(std::string(p.name), what + "must be a finite number");
+  if (v < p.min || v > p.max)
+    throw ParameterError(std::string(p.name), what + "must be in " + rangeText(p) + ", got " + numberText(v));
+  if (integer && v != std::floor(v)) throw ParameterError(std::string(p.name), what + "must be a whole number");
+  return v;
+}
+
+const char* expectation(const ParameterDescription& p) {
+  switch (p.type) {
+    case T::Flag: return "true or false";
+    case T::Number: return "a number";
+    case T::Integer: return "a whole number";
+    case T::Choice: return "a string";
+    case T::Numbers: return "an array of numbers";
+    case T::NumberOrAuto: return "a number or \"auto\"";
+    case T::TransferFunction: return "a preset name or a transfer-function object";
+  }
+  return "?";
+}
+
+ParameterValue fromJsonValue(const ParameterDescription& p, const nlohmann::json& j) {
+  const std::string name(p.name);
+  auto wrongType = [&] { return ParameterError(name, std::string("expected ") + expectation(p) + ", got " + shown(j)); };
+  ParameterValue v;
+  switch (p.type) {
+    case T::Flag:
+      if (!j.is_boolean()) throw wrongType();
+      v.flag = j.get<bool>();
+      break;
+    case T::Number:
+    case T::Integer:
+      if (!j.is_number()) throw wrongType();
+      v.numbers = {checked(p, j.get<double>(), p.type == T::Integer, "")};
+      break;
+    case T::NumberOrAuto:
+      if (j.is_string() && j.get<std::string>() == "auto") v.numbers = {NAN};
+      else if (j.is_number()) v.numbers = {checked(p, j.get<double>(), false, "")};
+      else throw wrongType();
+      break;
+    case T::Choice:
+      if (!j.is_string()) throw wrongType();
+      v.text = j.get<std::string>();
+      if (!isChoice(p, v.text)) throw ParameterError(name, "expected one of " + choicesText(p) + ", got " + shown(j));
+      break;
+    case T::Numbers:
+      if (!j.is_array() || j.size() != std::size_t(p.count))
+        throw ParameterError(name, "expected an array of " + std::to_string(p.count) + " numbers, got " + shown(j));
+      for (std::size_t i = 0; i < j.size(); ++i) {
+        if (!j[i].is_number()) throw ParameterError(name, "value " + std::to_string(i + 1) + " is not a number");
+        v.numbers.push_back(checked(p, j[i].get<double>(), p.integer, "value " + std::to_string(i + 1) + " "));
+      }
+      break;
+    case T::TransferFunction:
+      if (j.is_string()) {
+        v.text = j.get<std::string>();
+        if (!isPreset(v.text)) throw ParameterError(name, "unknown preset " + shown(j) + " (known: " + presetsText() + ")");
+      } else if (j.is_object()) {
+        v.text = j.dump();
+        v.json = true;
+        v.source = name;
+      } else {
+        throw wrongType();
+      }
+      break;
+  }
+  return v;
+}
+
+std::string readFile(const std::string& name, const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ParameterError(name, "cannot open the transfer function file " + inQuotes(file.string()));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+double parseNumber(const ParameterDescription& p, std::string_view text, bool integer, const std::string& what) {
+  const std::string s(text);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || std::isspace(static_cast<unsigned char>(s[0])))
+    throw ParameterError(std::string(p.name), what + "expected a number, got " + inQuotes(text));
+  return checked(p, v, integer, what);
+}
+
+ParameterValue fromTextValue(const ParameterDescription& p, std::string_view text) {
+  const std::string name(p.name);
+  ParameterValue v;
+  switch (p.type) {
+    case T::Flag:
+      if (text == "on" || text == "true") v.flag = true;
+      else if (text == "off" || text == "false") v.flag = false;
+      else throw ParameterError(name, "expected on or off, got " + inQuotes(text));
+      break;
+    case T::Number:
+    case T::Integer: v.numbers = {parseNumber(p, text, p.type == T::Integer, "")}; break;
+    case T::NumberOrAuto: v.numbers = {text == "auto" ? NAN : parseNumber(p, text, false, "")}; break;
+    case T::Choice:
+      if (!isChoice(p, text)) throw ParameterError(name, "expected one of " + choicesText(p) + ", got " + inQuotes(text));
+      v.text = text;
+      break;
+    case T::Numbers: {
+      std::string_view rest = text;
+      for (int i = 0; i < p.count; ++i) {
+        const std::size_t sep = rest.find(p.separator);
+        if ((sep == std::string_view::npos) != (i + 1 == p.count))
+          throw ParameterError(name, "expected " + std::to_string(p.count) + " numbers separated by '" +
+                                         std::string(1, p.separator) + "', got " + inQuotes(text));
+        if (rest.substr(0, sep).empty())
+          throw ParameterError(name, "expected " + std::to_string(p.count) + " numbers separated by '" +
+                                         std::string(1, p.separator) + "', got " + inQuotes(text));
+        v.numbers.push_back(parseNumber(p, rest.substr(0, sep), p.integer, "value " + std::to_string(i + 1) + " "));
+        if (sep != std::string_view::npos) rest.remove_prefix(sep + 1);
+      }
+      break;
+    }
+    case T::TransferFunction:
+      v.text = text;
+      if (isPreset(text)) break;
+      // Not a preset: a file. Only names that look like one are read, so a mistyped preset is
+      // reported as such rather than as a missing file.
+      if (std::filesystem::path(text).extension() != ".json" && !std::filesystem::exists(text))
+        throw ParameterError(name, "unknown preset " + inQuotes(text) + " (known: " + presetsText() +
+                                       "), and no such .json file");
+      v.text = readFile(name, text);
+      v.json = true;
+      v.source = std::string(text);
+      break;
+  }
+  return v;
+}
+
+}  // namespace
+
+const char* toString(ParameterRequest request) {
+  switch (request) {
+    case ParameterRequest::Camera: return "set_camera";
+    case ParameterRequest::Params: return "set_params";
+    case ParameterRequest::TransferFunction: return "set_transfer_function";
+  }
+  return "?";
+}
+
+std::string modeNames(ModeMask modes) {
+  if ((modes & kAllModes) == kAllModes) return "all modes";
+  std::string out;
+  for (BlendMode m : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average, BlendMode::Xray,
+                      BlendMode::Iso})
+    if (modes & modeBit(m)) out += (out.empty() ? "" : ", ") + std::string(toString(m));
+  return out;
+}
+
+std::span<const ParameterDescription> parameterDescriptions() { return kParameters; }
+
+const ParameterDescription* findParameter(std::string_view name) {
+  for (const ParameterDescription& p : kParameters)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+ParameterError::ParameterError(std::string parameter, std::string detail)
+    : std::invalid_argument(parameter + ": " + detail), m_parameter(std::move(parameter)), m_detail(std::move(detail)) {}
+
+void checkJsonNesting(std::string_view json, int maxDepth) {
+  int depth = 0;
+  bool inString = false;
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (inString) {
+      if (c == '\\') ++i;  // an escaped character, whatever it is, cannot end the string
+      else if (c == '"') inString = false;
+      continue;
+    }
+    if (c == '"') inString = true;
+    else if (c == '[' || c == '{') {
+      if (++depth > maxDepth)
+        throw ParameterError("json", "nested deeper than " + std::to_string(maxDepth) + " arrays or objects");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
+}  // namespace tilecast
+
+namespace tilecast {
+
+ParameterSet ParameterSet::fromJson(std::string_view text, ParameterRequest request) {
+  checkJsonNesting(text);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw ParameterError("request", "not valid JSON (" + jsonParseReason(e.what()) + ")");
+  }
+  if (!j.is_object()) throw ParameterError("request", "expected a JSON object");
+  ParameterSet out;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it.key() == "type" || it.key() == "id") continue;
+    const ParameterDescription* p = findParameter(it.key());
+    if (!p || p->request != request) {
+      std::string known;
+      for (const ParameterDescription& d : kParameters)
+        if (d.request == request) known += (known.empty() ? "" : ", ") + std::string(d.name);
+      throw ParameterError(it.key(), std::string("not a field of ") + toString(request) + " (its fields: " + known +
+                                         (p ? "; this one belongs to " + std::string(toString(p->request)) : "") + ")");
+    }
+    out.m_values[it.key()] = fromJsonValue(*p, it.value());
+  }
+  return out;
+}
+
+void ParameterSet::setText(std::string_view name, std::string_view text) {
+  const ParameterDescription* p = findParameter(name);
+  if (!p) throw ParameterError(std::string(name), "not a parameter");
+  m_values[std::string(name)] = fromTextValue(*p, text);
+}
+
+const ParameterValue& ParameterSet::get(std::string_view name) const { return m_values.find(name)->second; }
+
+std::vector<std::string> ParameterSet::names() const {
+  std::vector<std::string> out;
+  for (const auto& [name, value] : m_values) out.push_back(name);
+  return out;
+}
+
+}  // namespace tilecast

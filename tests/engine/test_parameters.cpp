@@ -1,0 +1,232 @@
+// The one parameter description: parsing from JSON and command-line text, every refusal naming
+// its parameter, combinations checked where they apply, and the settings rules the description
+// leaves to resolveSettings (the smallest step, the sample budget, the largest image).
+#include <catch2/catch.hpp>
+
+#include <set>
+#include <string>
+
+#include "render_test_util.hpp"
+#include "tilecast/tilecast.hpp"
+
+using namespace tilecast;
+using tilecast::test::bitEqual;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+ParameterSet json(const std::string& text, ParameterRequest request = ParameterRequest::Params) {
+  return ParameterSet::fromJson(text, request);
+}
+
+FrameParameters applied(const ParameterSet& given) {
+  FrameParameters p;
+  applyParameters(given, p);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("the description is one consistent table", "[engine][parameters]") {
+  std::set<std::string_view> names, options;
+  for (const ParameterDescription& p : parameterDescriptions()) {
+    INFO(p.name);
+    CHECK(names.insert(p.name).second);
+    CHECK(options.insert(p.option).second);
+    CHECK(!p.help.empty());
+    CHECK(p.modes != 0);
+    CHECK(findParameter(p.name) == &p);
+    if (p.type == ParameterType::Number || p.type == ParameterType::Integer || p.type == ParameterType::Numbers)
+      CHECK(p.min < p.max);
+    if (p.type == ParameterType::Numbers) CHECK(p.count >= 2);
+  }
+  // The parameters the other issues need live here too.
+  for (const char* n : {"quality", "light", "tile", "window", "size"}) CHECK(findParameter(n));
+  CHECK(findParameter("size")->max == kMaxImageSide);
+  CHECK(findParameter("stepMm") == nullptr);  // one name per parameter: step
+}
+
+TEST_CASE("JSON fields are parsed, typed and ranged, and refusals name the field", "[engine][parameters]") {
+  ParameterSet ok = json(R"({"type": "set_params", "id": 4, "step": 0.5, "shade": false, "size": [64, 32],
+                             "background": [0, 0.5, 1], "mode": "mip", "window": [-10, 20]})");
+  CHECK(ok.get("step").numbers == std::vector<double>{0.5});
+  CHECK_FALSE(ok.get("shade").flag);
+  CHECK(ok.get("size").numbers == std::vector<double>{64, 32});
+  CHECK(ok.get("mode").text == "mip");
+  CHECK_FALSE(ok.has("type"));
+  struct Bad {
+    const char* body;
+    const char* field;
+    const char* says;
+  };
+  for (Bad b : {Bad{R"({"window": "x", "stepMm": 1})", "stepMm", "not a field of set_params"},
+                Bad{R"({"azimuth": 10})", "azimuth", "belongs to set_camera"},
+                Bad{R"({"shade": "yes"})", "shade", "expected true or false"},
+                Bad{R"({"shade": null})", "shade", "expected true or false"},
+                Bad{R"({"step": "0.5"})", "step", "expected a number"},
+                Bad{R"({"step": 1e400})", "request", "overflow"},
+                Bad{R"({"step": -1})", "step", "must be in 0..1000 mm"},
+                Bad{R"({"background": [1e308, -1e308, 5]})", "background", "value 1 must be in 0..1"},
+                Bad{R"({"background": [0, 0]})", "background", "3 numbers"},
+                Bad{R"({"background": [0, "a", 0]})", "background", "value 2 is not a number"},
+                Bad{R"({"size": [16384, 16]})", "size", "value 1 must be in 1..8192"},
+                Bad{R"({"size": [64.5, 16]})", "size", "whole number"},
+                Bad{R"({"levels": 2.5})", "levels", "whole number"},
+                Bad{R"({"mode": "hologram"})", "mode", "expected one of composite"},
+                Bad{R"({"mode": 3})", "mode", "expected a string"}}) {
+    INFO(b.body);
+    const std::string e = errorOf([&] { json(b.body); });
+    CHECK_THAT(e, StartsWith(std::string(b.field) + ":") && Contains(b.says));
+  }
+  CHECK_THAT(errorOf([] { json(R"({"tf": "nope"})", ParameterRequest::TransferFunction); }),
+             StartsWith("tf: unknown preset") && Contains("ct-bone"));
+  CHECK(json(R"({"tf": {"colour": [[0, 1, 1, 1]], "opacity": [[0, 1]]}})", ParameterRequest::TransferFunction)
+            .get("tf")
+            .json);
+  CHECK(std::isnan(json(R"({"huOffset": "auto"})", ParameterRequest::TransferFunction).get("huOffset").numbers[0]));
+  CHECK_THAT(errorOf([] { json("[1, 2]"); }), StartsWith("request: expected a JSON object"));
+  CHECK_THAT(errorOf([] { json("{nope"); }), StartsWith("request: not valid JSON"));
+}
+
+TEST_CASE("nesting is bounded before anything parses it", "[engine][parameters]") {
+  // Printing or destroying a deeply nested value recurses once per level: a stack overflow.
+  const std::string deep = std::string(20000, '[') + std::string(20000, ']');
+  CHECK_THAT(errorOf([&] { checkJsonNesting(deep); }), Contains("nested deeper than 16"));
+  CHECK_THAT(errorOf([&] { json(R"({"background": )" + deep + "}"); }), StartsWith("json: nested deeper"));
+  CHECK_THAT(errorOf([&] { parseTransferFunction(R"({"colour": )" + deep + "}", {0, 1}); }), Contains("nested"));
+  CHECK_NOTHROW(checkJsonNesting(R"({"a": "[[[[[[[[[[[[[[[[[[[[[[[[[[\"[[[[[[[["})"));  // brackets in a string
+  CHECK_NOTHROW(checkJsonNesting(std::string(16, '[') + std::string(16, ']')));
+}
+
+TEST_CASE("command-line text is parsed by the same types and ranges", "[engine][parameters]") {
+  ParameterSet s;
+  s.setText("size", "640x480");
+  s.setText("shade", "off");
+  s.setText("background", "0.1,0.2,0.3");
+  s.setText("huOffset", "auto");
+  CHECK(s.get("size").numbers == std::vector<double>{640, 480});
+  CHECK_FALSE(s.get("shade").flag);
+  for (auto [name, text, says] : {std::tuple{"size", "640x", "2 numbers"}, std::tuple{"size", "0x5", "1..8192"},
+                                  std::tuple{"size", "banana", "2 numbers"}, std::tuple{"step", "1e999", "finite"},
+                                  std::tuple{"step", " 1", "expected a number"}, std::tuple{"shade", "maybe", "on or off"},
+                                  std::tuple{"eye", "1,2", "3 numbers"}, std::tuple{"tf", "nope", "unknown preset"},
+                                  std::tuple{"tf", "/no/such/tf.json", "cannot open"}}) {
+    INFO(name << " " << text);
+    CHECK_THAT(errorOf([&, n = name, t = text] { s.setText(n, t); }), StartsWith(std::string(name) + ":") && Contains(says));
+  }
+}
+
+TEST_CASE("conflicting and meaningless parameters are refused, naming one of them", "[engine][parameters]") {
+  auto refused = [](const char* body, ParameterRequest r) { return errorOf([&] { applied(json(body, r)); }); };
+  const auto P = ParameterRequest::Params, C = ParameterRequest::Camera, TF = ParameterRequest::TransferFunction;
+  CHECK_THAT(refused(R"({"mu": 0.1})", P), StartsWith("mu: has no meaning in mode composite"));
+  CHECK_THAT(refused(R"({"mode": "mip", "shade": true})", P), StartsWith("shade: has no meaning in mode mip"));
+  CHECK_THAT(refused(R"({"mode": "xray", "window": [0, 1]})", P), StartsWith("window: has no meaning in mode xray"));
+  CHECK_THAT(refused(R"({"iso": 3})", P), StartsWith("iso: has no meaning in mode composite"));
+  CHECK_THAT(refused(R"({"levels": 5, "tile": 8})", P), StartsWith("tile:") && Contains("multiple"));
+  CHECK_THAT(refused(R"({"tile": 12})", P), StartsWith("tile:") && Contains("power of two"));
+  CHECK_THAT(refused(R"({"blockSize": 4})", P), StartsWith("blockSize: has no meaning with the linear layout"));
+  CHECK_THAT(refused(R"({"skip": false, "macrocell": 4})", P), StartsWith("macrocell: has no meaning"));
+  CHECK_THAT(refused(R"({"window": [5, 5]})", P), StartsWith("window: LO must be below HI"));
+  CHECK_THAT(refused(R"({"light": [2, 0.5, 0.5, 8]})", P), StartsWith("light: ambient, diffuse and specular"));
+  CHECK_THAT(refused(R"({"azimuth": 10, "eye": [0, 0, 9]})", C), StartsWith("azimuth: conflicts with eye"));
+  CHECK_THAT(refused(R"({"eye": [0, 0, 9]})", C), StartsWith("eye: a look-at camera needs eye and lookAt"));
+  CHECK_THAT(refused(R"({"ortho": true, "fov": 20})", C), StartsWith("fov: has no meaning for an orthographic orbit"));
+  CHECK_THAT(refused(R"({"tf": {"colour": [[0, 1, 1, 1]], "opacity": [[0, 1]]}, "huOffset": 5})", TF),
+             StartsWith("huOffset: moves the CT presets only"));
+  // What is given together with what it needs passes; earlier state never makes a request fail.
+  FrameParameters p = applied(json(R"({"mode": "iso", "iso": 3, "shade": false})", P));
+  CHECK(p.settings.mode == BlendMode::Iso);
+  CHECK_FALSE(p.isoFromData);
+  applyParameters(json(R"({"mode": "mip"})", P), p);  // shade and iso stay set, unused: fine
+  CHECK(p.settings.mode == BlendMode::Mip);
+  FrameParameters look = applied(json(R"({"eye": [0, 0, 900], "lookAt": [0, 0, 0], "ortho": true, "fov": 20})", C));
+  CHECK(look.view.lookAt);
+  applyParameters(json(R"({"eye": [0, 10, 900]})", C), look);  // a look-at camera keeps its point
+  CHECK(look.view.lookAtPoint.z == 0);
+  // A refusal leaves the state as it was.
+  const FrameParameters before = look;
+  CHECK_THROWS(applyParameters(json(R"({"fov": 20, "azimuth": 5, "eye": [1, 1, 1]})", C), look));
+  CHECK(look.view.eye.y == before.view.eye.y);
+  CHECK(look.view.lookAt);
+}
+
+TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever chose it",
+          "[engine][parameters][step]") {
+  // Finding 6 of issue 12: 1e-300 mm passed a >= 0 check, became 0 as a float and rendered
+  // black; 1e-4 mm made a 128x128 frame take over 15 s.
+  const auto v = std::make_shared<const Volume>(makeSheppLogan(64));
+  const Scene scene = Scene::single(v, defaultTransferFunction(*v));
+  RenderSettings s;
+  for (double step : {1e-300, 1e-4}) {
+    s.stepMm = step;
+    INFO("step " << step);
+    CHECK_THAT(errorOf([&] { resolveSettings(s, scene, {128, 128}); }), StartsWith("step:"));
+  }
+  s.stepMm = 0;
+  CHECK(resolveSettings(s, scene, {128, 128}).stepMm > 0);
+  // The budget: the volume's diagonal over the step, at most 2^18 samples a pixel.
+  const double minStep = kMinStepVoxels * minComponent(v->grid().spacingMm);
+  s.stepMm = minStep * 1.01;
+  CHECK_THAT(errorOf([&] { resolveSettings(s, scene, {16, 16}); }), Contains("budget"));
+  s.stepMm = 2 * v->grid().radiusMm() / kMaxSamplesPerPixel * 1.01;
+  CHECK_NOTHROW(resolveSettings(s, scene, {16, 16}));
+  // One maximum image size everywhere.
+  s.stepMm = 0;
+  CHECK_NOTHROW(resolveSettings(s, scene, {kMaxImageSide, 1}));
+  CHECK_THAT(errorOf([&] { resolveSettings(s, scene, {kMaxImageSide + 1, 1}); }), StartsWith("size:"));
+}
+
+TEST_CASE("window/level in composite shifts and scales the transfer function's value axis",
+          "[engine][parameters][window]") {
+  const auto v = std::make_shared<const Volume>(makeSheppLogan(32));
+  const TransferFunction tf = presetTransferFunction("ct-soft-tissue", v->range(), guessHuOffset(*v));
+  const Camera cam = Camera::orbit(v->grid(), 20, 10, 1.2);
+  RenderSettings s;
+  const ImageSize size{24, 24};
+  const Image plain = render(Scene::single(v, tf), cam, s, size);
+  // The window equal to the data range is the identity, bit for bit.
+  s.window = v->range();
+  CHECK(bitEqual(render(Scene::single(v, tf), cam, s, size), plain));
+  // A window is the same as the function remapped by hand: range.lo -> window.lo, range.hi -> window.hi.
+  const ValueRange r = v->range(), w{r.lo + 0.25 * (r.hi - r.lo), r.lo + 0.75 * (r.hi - r.lo)};
+  s.window = w;
+  const Image windowed = render(Scene::single(v, tf), cam, s, size);
+  CHECK_FALSE(bitEqual(windowed, plain));
+  std::vector<ColourPoint> c = tf.colourPoints();
+  std::vector<OpacityPoint> o = tf.opacityPoints();
+  const double k = (w.hi - w.lo) / (r.hi - r.lo);
+  for (auto& p : c) p.value = w.lo + (p.value - r.lo) * k;
+  for (auto& p : o) p.value = w.lo + (p.value - r.lo) * k;
+  RenderSettings unwindowed;
+  CHECK(bitEqual(windowed, render(Scene::single(v, TransferFunction(c, o, tf.unitLengthMm())), cam, unwindowed, size)));
+  // The reference renderer classifies through the same window.
+  const Image ref = renderReference(Scene::single(v, tf), cam, s, size);
+  const Image refByHand = renderReference(Scene::single(v, TransferFunction(c, o, tf.unitLengthMm())), cam, unwindowed, size);
+  CHECK(bitEqual(ref, refByHand));
+}
+
+TEST_CASE("makeFrameRequest builds the camera, the transfer function and the iso default", "[engine][parameters]") {
+  const auto v = std::make_shared<const Volume>(makeSheppLogan(32));
+  FrameParameters p;
+  applyParameters(json(R"({"mode": "iso"})"), p);
+  FrameRequest r = makeFrameRequest(p, Scene::single(v));
+  CHECK(r.settings.isoValue == 0.5 * (v->range().lo + v->range().hi));
+  CHECK(r.scene.primary().transferFunction.name == defaultTransferFunction(*v).name);
+  applyParameters(json(R"({"tf": "ct-glass", "huOffset": 24})", ParameterRequest::TransferFunction), p);
+  r = makeFrameRequest(p, Scene::single(v));
+  CHECK(r.scene.primary().transferFunction.colourPoints().front().value ==
+        presetTransferFunction("ct-glass", v->range(), 24).colourPoints().front().value);
+  applyParameters(json(R"({"eye": [0, 0, 0], "lookAt": [0, 0, 0]})", ParameterRequest::Camera), p);
+  CHECK_THAT(errorOf([&] { makeFrameRequest(p, Scene::single(v)); }), StartsWith("eye:") && Contains("coincide"));
+}
