@@ -3,7 +3,8 @@
 // bytes and messages a frame costs for each codec and batching setting.
 //
 // Usage (run on a quiet machine; the data folder defaults to the one beside the repo):
-//   tilecast_bench_stream [--reps N] [--csv PREFIX] [--quick]
+//   tilecast_bench_stream [--reps N] [--csv PREFIX] [--quick] [--curve]
+// --curve encrypts both sockets (CURVE, keys made for the run, the viewers on the allow list).
 // Writes PREFIX-response.csv, PREFIX-curves.csv (fraction of pixels vs time, for the plots) and
 // PREFIX-bytes.csv; bench/plot_stream.py draws them.
 //
@@ -22,10 +23,13 @@
 #include <fstream>
 #include <future>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
+
+#include <unistd.h>
 
 #include "bench_machine.hpp"
 #include "tilecast/tilecast.hpp"
@@ -55,6 +59,10 @@ std::shared_ptr<const Volume> loadScene(std::string& name) {
   return std::make_shared<const Volume>(makePhantom("shepp-logan", 256));
 }
 
+// What every case serves, and the CURVE keys of its viewers (--curve).
+Scene gScene;
+std::optional<CurveClientOptions> gClientCurve;
+
 struct Link {
   const char* name;
   double bytesPerSecond;
@@ -76,7 +84,7 @@ CaseResult runCase(const ServerOptions& base, int viewers, double azimuth,
                    double timeoutMs) {
   ServerOptions o = base;
   o.controlEndpoint = "tcp://127.0.0.1:*";
-  Server server(o.initial.scene, o);
+  Server server(gScene, o);
   std::thread serving([&] { server.run(); });
   CaseResult result;
   {
@@ -92,6 +100,7 @@ CaseResult runCase(const ServerOptions& base, int viewers, double azimuth,
       // Settled viewers on loopback lose nothing, and a repair snapshot would bypass the emulated
       // link (it goes over the control socket), so the idle repair is off here.
       so.idleRepairMs = 1e9;
+      so.curve = gClientCurve;
       subs.push_back(std::make_unique<Subscriber>(so));
     }
     // Let the first frame finish everywhere, so the measured one starts from a settled state.
@@ -145,14 +154,15 @@ double renderOnlyMs(const std::shared_ptr<const Volume>& volume, const FrameRequ
 int main(int argc, char** argv) {
   int reps = 3;
   std::string prefix = "stream";
-  bool quick = false;
+  bool quick = false, curve = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--reps" && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
     else if (a == "--csv" && i + 1 < argc) prefix = argv[++i];
     else if (a == "--quick") quick = true;
+    else if (a == "--curve") curve = true;
     else {
-      std::fprintf(stderr, "usage: tilecast_bench_stream [--reps N] [--csv PREFIX] [--quick]\n");
+      std::fprintf(stderr, "usage: tilecast_bench_stream [--reps N] [--csv PREFIX] [--quick] [--curve]\n");
       return 2;
     }
   }
@@ -162,17 +172,26 @@ int main(int argc, char** argv) {
   ServerOptions base;
   base.initial.size = size;
   base.initial.refinement = Refinement::fromLevels(5);  // the paper's 5 levels: 16-pixel tiles
-  base.initial.scene = Scene::single(volume, presetTransferFunction("ct-bone", volume->range(), guessHuOffset(*volume)));
-  base.initial.camera = Camera::orbit(volume->grid(), 0, 15, 1.3);
+  gScene = Scene::single(volume, presetTransferFunction("ct-bone", volume->range(), guessHuOffset(*volume)));
+  base.initial.view.elevationDeg = 15;
+  if (curve) {
+    // Keys for this run only, in a temporary folder: the server's pair, the viewers' pair on its list.
+    const fs::path dir = fs::temp_directory_path() / ("tilecast-bench-keys-" + std::to_string(::getpid()));
+    fs::create_directories(dir / "allow");
+    const CurveKeyPair serverKey = generateCurveKeyPair(), viewerKey = generateCurveKeyPair();
+    writeCurveCertificates(dir / "allow" / "viewer", viewerKey);
+    base.curve = CurveServerOptions{serverKey, dir / "allow"};
+    gClientCurve = CurveClientOptions{viewerKey, serverKey.publicKey};
+  }
   base.publisher.encode.codec = Codec::Lz4;
   base.publisher.maxBatchBytes = 16 * 1024;  // small enough to keep a 100 KB/s link busy with fresh tiles
 
-  std::printf("tilecast_bench_stream: %s, %dx%d, 5 levels (16-pixel tiles), ct-bone, LZ4, batches of 16 KiB / 2 ms\n",
-              scene.c_str(), size.width, size.height);
+  std::printf("tilecast_bench_stream: %s, %dx%d, 5 levels (16-pixel tiles), ct-bone, LZ4, batches of 16 KiB / 2 ms, %s\n",
+              scene.c_str(), size.width, size.height, curve ? "CURVE" : "no encryption");
   std::printf("machine: %s, %u hardware threads; load average before: %s; %d repetitions\n", bench::cpuModel().c_str(),
               std::thread::hardware_concurrency(), bench::loadAverage().c_str(), reps);
 
-  const double renderMs = renderOnlyMs(volume, base.initial, reps);
+  const double renderMs = renderOnlyMs(volume, makeFrameRequest(base.initial, gScene), reps);
   std::printf("render only (engine, no network): %.1f ms per frame (median)\n\n", renderMs);
 
   const std::vector<Link> links = {{"loopback", 0}, {"100Mbit/s", 12.5e6}, {"1MB/s", 1e6}, {"100KB/s", 1e5}};

@@ -30,6 +30,9 @@ add_executable(tilecast_tests
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
   transport/test_server.cpp
+  transport/test_server_hostile.cpp
+  transport/test_subscriber_hostile.cpp
+  transport/test_curve.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb
   cppzmq nlohmann_json::nlohmann_json gdcmMSFF tilecast_nifti)

@@ -1,10 +1,16 @@
 #!/usr/bin/python3
-"""A Python client for the Tilecast wire protocol, version 2 (docs/PROTOCOL.md).
+"""A Python client for the Tilecast wire protocol, version 3 (docs/PROTOCOL.md).
 
-Library:  decode_message(), lattice_positions(), Frame, Client.
+Library:  decode_message(), lattice_positions(), check_parameters(), Frame, Client.
 CLI:      tilecast_client.py tcp://127.0.0.1:5555 [--azimuth A] [--elevation E] [--zoom Z]
                              [--timeout 30] [--out frame.ppm|frame.png] [--raw frame.rgba]
+                             [--key client.key --server-key server.pub]
 Prints one JSON line of statistics; exits 0 when the frame completed, 1 on timeout, 2 on error.
+
+It trusts nothing it receives: every message is checked against the frame it belongs to, frames
+are at most 8192 pixels a side and take memory only once their pixels arrive, and snapshot
+retries back off. Requests are checked against PARAMETERS (the protocol's parameter table, which
+tests/transport/test_python_client.py compares with `tilecast params --json`) before they go.
 
 Needs only the standard library and pyzmq (the library part, decoding and assembly, needs no
 zmq). LZ4 uses the lz4 module when installed, else a pure-Python block decoder; zstd records
@@ -14,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import struct
 import sys
 import time
@@ -28,13 +35,80 @@ try:
 except ImportError:
     _zstd = None
 
-MAGIC, VERSION = 0x54534354, 2
+MAGIC, VERSION = 0x54534354, 3
 HEADER, RECORD = struct.Struct("<IHBBQQHHBBHII"), struct.Struct("<HHBBBBIIII")
 TILES, SNAPSHOT = 1, 2
 FLAG_FRAME_COMPLETE, FLAG_SNAPSHOT_END = 1, 2
 RGBA8, RGBA32F = 1, 2
 CODEC_NONE, CODEC_LZ4, CODEC_ZSTD, CODEC_FILL = 0, 1, 2, 3
-MAX_MESSAGE_BYTES, MAX_RECORDS, MAX_SIDE = 64 << 20, 1 << 16, 16384
+MAX_MESSAGE_BYTES, MAX_RECORDS, MAX_SIDE = 64 << 20, 1 << 16, 8192
+SNAPSHOT_BACKOFF_MIN_S, SNAPSHOT_BACKOFF_MAX_S = 0.025, 2.0
+
+# The protocol's parameters: name -> (request, type, min, max, count, integer, choices).
+# Types: "bool", "number", "integer", "string" (one of choices), "numbers" (count of them),
+# "number or auto", "string or object" (a preset name or a transfer-function object).
+PARAMETERS = {
+    "mode": ("set_params", "string", None, None, None, None, ("composite", "mip", "minip", "average", "xray", "iso")),
+    "iso": ("set_params", "number", -1e30, 1e30, None, None, None),
+    "step": ("set_params", "number", 0, 1000, None, None, None),
+    "quality": ("set_params", "number", 20, 80, None, None, None),
+    "shade": ("set_params", "bool", None, None, None, None, None),
+    "light": ("set_params", "numbers", 0, 256, 4, False, None),
+    "ert": ("set_params", "number", 0.001, 1, None, None, None),
+    "preintegrate": ("set_params", "bool", None, None, None, None, None),
+    "skip": ("set_params", "bool", None, None, None, None, None),
+    "macrocell": ("set_params", "integer", 2, 64, None, True, None),
+    "background": ("set_params", "numbers", 0, 1, 3, False, None),
+    "window": ("set_params", "numbers", -1e30, 1e30, 2, False, None),
+    "mu": ("set_params", "number", 0, 100, None, None, None),
+    "muZero": ("set_params", "number", -1e30, 1e30, None, None, None),
+    "size": ("set_params", "numbers", 1, MAX_SIDE, 2, True, None),
+    "levels": ("set_params", "integer", 1, 8, None, True, None),
+    "tile": ("set_params", "integer", 1, 256, None, True, None),
+    "scheduler": ("set_params", "string", None, None, None, None, ("flowgraph", "queues", "levels")),
+    "layout": ("set_params", "string", None, None, None, None, ("linear", "blocked")),
+    "blockSize": ("set_params", "integer", 2, 32, None, True, None),
+    "tf": ("set_transfer_function", "string or object", None, None, None, None, None),
+    "huOffset": ("set_transfer_function", "number or auto", -1e6, 1e6, None, None, None),
+    "azimuth": ("set_camera", "number", -3600, 3600, None, None, None),
+    "elevation": ("set_camera", "number", -90, 90, None, None, None),
+    "zoom": ("set_camera", "number", 0.01, 100, None, None, None),
+    "eye": ("set_camera", "numbers", -1e6, 1e6, 3, False, None),
+    "lookAt": ("set_camera", "numbers", -1e6, 1e6, 3, False, None),
+    "up": ("set_camera", "numbers", -1e6, 1e6, 3, False, None),
+    "ortho": ("set_camera", "bool", None, None, None, None, None),
+    "fov": ("set_camera", "number", 1, 170, None, None, None),
+}
+
+
+def _number_ok(v, lo, hi, integer) -> bool:
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and lo <= v <= hi
+            and (not integer or float(v).is_integer()))
+
+
+def check_parameters(request: str, fields: dict) -> None:
+    """Raises ValueError naming the first field that the protocol's table refuses for `request`
+    (unknown, of another request, wrongly typed or out of range). The server checks the rest
+    (combinations, and fields that have no meaning in the current mode)."""
+    for name, v in fields.items():
+        spec = PARAMETERS.get(name)
+        if spec is None or spec[0] != request:
+            raise ValueError(f"{name}: not a field of {request}")
+        _, kind, lo, hi, count, integer, choices = spec
+        ok = {
+            "bool": lambda: isinstance(v, bool),
+            "number": lambda: _number_ok(v, lo, hi, False),
+            "integer": lambda: _number_ok(v, lo, hi, True),
+            "string": lambda: isinstance(v, str) and v in choices,
+            "numbers": lambda: isinstance(v, (list, tuple)) and len(v) == count and
+            all(_number_ok(x, lo, hi, integer) for x in v),
+            "number or auto": lambda: v == "auto" or _number_ok(v, lo, hi, False),
+            "string or object": lambda: isinstance(v, (str, dict)),
+        }[kind]()
+        if not ok:
+            want = f"{kind}" + (f" in {lo}..{hi}" if lo is not None else "") + (f", {count} of them" if count else "") + \
+                (f", one of {', '.join(choices)}" if choices else "")
+            raise ValueError(f"{name}: expected {want}, got {v!r}"[:200])
 
 
 def lz4_block_decompress(src: bytes, raw_size: int) -> bytes:
@@ -200,14 +274,20 @@ def _to_rgba8(record: dict) -> bytes:
 
 class Frame:
     """One frame's RGBA8 image, assembled from tile-levels and fills; missing pixels replicate
-    the top-left pixel of their stride cell."""
+    the top-left pixel of their stride cell. Its pixels take memory once the first record
+    arrives, never for a frame merely announced."""
 
     def __init__(self, epoch, width, height, levels, tile_size):
+        _check(1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE,
+               f"width/height: {width}x{height} is outside 1..{MAX_SIDE}")
+        _check(1 <= levels <= 8 and 1 <= tile_size <= 256 and tile_size % (1 << (levels - 1)) == 0,
+               f"levels/tileSize: {levels}/{tile_size} is not a refinement")
         self.epoch, self.width, self.height = epoch, width, height
         self.levels, self.tile_size = levels, tile_size
         self.tiles_x, self.tiles_y = -(-width // tile_size), -(-height // tile_size)
-        self.rgba = bytearray(width * height * 4)
-        self.best = [[-1] * self.tiles_x for _ in range(self.tiles_y)]  # best contiguous level
+        self._rgba = None  # bytearray(width * height * 4), made by the first record
+        self.best = {}  # (tx, ty) -> best contiguous level; absent: -1
+        self._complete_tiles = 0
         self._pending = {}  # (tx, ty) -> {level: rgba8 bytes} that arrived ahead of a missing level
         self.sequence = None  # of the newest message applied
 
@@ -220,18 +300,38 @@ class Frame:
             (self.epoch, self.width, self.height, self.levels, self.tile_size)
 
     @property
+    def rgba(self) -> bytearray:
+        if self._rgba is None:
+            self._rgba = bytearray(self.width * self.height * 4)
+        return self._rgba
+
+    @property
+    def allocated(self) -> int:
+        """Bytes held for pixels (0 until a record arrived)."""
+        return 0 if self._rgba is None else len(self._rgba)
+
+    @property
     def complete(self) -> bool:
+        return self._complete_tiles == self.tiles_x * self.tiles_y
+
+    def best_level(self, tx, ty) -> int:
+        return self.best.get((tx, ty), -1)
+
+    def _set_best(self, tx, ty, level) -> None:
         top = self.levels - 1
-        return all(b == top for row in self.best for b in row)
+        self._complete_tiles += (level == top) - (self.best_level(tx, ty) == top)
+        if level < 0:
+            self.best.pop((tx, ty), None)
+        else:
+            self.best[(tx, ty)] = level
 
     @property
     def pixels(self) -> int:
         """Pixels delivered so far (width × height once complete)."""
         n = 0
-        for ty, row in enumerate(self.best):
-            for tx, b in enumerate(row):
-                w, h = self._tile_dims(tx, ty)
-                n += sum(new_pixels(w, h, self.levels, k) for k in range(b + 1))
+        for (tx, ty), b in self.best.items():
+            w, h = self._tile_dims(tx, ty)
+            n += sum(new_pixels(w, h, self.levels, k) for k in range(b + 1))
         return n
 
     def _tile_dims(self, tx, ty):
@@ -239,26 +339,34 @@ class Frame:
         return min(T, self.width - tx * T), min(T, self.height - ty * T)
 
     def apply(self, record: dict, replace_tile: bool = False) -> None:
+        """Raises ValueError, changing nothing, for a record that does not fit this frame."""
         tx, ty, level = record["tile_x"], record["tile_y"], record["level"]
+        _check(0 <= tx < self.tiles_x and 0 <= ty < self.tiles_y, f"record: tile ({tx},{ty}) is outside this frame")
+        _check(0 <= level < self.levels, f"record: level {level} in a frame of {self.levels} levels")
+        w, h = self._tile_dims(tx, ty)
+        fill = record["codec"] == CODEC_FILL
+        bpp = 4 if record["format"] == RGBA8 else 16
+        _check(record["pixel_count"] == (w * h if fill else new_pixels(w, h, self.levels, level)) and
+               len(record["pixels"]) == (bpp if fill else record["pixel_count"] * bpp),
+               "record: pixel count does not match the tile")
         if replace_tile:
-            self.best[ty][tx] = -1
+            self._set_best(tx, ty, -1)
             self._pending.pop((tx, ty), None)
-        if record["codec"] == CODEC_FILL:
-            if self.best[ty][tx] < 0:  # else a repeat: the tile is complete already
+        if fill:
+            if self.best_level(tx, ty) < 0:  # else a repeat: the tile is complete already
                 self._paint_tile(tx, ty, _to_rgba8(record))
-                self.best[ty][tx] = self.levels - 1
+                self._set_best(tx, ty, self.levels - 1)
                 self._pending.pop((tx, ty), None)
             return
         pend = self._pending.setdefault((tx, ty), {})
-        if level > self.best[ty][tx]:
+        if level > self.best_level(tx, ty):
             pend[level] = _to_rgba8(record)
-        w, h = self._tile_dims(tx, ty)
-        while (k := self.best[ty][tx] + 1) < self.levels:  # levels apply in order; later ones wait
+        while (k := self.best_level(tx, ty) + 1) < self.levels:  # levels apply in order; later ones wait
             if k in pend:
                 self._paint(tx, ty, k, pend.pop(k))
             elif k == 0 or new_pixels(w, h, self.levels, k) > 0:
                 break  # (a level without pixels in this partial tile counts as present)
-            self.best[ty][tx] = k
+            self._set_best(tx, ty, k)
         if not pend:
             del self._pending[(tx, ty)]
 
@@ -306,9 +414,12 @@ class Frame:
 
 
 class Client:
-    """Follows the frames of one Tilecast server (control DEALER + tiles SUB)."""
+    """Follows the frames of one Tilecast server (control DEALER + tiles SUB).
 
-    def __init__(self, timeout_s: float = 5.0):
+    With key (this client's secret certificate) and server_key (the server's public one), both
+    sockets use CURVE; a server started with --key answers nothing else."""
+
+    def __init__(self, timeout_s: float = 5.0, key: str | None = None, server_key: str | None = None):
         import zmq  # only the networking part needs pyzmq
         self._zmq, self.timeout_s = zmq, timeout_s
         self._ctx = zmq.Context.instance()
@@ -319,22 +430,47 @@ class Client:
         self.target_epoch = 0   # the frame wait_complete() waits for
         self.last_seq = None    # sequence of the newest tiles message accounted for
         self.stats = dict(messages=0, bytes=0, gaps=0, snapshots=0, rejected=0, fills=0)
+        self._next_id = 1
+        self._backoff_s, self._next_snapshot_at, self._need_snapshot = 0.0, 0.0, False
+        self._curve = None
+        if (key is None) != (server_key is None):
+            raise ValueError("key and server_key go together (this client's .key, the server's .pub)")
+        if key is not None:
+            if not zmq.has("curve"):
+                raise RuntimeError("this pyzmq's libzmq has no CURVE")
+            import zmq.auth
+            public, secret = zmq.auth.load_certificate(key)
+            server_public, _ = zmq.auth.load_certificate(server_key)
+            if not secret:
+                raise ValueError(f"{key}: holds no secret key (give NAME.key, not NAME.pub)")
+            self._curve = (public, secret, server_public)
+
+    def _socket(self, kind):
+        s = self._ctx.socket(kind)
+        s.setsockopt(self._zmq.LINGER, 0)
+        if self._curve:
+            s.curve_publickey, s.curve_secretkey, s.curve_serverkey = self._curve
+        return s
 
     def connect(self, control_endpoint: str) -> dict:
         zmq = self._zmq
-        self.control = self._ctx.socket(zmq.DEALER)
-        self.control.setsockopt(zmq.LINGER, 0)
+        if not control_endpoint.startswith(("tcp://", "ipc://")):
+            raise ValueError(f"endpoint '{control_endpoint}': expected tcp://HOST:PORT")
+        self.control = self._socket(zmq.DEALER)
         self.control.connect(control_endpoint)
-        w = self.request({"type": "hello", "client": "tilecast_client.py"}, expect="welcome")
+        try:
+            w = self.request({"type": "hello", "client": "tilecast_client.py", "version": VERSION}, expect="welcome")
+        except TimeoutError:
+            raise TimeoutError(f"no answer from {control_endpoint} within {self.timeout_s} s (is a server running "
+                               "there? one started with --key answers only clients with a key it knows)") from None
         if w.get("version") != VERSION:
             raise RuntimeError(f"server speaks protocol version {w.get('version')}, this client {VERSION}")
         pub = str(w["pub"])
         host = control_endpoint.rsplit(":", 1)[0]
-        for wildcard in ("tcp://*", "tcp://0.0.0.0"):  # a bound wildcard: use the control host
+        for wildcard in ("tcp://*", "tcp://0.0.0.0", "tcp://[::]"):  # a bound wildcard: use the control host
             if pub.startswith(wildcard + ":"):
                 pub = host + pub[len(wildcard):]
-        self.sub = self._ctx.socket(zmq.SUB)
-        self.sub.setsockopt(zmq.LINGER, 0)
+        self.sub = self._socket(zmq.SUB)
         self.sub.setsockopt(zmq.SUBSCRIBE, b"")
         self.sub.connect(pub)
         self.welcome, self.pub_endpoint = w, pub
@@ -355,63 +491,95 @@ class Client:
         self.close()
 
     def request(self, obj: dict, expect: str = "ok", multipart: bool = False):
-        """Sends one control request and waits (at most timeout_s) for its one reply."""
-        self.control.send(json.dumps(obj).encode())
-        if not self.control.poll(int(self.timeout_s * 1000)):
-            raise TimeoutError(f"no reply to '{obj['type']}' within {self.timeout_s} s")
-        frames = self.control.recv_multipart()
-        try:
-            reply = json.loads(frames[0])
-        except ValueError as e:
-            raise RuntimeError(f"reply to '{obj['type']}' is not JSON: {e}") from None
+        """Sends one control request and waits (at most timeout_s) for its reply, matched by id
+        (a late reply to an earlier request is skipped)."""
+        rid, self._next_id = self._next_id, self._next_id + 1
+        self.control.send(json.dumps(dict(obj, id=rid)).encode())
+        deadline = time.monotonic() + self.timeout_s
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.control.poll(int(left * 1000)):
+                raise TimeoutError(f"no reply to '{obj['type']}' within {self.timeout_s} s")
+            frames = self.control.recv_multipart()
+            try:
+                reply = json.loads(frames[0])
+            except ValueError as e:
+                raise RuntimeError(f"reply to '{obj['type']}' is not JSON: {e}") from None
+            if isinstance(reply, dict) and reply.get("id") == rid:
+                break
         if reply.get("type") == "error":
             raise RuntimeError(f"server rejected '{obj['type']}': {reply.get('message')}")
         if reply.get("type") != expect:
             raise RuntimeError(f"expected a '{expect}' reply to '{obj['type']}', got {reply.get('type')!r}")
         return (reply, frames[1:]) if multipart else reply
 
-    def _set(self, obj: dict) -> int:
-        epoch = int(self.request(obj)["epoch"])
+    def _set(self, request: str, fields: dict) -> int:
+        check_parameters(request, fields)
+        epoch = int(self.request({"type": request, **fields})["epoch"])
         self.epoch = max(self.epoch, epoch)
         self.target_epoch = max(self.target_epoch, epoch)
         return epoch
 
     def set_camera(self, azimuth=None, elevation=None, zoom=None, eye=None, look_at=None, up=None,
-                   ortho=None) -> int:
+                   ortho=None, fov=None) -> int:
         """Starts a new frame; returns its epoch (which wait_complete then waits for)."""
         fields = dict(azimuth=azimuth, elevation=elevation, zoom=zoom, eye=eye, lookAt=look_at, up=up,
-                      ortho=ortho)
-        return self._set({"type": "set_camera", **{k: v for k, v in fields.items() if v is not None}})
+                      ortho=ortho, fov=fov)
+        return self._set("set_camera", {k: v for k, v in fields.items() if v is not None})
 
     def set_params(self, **params) -> int:
-        return self._set({"type": "set_params", **params})
+        return self._set("set_params", params)
+
+    def set_transfer_function(self, tf, hu_offset=None) -> int:
+        """tf: a preset name, "auto", or a dict in the transfer-function JSON format."""
+        return self._set("set_transfer_function", {"tf": tf, **({} if hu_offset is None else {"huOffset": hu_offset})})
 
     def snapshot(self) -> None:
-        """Requests the server's current frame and replaces the tiles it holds."""
+        """Requests the server's current frame and replaces the tiles it holds. A snapshot that
+        does not hold together is rejected whole (counted), and the next one waits longer."""
+        self._need_snapshot = False
+        self._next_snapshot_at = time.monotonic() + self._backoff_s
         reply, parts = self.request({"type": "snapshot"}, expect="snapshot", multipart=True)
         self.stats["snapshots"] += 1
-        if len(parts) != int(reply.get("parts", -1)):
-            raise RuntimeError(f"snapshot: {len(parts)} tile messages, but 'parts' says {reply.get('parts')}")
+        before = (self.epoch, self.frame.pixels if self.frame else 0)
+        try:
+            self._apply_snapshot(reply, parts)
+            progressed = (self.epoch, self.frame.pixels if self.frame else 0) != before or self._done()
+        except (ValueError, KeyError, TypeError) as e:
+            self.stats["rejected"] += 1
+            progressed = False
+            print(f"tilecast_client: rejected a snapshot: {e}", file=sys.stderr)
+        # One that brought nothing (or did not fit) makes the next wait, twice as long each time.
+        self._backoff_s = 0.0 if progressed else min(max(2 * self._backoff_s, SNAPSHOT_BACKOFF_MIN_S),
+                                                     SNAPSHOT_BACKOFF_MAX_S)
+
+    def _apply_snapshot(self, reply: dict, parts) -> None:
+        _check(len(parts) == int(reply.get("parts", -1)),
+               f"snapshot: {len(parts)} tile messages, but 'parts' says {reply.get('parts')}")
         epoch, seq = int(reply["epoch"]), int(reply["sequence"])
         decoded = []
         for i, part in enumerate(parts):
             h, recs = decode_message(part)  # a malformed snapshot is rejected as a whole
-            if h["type"] != SNAPSHOT or h["epoch"] != epoch:
-                raise ValueError(f"snapshot part {i}: type {h['type']} epoch {h['epoch']}, expected 2 / {epoch}")
+            _check(h["type"] == SNAPSHOT and h["epoch"] == epoch,
+                   f"snapshot part {i}: type {h['type']} epoch {h['epoch']}, expected 2 / {epoch}")
+            _check(not decoded or (h["width"], h["height"], h["levels"], h["tile_size"]) == tuple(
+                decoded[0][0][k] for k in ("width", "height", "levels", "tile_size")),
+                f"snapshot part {i}: another frame geometry than part 0")
             decoded.append((h, recs))
             self.stats["bytes"] += len(part)
+        if decoded and self.frame is not None and self.frame.epoch == epoch:
+            _check(self.frame.matches(decoded[0][0]), "snapshot: frame geometry differs from the frame of the same epoch")
         if self.last_seq is None or seq > self.last_seq:
             self.last_seq = seq
         if epoch < self.epoch or not decoded:
             self.epoch = max(self.epoch, epoch)
             return
-        if self.frame is None or self.frame.epoch < epoch:
-            self.frame = Frame.from_header(decoded[0][0])
-        self.epoch = epoch
+        frame = self.frame if self.frame is not None and self.frame.epoch == epoch else Frame.from_header(decoded[0][0])
+        # apply() checks each record before it changes anything; one that does not fit rejects the
+        # rest of the snapshot (and the back-off above spaces out the next request).
+        self.frame, self.epoch = frame, epoch
         replaced = set()
         for h, recs in decoded:
-            if not self.frame.matches(h):
-                raise ValueError("snapshot: frame geometry differs from the frame of the same epoch")
             for r in recs:
                 key = (r["tile_x"], r["tile_y"])
                 self._apply(r, replace_tile=key not in replaced)
@@ -419,16 +587,15 @@ class Client:
         self.frame.sequence = seq
 
     def _apply(self, record: dict, replace_tile: bool = False) -> None:
-        self.stats["fills"] += record["codec"] == CODEC_FILL  # fill records applied, snapshots included
         self.frame.apply(record, replace_tile)
+        self.stats["fills"] += record["codec"] == CODEC_FILL  # fill records applied, snapshots included
 
     def _on_tiles(self, data: bytes) -> None:
         self.stats["messages"] += 1
         self.stats["bytes"] += len(data)
         try:
             h, recs = decode_message(data)
-            if h["type"] != TILES:
-                raise ValueError(f"type: {h['type']} on the tile stream")
+            _check(h["type"] == TILES, f"type: {h['type']} on the tile stream")
         except ValueError as e:
             self.stats["rejected"] += 1
             print(f"tilecast_client: rejected a tile message: {e}", file=sys.stderr)
@@ -443,13 +610,24 @@ class Client:
                 self.frame = Frame.from_header(h)
                 self.epoch = h["epoch"]
             if self.frame.matches(h):
-                for r in recs:
-                    self._apply(r)
-                self.frame.sequence = seq
+                try:
+                    for r in recs:
+                        self._apply(r)
+                    self.frame.sequence = seq
+                except ValueError:
+                    self.stats["rejected"] += 1
+                    self._need_snapshot = True
             else:
-                self.stats["rejected"] += 1
+                self.stats["rejected"] += 1  # of this frame, but another geometry: not applied
+                self._need_snapshot = True
         if gap:
             self.stats["gaps"] += 1
+            self._need_snapshot = True
+        self._repair()
+
+    def _repair(self) -> None:
+        """Asks for a snapshot if one is needed and the back-off allows it now."""
+        if self._need_snapshot and time.monotonic() >= self._next_snapshot_at:
             self.snapshot()
 
     def poll(self, timeout_s: float, until=lambda: False) -> int:
@@ -458,8 +636,13 @@ class Client:
         n, deadline = 0, time.monotonic() + timeout_s
         while not until():
             left = deadline - time.monotonic()
-            if left <= 0 or not self.sub.poll(int(left * 1000)):
+            if left <= 0:
                 break
+            if self._need_snapshot:  # waiting out a back-off: wake when it ends
+                left = min(left, max(0.001, self._next_snapshot_at - time.monotonic()))
+            if not self.sub.poll(int(left * 1000) + 1):
+                self._repair()
+                continue
             self._on_tiles(self.sub.recv())
             n += 1
         return n
@@ -477,7 +660,8 @@ class Client:
             if left <= 0:
                 return None
             if self.poll(min(idle_s, left), until=self._done) == 0 and not self._done():
-                self.snapshot()
+                self._need_snapshot = True
+                self._repair()
         return self.frame
 
 
@@ -490,9 +674,11 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for the frame")
     ap.add_argument("--out", help="write the frame as .ppm (P6) or .png (RGB; alpha dropped)")
     ap.add_argument("--raw", help="write the frame as raw RGBA8 bytes")
+    ap.add_argument("--key", help="CURVE: this client's secret certificate (NAME.key from tilecast keygen)")
+    ap.add_argument("--server-key", help="CURVE: the server's public certificate (NAME.pub)")
     a = ap.parse_args(argv)
     try:
-        with Client(timeout_s=min(5.0, a.timeout)) as c:
+        with Client(timeout_s=min(5.0, a.timeout), key=a.key, server_key=a.server_key) as c:
             c.connect(a.endpoint)
             if a.azimuth is not None or a.elevation is not None or a.zoom is not None:
                 c.set_camera(azimuth=a.azimuth, elevation=a.elevation, zoom=a.zoom)

@@ -4,11 +4,14 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(cppzmq REQUIRED)
 
 add_library(tilecast_transport SHARED
+  src/curve.cpp
+  src/endpoints.cpp
   src/packet.cpp
   src/progressive_image.cpp
   src/publisher.cpp
   src/server.cpp
-  src/subscriber.cpp)
+  src/subscriber.cpp
+  src/zap.cpp)
 add_library(tilecast::transport ALIAS tilecast_transport)
 set_target_properties(tilecast_transport PROPERTIES
   OUTPUT_NAME tilecast_transport

@@ -63,9 +63,33 @@ render-errors)
   expect 2 "png" -- "$tc" render phantom:sphere:16 -o a.bmpx
   expect 2 "mode" -- "$tc" render phantom:sphere:16 --mode nonsense -o a.png
   expect 1 "unknown phantom" -- "$tc" render phantom:teapot -o a.png
-  expect 1 "nope.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
+  # Every bad parameter is a usage error (2) that names its option; a missing input file is 1.
+  expect 2 "^tilecast: --tf: unknown preset 'nope'.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
+  expect 2 "^tilecast: --tf: cannot open the transfer function file 'missing.json'" -- \
+    "$tc" render phantom:sphere:16 --tf missing.json -o a.png
   echo '{"colour": 3}' > bad.json
-  expect 1 "bad.json.*colour" -- "$tc" render phantom:sphere:16 --tf bad.json -o a.png
+  expect 2 "bad.json.*colour" -- "$tc" render phantom:sphere:16 --tf bad.json -o a.png
+  echo '{"color": [[0, 1, 1, 1]], "opacity": [[0, 0.5]], "colour": [[0, 1, 0, 0]]}' > both.json
+  expect 2 "both.json.*not both" -- "$tc" render phantom:sphere:16 --tf both.json -o a.png
+  echo '{"colour": [[0, 1, 1, 1]], "opacity": [[0, 0.5]], "opacty": [[0, 1]]}' > typo.json
+  expect 2 "typo.json.*opacty.*unknown field" -- "$tc" render phantom:sphere:16 --tf typo.json -o a.png
+  # A tiny step is refused, not rendered black (finding 6); so is one beyond the sample budget.
+  expect 2 "^tilecast: --step: 1e-300 mm is below the smallest step" -- "$tc" render phantom:sphere:16 --step 1e-300 -o a.png
+  expect 2 "^tilecast: --step: 0.0003 mm would take .* the budget of 2\^18" -- "$tc" render phantom:sphere:64 --step 0.0003 -o a.png
+  # Garbage values (finding 7), conflicts and meaningless options.
+  expect 2 "^tilecast: --background: value 1 must be in 0..1" -- "$tc" render phantom:sphere:16 --background 1e308,-1e308,5 -o a.png
+  expect 2 "^tilecast: --azimuth: must be in -3600..3600" -- "$tc" render phantom:sphere:16 --azimuth 1e308 -o a.png
+  expect 2 "^tilecast: --mu: has no meaning in mode composite" -- "$tc" render phantom:sphere:16 --mu 0.1 -o a.png
+  expect 2 "^tilecast: --fov: has no meaning for an orthographic orbit" -- "$tc" render phantom:sphere:16 --ortho --fov 20 -o a.png
+  expect 2 "^tilecast: --azimuth: conflicts with eye" -- "$tc" render phantom:sphere:16 --azimuth 10 --eye 1,2,3 --look-at 0,0,0 -o a.png
+  expect 2 "^tilecast: --tile: .*multiple" -- "$tc" render phantom:sphere:16 --levels 5 --tile 8 -o a.png
+  expect 2 "^tilecast: --block-size: has no meaning with the linear layout" -- "$tc" render phantom:sphere:16 --block-size 4 -o a.png
+  expect 2 "^tilecast: --size: value 1 must be in 1..8192" -- "$tc" render phantom:sphere:16 --size 16384x16 -o a.png
+  expect 2 "^tilecast: --preintegrate: has no meaning for --reference" -- "$tc" render phantom:sphere:16 --reference --preintegrate on -o a.exr
+  # Window/level has a meaning in composite: it moves the transfer function, so the image changes.
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q -o plain.png || fail "plain render failed"
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q --window -1000,1000 -o windowed.png || fail "windowed render failed"
+  cmp -s plain.png windowed.png && fail "--window changed nothing in composite"
   expect 2 "step" -- "$tc" render phantom:sphere:16 --step -1 -o a.png
   expect 1 "a_dir/x.png" -- "$tc" render phantom:sphere:16 -o a_dir/x.png
   ;;

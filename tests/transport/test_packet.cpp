@@ -206,7 +206,8 @@ TEST_CASE("header fields are checked and named", "[transport][packet][malformed]
   CHECK_NOTHROW(decodeMessage(withHeader(good, 0, {0x54, 0x43, 0x53, 0x54})));  // same magic: fine
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 0, {'N', 'O', 'P', 'E'})), Catch::Contains("magic"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {1, 0})), Catch::Contains("version"));  // no fills yet
-  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {3, 0})), Catch::Contains("version"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {2, 0})), Catch::Contains("version"));  // the older table
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {4, 0})), Catch::Contains("version"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 6, {9})), Catch::Contains("type"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 7, {0x80})), Catch::Contains("flags"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 24, {0, 0})), Catch::Contains("width"));
@@ -293,4 +294,14 @@ TEST_CASE("malformed fill records are rejected and named", "[transport][packet][
   std::vector<std::uint8_t> flipped = good;
   flipped.back() ^= 1;
   CHECK_THROWS_WITH(decodeMessage(flipped), Catch::Contains("checksum"));
+}
+
+TEST_CASE("a header announcing more than 8192 pixels a side is refused before anything is made",
+          "[transport][packet][malformed][limits]") {
+  // A 1 KB message could announce a 16384 x 16384 frame (1 GiB of RGBA8) and, trusted, make a
+  // viewer allocate it. The one maximum is 8192 a side, for viewers as for the command line.
+  const std::vector<std::uint8_t> good = sampleMessage(Codec::None);
+  CHECK_THROWS_WITH(decodeHeader(withHeader(good, 24, {0x00, 0x40})), Catch::Contains("width/height"));  // 16384 wide
+  CHECK_THROWS_WITH(decodeHeader(withHeader(good, 26, {0x01, 0x20})), Catch::Contains("width/height"));  // 8193 high
+  CHECK(decodeHeader(withHeader(good, 24, {0x00, 0x20})).width == 8192);  // exactly the maximum: fine
 }

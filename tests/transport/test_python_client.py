@@ -100,7 +100,7 @@ def record(tx, ty, level, pixels, codec=0, fmt=1, npix=None, raw=None, payload=N
 
 
 def message(records, w, h, levels, ts, mtype=1, flags=0, epoch=1, seq=1, magic=0x54534354,
-            version=2, count=None, reserved=0):
+            version=3, count=None, reserved=0):
     head = struct.pack("<IHBBQQHHBBHI", magic, version, mtype, flags, epoch, seq, w, h, levels, reserved, ts,
                        len(records) if count is None else count)
     return head + struct.pack("<I", zlib.crc32(head)) + b"".join(records)
@@ -134,6 +134,11 @@ def frame_records(w, h, levels, ts, codec=0, fill_tiles=()):
 
 
 # ---------------------------------------------------------------- Part A
+
+
+def best_grid(frame):
+    """The frame's best level per tile, as rows of columns."""
+    return [[frame.best_level(tx, ty) for tx in range(frame.tiles_x)] for ty in range(frame.tiles_y)]
 
 
 class LatticeTest(unittest.TestCase):
@@ -231,7 +236,7 @@ class DecodeTest(unittest.TestCase):
         f = tc.Frame.from_header(h)
         for r in out:
             f.apply(r)
-        self.assertEqual(f.best, [[L - 1, 0, -1], [-1, -1, L - 1]])
+        self.assertEqual(best_grid(f), [[L - 1, 0, -1], [-1, -1, L - 1]])
         self.assertEqual(f.pixels, 6 + 64 + 4)  # level 0 of a tile of 3 levels: 4 pixels
         self.assertEqual(bytes(f.rgba[4 * (9 * W + 18):4 * (9 * W + 19)]), FILL_PIXEL)
         self.assertEqual(bytes(f.rgba[4 * (7 * W + 7):4 * (7 * W + 8)]), bytes([64, 128, 255, 0]))
@@ -266,7 +271,8 @@ class DecodeTest(unittest.TestCase):
         cases = {
             "magic": hdr(magic=0x54534355),
             "version: 1": hdr(version=1),  # no fills yet
-            "version: 3": hdr(version=3),
+            "version: 2": hdr(version=2),  # the older parameter table
+            "version: 4": hdr(version=4),
             "headerCrc": good[:36] + bytes([good[36] ^ 1]) + good[37:],
             "type": hdr(mtype=3),
             "flags": hdr(flags=4),
@@ -312,7 +318,7 @@ class FrameTest(unittest.TestCase):
     def test_progressive_assembly_with_replication(self):
         h, recs = self.decoded(0)
         f = tc.Frame.from_header(h)
-        self.assertEqual(f.best, [[-1] * 3] * 2)
+        self.assertEqual(best_grid(f), [[-1] * 3] * 2)
         for k in range(L):
             h, recs = self.decoded(k)
             self.assertFalse(f.complete)
@@ -327,15 +333,15 @@ class FrameTest(unittest.TestCase):
         f = tc.Frame.from_header(self.decoded(0)[0])
         for r in self.decoded(1)[1]:
             f.apply(r)  # level 1 before level 0: held back
-        self.assertEqual(f.best[0][0], -1)
+        self.assertEqual(f.best_level(0, 0), -1)
         self.assertEqual(bytes(f.rgba), bytes(W * H * 4))
         for r in self.decoded(0)[1]:
             f.apply(r)
-        self.assertEqual(f.best, [[1] * 3] * 2)
+        self.assertEqual(best_grid(f), [[1] * 3] * 2)
         self.expect(f, 1)
         for r in self.decoded(0)[1]:  # a replacing record resets its tile
             f.apply(r, replace_tile=True)
-        self.assertEqual(f.best, [[0] * 3] * 2)
+        self.assertEqual(best_grid(f), [[0] * 3] * 2)
         self.expect(f, 0)
 
     def test_levels_without_pixels_count_as_present(self):
@@ -363,6 +369,41 @@ class FrameTest(unittest.TestCase):
             self.assertEqual(read_png(os.path.join(d, "f.png")), (W, H, 3, f.rgb()))
 
 
+class TrustNothingTest(unittest.TestCase):
+    """Findings 2 and 4 of issue 12, in the Python client: a record that disagrees with its frame
+    is refused, and an announced frame costs nothing until its pixels come."""
+
+    def test_an_announced_frame_allocates_nothing_and_oversized_ones_are_refused(self):
+        f = tc.Frame(1, 8192, 8192, 5, 16)
+        self.assertEqual(f.allocated, 0)
+        with self.assertRaisesRegex(ValueError, "width/height"):
+            tc.Frame(1, 16384, 16, 5, 16)
+        with self.assertRaisesRegex(ValueError, "width/height"):
+            tc.decode_message(message([], 16384, 16384, 1, 16))
+
+    def test_a_record_beyond_the_frames_levels_is_refused_without_harm(self):
+        # A frame of one level, tile 16; then a record of level 1 (as a 2-level, tile-2 message says).
+        f = tc.Frame(1, 16, 16, 1, 16)
+        f.apply(tc.decode_message(message([record(0, 0, 0, tile_level_pixels(16, 16, 1, 16, 0, 0, 0))],
+                                          16, 16, 1, 16))[1][0])
+        self.assertTrue(f.complete)
+        before = bytes(f.rgba)
+        alien = dict(tile_x=0, tile_y=0, level=1, format=1, codec=0, pixel_count=3, pixels=bytes(12))
+        with self.assertRaisesRegex(ValueError, "level 1"):
+            f.apply(alien)
+        self.assertEqual(bytes(f.rgba), before)
+
+    def test_check_parameters_names_the_field(self):
+        tc.check_parameters("set_params", {"step": 0.5, "size": [64, 32], "background": [0, 0.5, 1]})
+        for fields, name in (({"stepMm": 1}, "stepMm"), ({"background": [1e308, 0, 0]}, "background"),
+                             ({"size": [16384, 16]}, "size"), ({"shade": 1}, "shade"), ({"mode": "x"}, "mode"),
+                             ({"azimuth": 1}, "azimuth")):
+            with self.assertRaisesRegex(ValueError, "^" + name, msg=str(fields)):
+                tc.check_parameters("set_params", fields)
+        with self.assertRaisesRegex(ValueError, "^azimuth"):
+            tc.check_parameters("set_camera", {"azimuth": float("nan")})
+
+
 FAKE_FILLS = {(1, 0), (2, 1)}  # tiles of the fake server's frame that are empty: one fill each
 
 
@@ -370,7 +411,7 @@ class FakeServer(threading.Thread):
     """ROUTER + XPUB speaking the protocol for one frame (with fills); publishes after the first
     snapshot once the subscription has arrived, and drops message `skip` (as a full HWM would)."""
 
-    def __init__(self, skip_index=2):
+    def __init__(self, skip_index=2, broken_snapshots=False):
         super().__init__(daemon=True)
         self.ctx = zmq.Context.instance()
         self.router, self.xpub = self.ctx.socket(zmq.ROUTER), self.ctx.socket(zmq.XPUB)
@@ -383,13 +424,19 @@ class FakeServer(threading.Thread):
         self.stream = [(recs[i], i == len(recs) - 1) for i in range(len(recs))]
         self.skip, self.first_seq = skip_index, 100
         self.sent = 0  # stream messages "published" so far (including the dropped one)
+        self.broken_snapshots, self.snapshots = broken_snapshots, 0
         self.stop, self.error = threading.Event(), None
 
-    def snapshot_parts(self):
+    def snapshot_parts(self, rid):
         parts = [message([r for r, _ in self.stream[:self.sent]], W, H, L, T, mtype=2, flags=2, epoch=5,
                          seq=self.first_seq + self.sent - 1)] if self.sent else []
+        if self.broken_snapshots and self.sent:
+            # The frame's epoch, but 2 levels in tiles of 2 with a level-1 record (finding 2 of issue
+            # 12): a snapshot that does not fit the frame it claims to be.
+            parts = [message([record(0, 0, 1, tile_level_pixels(W, H, 2, 2, 0, 0, 1))], W, H, 2, 2, mtype=2,
+                             flags=2, epoch=5, seq=self.first_seq + self.sent - 1)]
         return [json.dumps(dict(type="snapshot", epoch=5, sequence=self.first_seq + self.sent - 1,
-                                parts=len(parts))).encode()] + parts
+                                parts=len(parts), id=rid)).encode()] + parts
 
     def run(self):
         try:
@@ -412,13 +459,15 @@ class FakeServer(threading.Thread):
                     ident, body = self.router.recv_multipart()
                     req = json.loads(body)
                     if req["type"] == "hello":
-                        reply = [json.dumps(dict(type="welcome", version=2, pub=self.pub, epoch=5, width=W,
+                        reply = [json.dumps(dict(type="welcome", version=3, pub=self.pub, epoch=5, width=W,
                                                  height=H, levels=L, tileSize=T, format="rgba8",
-                                                 codec="lz4")).encode()]
+                                                 codec="lz4", id=req.get("id"))).encode()]
                     elif req["type"] == "snapshot":
-                        reply, snapshotted = self.snapshot_parts(), True
+                        reply, snapshotted = self.snapshot_parts(req.get("id")), True
+                        self.snapshots += 1
                     else:
-                        reply = [json.dumps(dict(type="error", message=f"unknown type {req['type']}")).encode()]
+                        reply = [json.dumps(dict(type="error", message=f"unknown type {req['type']}",
+                                                 id=req.get("id"))).encode()]
                     self.router.send_multipart([ident] + reply)
         except Exception as e:  # reported by the test
             self.error = e
@@ -447,6 +496,29 @@ class ClientFakeServerTest(unittest.TestCase):
                 self.assertEqual(c.stats["rejected"], 0)
                 with self.assertRaisesRegex(RuntimeError, "unknown type"):
                     c.request({"type": "nonsense"})
+        finally:
+            srv.stop.set()
+            srv.join(5)
+        self.assertIsNone(srv.error)
+
+
+@unittest.skipIf(zmq is None, "pyzmq is not installed (run with /usr/bin/python3)")
+class SnapshotBackoffTest(unittest.TestCase):
+    def test_a_server_whose_snapshots_never_fit_is_not_asked_again_at_once(self):
+        # Finding 5 of issue 12: every snapshot is inconsistent; without back-off the client asks
+        # again at once, thousands of times a second.
+        srv = FakeServer(broken_snapshots=True)
+        srv.start()
+        try:
+            with tc.Client(timeout_s=2) as c:
+                c.connect(srv.control)
+                start = time.monotonic()
+                self.assertIsNone(c.wait_complete(1.5, idle_s=0.05))
+                elapsed = time.monotonic() - start
+                # 25, 50, 100, ... ms apart: at most a dozen in 1.5 s (and at least one repeat).
+                self.assertLessEqual(srv.snapshots, 12, f"{srv.snapshots} snapshot requests in {elapsed:.2f} s")
+                self.assertGreaterEqual(srv.snapshots, 2)
+                self.assertGreater(c.stats["rejected"], 0)
         finally:
             srv.stop.set()
             srv.join(5)
@@ -533,6 +605,47 @@ class ServerTest(unittest.TestCase):
         if not any(line.split()[:1] == ["serve"] for line in top.splitlines()):
             self.skipTest(f"{BINARY} has no 'serve' sub-command yet")
         self.help = subprocess.run([BINARY, "serve", "--help"], capture_output=True, text=True, timeout=10).stdout
+
+    def test_the_client_parameter_table_is_the_servers(self):
+        out = subprocess.run([BINARY, "params", "--json"], capture_output=True, text=True, timeout=10, check=True).stdout
+        table = {}
+        for p in json.loads(out):
+            kind = p["type"]
+            table[p["name"]] = (p["request"], kind, p.get("min"), p.get("max"), p.get("count"),
+                                p.get("integer") if kind in ("integer", "numbers") else None,
+                                tuple(p["choices"]) if "choices" in p else None)
+        mine = {k: tuple(None if x is None else x for x in v) for k, v in tc.PARAMETERS.items()}
+        self.assertEqual(sorted(mine), sorted(table), "parameter names differ from `tilecast params --json`")
+        for name in table:
+            self.assertEqual(mine[name], table[name], f"parameter {name}")
+
+    def test_curve_admits_only_allowed_keys(self):
+        if not zmq.has("curve"):
+            self.skipTest("libzmq without CURVE")
+        with tempfile.TemporaryDirectory() as d:
+            allow = os.path.join(d, "allow")
+            os.mkdir(allow)
+            for args in (["keygen", os.path.join(d, "server")], ["keygen", os.path.join(allow, "viewer")],
+                         ["keygen", os.path.join(d, "stranger")]):
+                subprocess.run([BINARY] + args, check=True, capture_output=True, timeout=10)
+            self.assertEqual(os.stat(os.path.join(d, "server.key")).st_mode & 0o777, 0o600)
+            cmd = [BINARY, "serve", "phantom:sphere:16", "--bind", "tcp://127.0.0.1:0", "--pub", "tcp://127.0.0.1:0",
+                   "--size", "32x32", "--levels", "3", "--key", os.path.join(d, "server.key"), "--allow", allow, "-q"]
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+            try:
+                control = json.loads(read_line(proc, 10))["control"]
+                server_pub = os.path.join(d, "server.pub")
+                with tc.Client(timeout_s=5, key=os.path.join(allow, "viewer.key"), server_key=server_pub) as c:
+                    c.connect(control)
+                    self.assertIsNotNone(c.wait_complete(10), "the allowed key got no frame")
+                for key in (os.path.join(d, "stranger.key"), None):
+                    kw = dict(key=key, server_key=server_pub) if key else {}
+                    with tc.Client(timeout_s=1, **kw) as c:
+                        with self.assertRaises(TimeoutError, msg=f"key {key} was let in"):
+                            c.connect(control)
+                self.assertIsNone(proc.poll(), "the server died")
+            finally:
+                self.stop(proc)
 
     def test_frame_matches_render(self):
         has = lambda opt: opt in self.help

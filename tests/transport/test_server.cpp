@@ -92,9 +92,11 @@ TEST_CASE("a zoomed-out frame's empty tiles arrive as fills, in the stream and i
   ServerOptions o = smallFrames();
   {
     // The view has empty tiles: the same frame, rendered here.
-    FrameRequest r = o.initial;
-    r.camera = Camera::orbit(phantom()->grid(), 20, 10, 0.4);
-    r.scene = Scene::single(phantom(), defaultTransferFunction(*phantom()));
+    FrameParameters p = o.initial;
+    p.view.azimuthDeg = 20;
+    p.view.elevationDeg = 10;
+    p.view.zoom = 0.4;
+    FrameRequest r = makeFrameRequest(p, Scene::single(phantom()));
     Engine engine(Scene::single(phantom()), EngineOptions{1});
     RenderHandle h = engine.render(r, std::make_shared<ImageAssembler>(r.size, r.refinement));
     h.wait();
@@ -185,7 +187,7 @@ TEST_CASE("malformed control messages get error replies and the server goes on",
                  Case{R"({"type": "set_camera", "eye": [1, 2], "lookAt": [0, 0, 0]})", "eye"},
                  Case{R"({"type": "set_camera", "azimuth": "left"})", "azimuth"},
                  Case{R"({"type": "set_camera", "zoom": -1})", "zoom"},
-                 Case{R"({"type": "set_transfer_function", "preset": "nope"})", "nope"},
+                 Case{R"({"type": "set_transfer_function", "tf": "nope"})", "nope"},
                  Case{R"({"type": "set_transfer_function", "tf": {"colour": 1}})", "colour"}}) {
     json reply = ask(c.body);
     INFO(c.body << " -> " << reply.dump());

@@ -1,6 +1,8 @@
 add_executable(tilecast_cli
   main.cpp
   cli_common.cpp
+  cli_parameters.cpp
+  params_command.cpp
   render_command.cpp
   info_command.cpp
   dvh_command.cpp

@@ -44,19 +44,6 @@ std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string
   return d;
 }
 
-ImageSize parseSize(const std::string& text, const std::string& option) {
-  auto v = parseNumbers(text, 'x', option, 2, "WIDTHxHEIGHT, e.g. 512x512");
-  if (v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
-    throw UsageError(option + ": width and height must be integers in 1..16384, got '" + text + "'");
-  return {int(v[0]), int(v[1])};
-}
-
-ValueRange parseRange(const std::string& text, const std::string& option) {
-  auto v = parseNumbers(text, ',', option, 2, "LO,HI");
-  if (!(v[1] > v[0])) throw UsageError(option + ": HI must be greater than LO, got '" + text + "'");
-  return {v[0], v[1]};
-}
-
 VoxelType parseVoxelType(const std::string& text, const std::string& option) {
   if (text == "u8" || text == "uint8") return VoxelType::U8;
   if (text == "i16" || text == "int16") return VoxelType::I16;
@@ -109,18 +96,6 @@ Volume InputOptions::load(bool quiet) const {
   LoadOptions options;
   options.progress = progress.callback();
   return open(options);
-}
-
-TransferFunction chooseTransferFunction(const std::string& tf, const std::string& huOffsetText, const Volume& volume) {
-  double huOffset = guessHuOffset(volume);
-  if (huOffsetText != "auto") {
-    char* end = nullptr;
-    huOffset = std::strtod(huOffsetText.c_str(), &end);
-    if (huOffsetText.empty() || *end != '\0') throw UsageError("--hu-offset: expected a number or 'auto'");
-  }
-  const std::string name = tf == "auto" ? defaultTransferFunction(volume).name : tf;
-  if (std::filesystem::path(name).extension() == ".json") return loadTransferFunction(name, volume.range());
-  return presetTransferFunction(name, volume.range(), huOffset);
 }
 
 Progress::Progress(std::string label, bool quiet)

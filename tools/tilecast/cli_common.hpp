@@ -34,11 +34,6 @@ struct InputOptions {
   Volume load(bool quiet) const;
 };
 
-// --tf (a preset, a .json file or "auto") with --hu-offset ("auto" or a number) for this volume.
-TransferFunction chooseTransferFunction(const std::string& tf, const std::string& huOffset, const Volume& volume);
-// Without --iso: a level halfway through the data's range.
-inline double defaultIsoValue(const Volume& v) { return 0.5 * (v.range().lo + v.range().hi); }
-
 // Progress on stderr for work that outlasts a second or two, and only on a terminal.
 class Progress {
  public:
@@ -59,8 +54,6 @@ class Progress {
 
 Vec3 parseVec3(const std::string& text, const std::string& option);
 std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string& option);
-ImageSize parseSize(const std::string& text, const std::string& option);
-ValueRange parseRange(const std::string& text, const std::string& option);
 VoxelType parseVoxelType(const std::string& text, const std::string& option);
 // One line of JSON on stdout (statistics, endpoints): what scripts read.
 void printJson(const nlohmann::ordered_json& j);
@@ -69,5 +62,6 @@ void addRenderCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addDvhCommand(CLI::App& app);
 void addVolumeCommands(CLI::App& app);  // phantom, convert
+void addParamsCommand(CLI::App& app);
 
 }  // namespace tilecast::cli

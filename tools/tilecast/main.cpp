@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   tilecast::cli::addServeCommand(app);
   tilecast::cli::addViewCommand(app);
   tilecast::cli::addDiffCommand(app);
+  tilecast::cli::addParamsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

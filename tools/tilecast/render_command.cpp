@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli_common.hpp"
+#include "cli_parameters.hpp"
 
 namespace tilecast::cli {
 
@@ -13,74 +14,15 @@ namespace {
 
 struct RenderOptions {
   InputOptions input;
-  std::string tf = "auto";
-  std::string huOffset = "auto";
-  std::string mode = "composite";
-  double iso = NAN;
-  std::string size = "512x512";
-  double azimuth = 0, elevation = 0, zoom = 1.3;
-  std::string eye, lookAt, up;
-  bool ortho = false;
-  double fovDeg = 30;
-  double stepMm = 0;
-  std::string shade = "on";
-  std::string skip = "on";
-  int macrocell = 8;
-  std::string preintegrate = "off";
-  double ert = 0.99;
+  ParameterOptions parameters;
   int threads = 0;
-  int levels = 0;  // 0: not given
-  int tile = 0;    // 0: not given
-  std::string scheduler = "flowgraph";
-  std::string layout = "linear";
-  int blockSize = 8;
   std::string trace;
   bool reference = false;
-  std::string background = "0,0,0";
-  std::string window;
-  double mu = 0.02;
-  double muZero = NAN;
   std::string output;
   bool stats = false;
   bool quiet = false;
   int repeat = 0;  // 0: one frame; N: a warm-up frame, then N timed ones
 };
-
-Refinement chooseRefinement(const RenderOptions& o) {
-  try {
-    if (o.levels && o.tile) {
-      Refinement r{o.levels, o.tile};
-      r.validate();
-      return r;
-    }
-    if (o.tile) return Refinement::fromTileSize(o.tile);
-    return Refinement::fromLevels(o.levels ? o.levels : 1);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("--levels/--tile: ") + e.what());
-  }
-}
-
-Camera chooseCamera(const RenderOptions& o, const Volume& volume) {
-  Projection projection = o.ortho ? Projection::Orthographic : Projection::Perspective;
-  bool lookAtGiven = !o.eye.empty() || !o.lookAt.empty() || !o.up.empty();
-  if (!lookAtGiven) {
-    try {
-      return Camera::orbit(volume.grid(), o.azimuth, o.elevation, o.zoom, projection, o.fovDeg);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(e.what());
-    }
-  }
-  if (o.eye.empty() || o.lookAt.empty())
-    throw UsageError("--eye and --look-at go together (--up defaults to the volume's up direction)");
-  Vec3 up = o.up.empty() ? volume.grid().upDirection() : parseVec3(o.up, "--up");
-  try {
-    Camera c = Camera::lookAtCamera(parseVec3(o.eye, "--eye"), parseVec3(o.lookAt, "--look-at"), up, projection,
-                                    o.fovDeg);
-    return c;
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-}
 
 // The frames to time: one warm-up frame (it builds the caches a long-running server keeps) and
 // `repeat` timed ones, or the one frame.
@@ -94,15 +36,17 @@ Rendered renderFrames(const RenderOptions& o, const Scene& scene, const FrameReq
   try {
     Engine engine(scene, EngineOptions{o.threads});
     const int frames = o.repeat > 0 ? o.repeat + 1 : 1;
+    Progress progress("rendering", o.quiet);
     for (int i = 0; i < frames; ++i) {
       auto assembler = std::make_shared<ImageAssembler>(request.size, request.refinement, request.settings.background);
       RenderHandle frame = engine.render(request, assembler);
-      frame.wait();
+      // The bar counts the tile-levels delivered (the engine's progress) over all frames.
+      while (!frame.waitForMs(100)) progress.update((i + frame.progress()) / frames);
       if (o.repeat == 0 || i > 0) out.timed.push_back(frame.stats());
       if (i + 1 == frames) out.image = assembler->image();
     }
   } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
+    throwAsUsageError(e);
   }
   return out;
 }
@@ -113,32 +57,48 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& request, const TransferFunction& tf,
-                         const std::vector<FrameStats>& timed) {
+// The keys of --stats, the same for a normal and a reference render (a reference fills in what
+// it knows; the engine's counters it has not got are 0).
+nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& request,
+                                 const std::vector<FrameStats>& timed) {
   const FrameStats& stats = timed.back();
   std::vector<double> ms;
   for (const FrameStats& f : timed) ms.push_back(f.totalMs);
   const double renderMs = median(ms);
   nlohmann::ordered_json j = {{"render_ms", renderMs},
-                      {"level0_ms", stats.level0Ms},
-                      {"setup_ms", stats.setupMs},
-                      {"rays", stats.rays},
-                      {"samples", stats.samples},
-                      {"samples_per_s", renderMs > 0 ? double(stats.samples) / (renderMs / 1000) : 0.0},
-                      {"threads", stats.threads},
-                      {"width", request.size.width},
-                      {"height", request.size.height},
-                      {"levels", request.refinement.levels},
-                      {"tile", request.refinement.tileSize},
-                      {"tile_levels", stats.tileLevels},
-                      {"empty_tiles", stats.emptyTiles},
-                      {"scheduler", toString(request.scheduler)},
-                      {"layout", o.layout},
-                      {"input", o.input.input},
-                      {"mode", o.mode},
-                      {"tf", tf.name}};
+                              {"level0_ms", stats.level0Ms},
+                              {"setup_ms", stats.setupMs},
+                              {"rays", stats.rays},
+                              {"samples", stats.samples},
+                              {"samples_per_s", renderMs > 0 ? double(stats.samples) / (renderMs / 1000) : 0.0},
+                              {"threads", stats.threads},
+                              {"width", request.size.width},
+                              {"height", request.size.height},
+                              {"levels", request.refinement.levels},
+                              {"tile", request.refinement.tileSize},
+                              {"tile_levels", stats.tileLevels},
+                              {"empty_tiles", stats.emptyTiles},
+                              {"scheduler", toString(request.scheduler)},
+                              {"layout", request.layout == VoxelLayout::Blocked ? "blocked" : "linear"},
+                              {"input", o.input.input},
+                              {"mode", toString(request.settings.mode)},
+                              {"tf", request.scene.primary().transferFunction.name},
+                              {"reference", o.reference}};
   j["render_ms_runs"] = ms;
   return j;
+}
+
+// Options that have no meaning for the reference renderer, which renders one way: double
+// precision, its own step, no early termination, skipping, pre-integration or refinement.
+void checkReferenceOptions(const RenderOptions& o) {
+  if (!o.reference) return;
+  if (o.repeat > 0) throw UsageError("--repeat: the reference renders once (drop --repeat or --reference)");
+  if (!o.trace.empty()) throw UsageError("--trace: the reference renderer has no tile-level tasks to trace");
+  for (const char* name : {"ert", "preintegrate", "skip", "macrocell", "levels", "tile", "scheduler", "layout", "blockSize"})
+    if (o.parameters.has(name))
+      throw UsageError("--" + std::string(findParameter(name)->option) +
+                       ": has no meaning for --reference (it renders without early termination, skipping, "
+                       "pre-integration or refinement)");
 }
 
 void run(const RenderOptions& o) {
@@ -146,57 +106,41 @@ void run(const RenderOptions& o) {
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw UsageError("-o: expected a .png, .exr or .tif file name, got '" + o.output + "'");
   if (o.repeat < 0) throw UsageError("--repeat: expected a count >= 0");
-  if (o.repeat > 0 && o.reference) throw UsageError("--repeat: the reference renders once (drop --repeat or --reference)");
-  RenderSettings s;
-  s.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
-  s.stepMm = o.stepMm;
-  s.shade = o.shade == "on";
-  s.skipEmptySpace = o.skip == "on";
-  s.macrocellSize = o.macrocell;
-  s.preIntegrate = o.preintegrate == "on";
-  s.ertAlpha = o.ert;
-  s.background = parseVec3(o.background, "--background");
-  if (!o.window.empty()) s.window = parseRange(o.window, "--window");
-  s.muPerMm = o.mu;
-  s.muZeroValue = o.muZero;
-  s.threads = o.threads;
-  ImageSize size = parseSize(o.size, "--size");
+  if (o.threads < 0) throw UsageError("--threads: expected a count >= 0");
+  checkReferenceOptions(o);
+  o.parameters.given();  // reports a bad option before the volume is loaded
 
   auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
-  if (s.mode == BlendMode::Iso) s.isoValue = std::isnan(o.iso) ? defaultIsoValue(*volume) : o.iso;
-  const TransferFunction tf = chooseTransferFunction(o.tf, o.huOffset, *volume);
-  const Scene scene = Scene::single(volume, tf);
-  FrameRequest request;
-  request.scene = scene;
-  request.camera = chooseCamera(o, *volume);
-  request.settings = s;
-  request.size = size;
-  request.refinement = chooseRefinement(o);
-  request.scheduler = parseScheduler(o.scheduler);  // CLI11 has checked the name
-  request.layout = o.layout == "blocked" ? VoxelLayout::Blocked : VoxelLayout::Linear;
-  request.blockSize = o.blockSize;
+  const Scene scene = Scene::single(volume);
+  FrameParameters parameters;
+  parameters.refinement = Refinement::fromLevels(1);  // render's default: the one-shot image
+  parameters.settings.threads = o.threads;
+  FrameRequest request = frameRequestFrom(o.parameters, parameters, scene);
   request.recordTrace = !o.trace.empty();
   if (o.reference) {
-    // Double precision, a step ≤ 1/16 voxel, no early termination: slow, for error measurements.
-    auto start = std::chrono::steady_clock::now();
+    // Double precision, a step <= 1/16 voxel, no early termination: slow, for error measurements.
+    const auto start = std::chrono::steady_clock::now();
     Image ref;
     try {
-      ref = renderReference(scene, request.camera, s, size);
+      ref = renderReference(request.scene, request.camera, request.settings, request.size);
     } catch (const std::invalid_argument& e) {
-      throw UsageError(e.what());
+      throwAsUsageError(e);
     }
-    writeImage(ref, o.output, true);
-    if (o.stats)
-      printJson({{"render_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count()},
-                 {"reference", true},
-                 {"width", size.width},
-                 {"height", size.height}});
+    // Colour over the background, as every other output: the same kind of file as a normal render.
+    writeImage(ref, o.output);
+    if (o.stats) {
+      FrameStats stats;
+      stats.totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      stats.rays = std::uint64_t(request.size.width) * std::uint64_t(request.size.height);
+      stats.threads = o.threads;
+      printJson(statsJson(o, request, {stats}));
+    }
     return;
   }
-  const Rendered rendered = renderFrames(o, scene, request);
+  const Rendered rendered = renderFrames(o, request.scene, request);
   writeImage(rendered.image, o.output);
   if (!o.trace.empty()) writeChromeTrace(rendered.timed.back(), o.trace, o.input.input);
-  if (o.stats) printJson(statsJson(o, request, tf, rendered.timed));
+  if (o.stats) printJson(statsJson(o, request, rendered.timed));
 }
 
 }  // namespace
@@ -206,57 +150,11 @@ void addRenderCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render one image of a volume");
   o->input.addTo(*cmd);
   cmd->add_option("-o,--output", o->output, "Output image: .png, .exr (float) or .tif")->required();
-  std::string presets;
-  for (const auto& n : presetNames()) presets += (presets.empty() ? "" : ", ") + n;
-  cmd->add_option("--tf", o->tf, "Transfer function: a preset (" + presets + "), a .json file, or auto")
-      ->capture_default_str();
-  cmd->add_option("--hu-offset", o->huOffset, "Stored value of 0 HU for the CT presets, or auto")->capture_default_str();
-  cmd->add_option("--mode", o->mode, "composite, mip, minip, average, xray or iso")
-      ->check(CLI::IsMember({"composite", "mip", "minip", "average", "xray", "iso"}))
-      ->capture_default_str();
-  cmd->add_option("--iso", o->iso, "Isosurface value (default: middle of the data range)");
-  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
-  auto* orbit = cmd->add_option_group("Orbit camera", "About the volume centre");
-  orbit->add_option("--azimuth", o->azimuth, "Degrees about the volume's up axis")->capture_default_str();
-  orbit->add_option("--elevation", o->elevation, "Degrees above the default view")->capture_default_str();
-  orbit->add_option("--zoom", o->zoom, "1 fits the volume's bounding sphere; 2 is twice as large")->capture_default_str();
-  auto* look = cmd->add_option_group("Look-at camera", "World coordinates in mm");
-  look->add_option("--eye", o->eye, "Eye position X,Y,Z");
-  look->add_option("--look-at", o->lookAt, "Point looked at X,Y,Z");
-  look->add_option("--up", o->up, "Up vector X,Y,Z");
-  cmd->add_flag("--ortho", o->ortho, "Orthographic projection");
-  cmd->add_option("--fov", o->fovDeg, "Vertical field of view in degrees (perspective)")->capture_default_str();
-  cmd->add_option("--step", o->stepMm, "Sample step in mm (default: half the smallest spacing)");
-  cmd->add_option("--shade", o->shade, "Blinn-Phong shading: on or off")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  cmd->add_option("--skip", o->skip, "Empty-space skipping (exact: the image does not change): on or off")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  cmd->add_option("--macrocell", o->macrocell, "Empty-space skipping: cell edge in voxels (2..64)")->capture_default_str();
-  cmd->add_option("--preintegrate", o->preintegrate,
-                  "Composite: pre-integrated transfer function, classifying each segment by both ends: on or off")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  cmd->add_option("--ert", o->ert, "Early ray termination at this opacity (1 disables)")->capture_default_str();
+  o->parameters.addTo(*cmd, {{"levels", "1"}});
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
-  auto* prog = cmd->add_option_group("Progressive refinement", "Tiles of T = 2^(L-1) pixels refined over L levels");
-  prog->add_option("--levels", o->levels, "Refinement levels L (1: one-shot; default 1)");
-  prog->add_option("--tile", o->tile, "Tile size T in pixels, a power of two (implies L = log2 T + 1)");
-  prog->add_option("--scheduler", o->scheduler, "flowgraph, queues or levels")
-      ->check(CLI::IsMember({"flowgraph", "queues", "levels"}))
-      ->capture_default_str();
-  prog->add_option("--layout", o->layout, "Voxel layout: linear or blocked")
-      ->check(CLI::IsMember({"linear", "blocked"}))
-      ->capture_default_str();
-  prog->add_option("--block-size", o->blockSize, "Blocked layout: block edge in voxels (2..32)")->capture_default_str();
-  prog->add_option("--trace", o->trace, "Write every tile-level task to FILE.json (Chrome trace format)");
+  cmd->add_option("--trace", o->trace, "Write every tile-level task to FILE.json (Chrome trace format)");
   cmd->add_flag("--reference", o->reference,
                 "Reference render: double precision, step <= 1/16 voxel, exact TF, no early termination (use .exr)");
-  cmd->add_option("--background", o->background, "Background colour R,G,B in 0..1")->capture_default_str();
-  cmd->add_option("--window", o->window, "MIP/MinIP/average: data window LO,HI (default: data range)");
-  cmd->add_option("--mu", o->mu, "X-ray: attenuation in 1/mm of the densest voxel")->capture_default_str();
-  cmd->add_option("--mu-zero", o->muZero, "X-ray: data value of zero attenuation (default: data minimum)");
   cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
   cmd->add_option("--repeat", o->repeat,
                   "Render a warm-up frame, then N timed frames of the same view (--stats: render_ms is their median, "

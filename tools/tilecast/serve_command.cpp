@@ -1,11 +1,13 @@
-// `tilecast serve`: the render server (docs/PROTOCOL.md).
+// `tilecast serve`: the render server (docs/PROTOCOL.md), and `tilecast keygen` for its keys.
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <memory>
 
 #include "cli_common.hpp"
+#include "cli_parameters.hpp"
 #include "serve_command.hpp"
+#include "tilecast/transport/curve.hpp"
 #include "tilecast/transport/server.hpp"
 
 namespace tilecast::cli {
@@ -14,10 +16,10 @@ namespace {
 
 struct ServeOptions {
   InputOptions input;
-  std::string bind = "tcp://127.0.0.1:5555", pub;
-  std::string size = "512x512";
-  int levels = 5;
-  std::string tf = "auto", mode = "composite", scheduler = "flowgraph";
+  ParameterOptions parameters;
+  std::string bind = "tcp://127.0.0.1:5555", pub, advertise;
+  std::string key, allow;
+  bool insecure = false;
   std::string codec = "lz4", format = "rgba8";
   int zstdLevel = 3;
   std::size_t batchBytes = 64 * 1024;
@@ -26,7 +28,6 @@ struct ServeOptions {
   double linkBytesPerSecond = 0, linkLatencyMs = 0;
   bool noOverlap = false;
   int threads = 0;
-  double azimuth = 0, elevation = 0, zoom = 1.3;
   bool quiet = false;
 };
 
@@ -37,26 +38,52 @@ extern "C" void stopServer(int) {
   if (transport::Server* s = gServer.load()) s->stop();
 }
 
+extern "C" void reloadKeys(int) {
+  if (transport::Server* s = gServer.load()) s->reloadAllowList();
+}
+
 // "tcp://host:0" asks for an ephemeral port, as "tcp://host:*" does in ZeroMQ.
 std::string ephemeral(std::string endpoint) {
   if (endpoint.size() > 2 && endpoint.compare(endpoint.size() - 2, 2, ":0") == 0) endpoint.back() = '*';
   return endpoint;
 }
 
+void configureSecurity(const ServeOptions& o, transport::ServerOptions& s) {
+  if (o.key.empty() != o.allow.empty())
+    throw UsageError(o.key.empty() ? "--allow: needs --key (the server's own key pair, from tilecast keygen)"
+                                   : "--key: needs --allow DIR (the public keys of the viewers to admit)");
+  if (!o.key.empty() && o.insecure) throw UsageError("--insecure: has no meaning with --key");
+  s.insecure = o.insecure;
+  if (o.key.empty()) return;
+  if (!transport::curveAvailable()) throw UsageError("--key: this ZeroMQ library was built without CURVE");
+  transport::CurveServerOptions curve;
+  try {
+    curve.key = transport::readCurveCertificate(o.key);
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--key: ") + e.what());
+  }
+  if (curve.key.secretKey.empty()) throw UsageError("--key: " + o.key + " holds no secret key (give NAME.key, not NAME.pub)");
+  curve.allowDirectory = o.allow;
+  s.curve = curve;
+}
+
+void printFrame(const transport::ServerFrameReport& r) {
+  std::fprintf(stderr, "frame %llu: %dx%d, %.1f ms render, %.1f kB in %llu messages, %d viewer%s%s\n",
+               (unsigned long long)r.epoch, r.width, r.height, r.renderMs, double(r.bytes) / 1000,
+               (unsigned long long)r.messages, r.viewers, r.viewers == 1 ? "" : "s", r.cancelled ? " (superseded)" : "");
+}
+
 void run(const ServeOptions& o) {
   transport::ServerOptions s;
   s.controlEndpoint = ephemeral(o.bind);
   s.pubEndpoint = o.pub.empty() ? "" : ephemeral(o.pub);
+  s.advertiseHost = o.advertise;
   s.threads = o.threads;
-  s.azimuthDeg = o.azimuth;
-  s.elevationDeg = o.elevation;
-  s.zoom = o.zoom;
+  configureSecurity(o, s);
   try {
     s.publisher.encode.codec = transport::parseCodec(o.codec);
-    s.initial.scheduler = parseScheduler(o.scheduler);
-    s.initial.refinement = Refinement::fromLevels(o.levels);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
+    throw UsageError(std::string("--codec: ") + e.what());
   }
   s.publisher.encode.format = o.format == "rgba32f" ? transport::PixelFormat::RgbaF32 : transport::PixelFormat::Rgba8;
   s.publisher.encode.zstdLevel = o.zstdLevel;
@@ -65,28 +92,51 @@ void run(const ServeOptions& o) {
   s.publisher.sendHighWaterMark = o.hwm;
   s.publisher.link = {o.linkBytesPerSecond, o.linkLatencyMs};
   s.publisher.holdUntilComplete = o.noOverlap;
-  s.initial.size = parseSize(o.size, "--size");
-  s.initial.settings.mode = parseBlendMode(o.mode);  // CLI11 has checked the name
+  if (!o.quiet) {
+    s.onFrame = printFrame;
+    s.onNotice = [](const std::string& text) { std::fprintf(stderr, "tilecast serve: %s\n", text.c_str()); };
+  }
+  // Every parameter is checked before the volume is read (the rest once it is).
+  const ParameterSet given = o.parameters.given();
 
   auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
-  if (s.initial.settings.mode == BlendMode::Iso) s.initial.settings.isoValue = defaultIsoValue(*volume);
   std::unique_ptr<transport::Server> server;
   try {
-    server = std::make_unique<transport::Server>(Scene::single(volume, chooseTransferFunction(o.tf, "auto", *volume)), s);
+    applyParameters(given, s.initial);
+    server = std::make_unique<transport::Server>(Scene::single(volume), s);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
+    throwAsUsageError(e);
   }
   gServer.store(server.get());
   std::signal(SIGINT, stopServer);
   std::signal(SIGTERM, stopServer);
+  std::signal(SIGHUP, reloadKeys);
   // One line a script can read to find the ephemeral ports.
   printJson({{"control", server->controlEndpoint()}, {"pub", server->pubEndpoint()}});
+  if (!o.quiet)
+    std::fprintf(stderr,
+                 "tilecast serve: control %s, tiles %s, %s; Ctrl-C (SIGINT) or SIGTERM stops%s\n",
+                 server->controlEndpoint().c_str(), server->pubEndpoint().c_str(),
+                 s.curve ? ("CURVE on, " + std::to_string(server->stats().allowedKeys) + " allowed keys").c_str()
+                         : "no encryption",
+                 s.curve ? ", SIGHUP re-reads --allow" : "");
   server->run();
   gServer.store(nullptr);
-  auto st = server->stats();
+  const auto st = server->stats();
   if (!o.quiet)
     std::fprintf(stderr, "tilecast serve: stopped after %llu frames, %llu requests (%llu errors)\n",
                  (unsigned long long)st.frames, (unsigned long long)st.requests, (unsigned long long)st.errors);
+}
+
+void runKeygen(const std::string& name) {
+  if (name.empty()) throw UsageError("NAME: expected a file name stem, e.g. server");
+  try {
+    transport::writeCurveCertificates(name, transport::generateCurveKeyPair());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("keygen: ") + e.what());
+  }
+  std::printf("%s.key (secret: keep it, mode 0600) and %s.pub (public: give it to the other side)\n", name.c_str(),
+              name.c_str());
 }
 
 }  // namespace
@@ -95,37 +145,42 @@ void addServeCommand(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
   CLI::App* cmd = app.add_subcommand("serve", "Serve progressive frames of a volume to remote viewers");
   o->input.addTo(*cmd);
-  cmd->add_option("--bind", o->bind, "Control (ROUTER) endpoint; port 0 or * picks a free port")->capture_default_str();
-  cmd->add_option("--pub", o->pub, "Tile (PUB) endpoint (default: the control port + 1)");
-  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
-  cmd->add_option("--levels", o->levels, "Refinement levels (tiles of 2^(L-1) pixels)")->capture_default_str();
-  cmd->add_option("--tf", o->tf, "Transfer function preset or .json file")->capture_default_str();
-  cmd->add_option("--mode", o->mode, "composite, mip, minip, average, xray or iso")
-      ->check(CLI::IsMember({"composite", "mip", "minip", "average", "xray", "iso"}))
-      ->capture_default_str();
-  cmd->add_option("--scheduler", o->scheduler, "flowgraph, queues or levels")
-      ->check(CLI::IsMember({"flowgraph", "queues", "levels"}))
-      ->capture_default_str();
-  cmd->add_option("--codec", o->codec, "Tile compression: none, lz4 or zstd")
+  o->parameters.addTo(*cmd);
+  auto* net = cmd->add_option_group("Network and security");
+  net->add_option("--bind", o->bind, "Control (ROUTER) endpoint; port 0 or * picks a free port")->capture_default_str();
+  net->add_option("--pub", o->pub, "Tile (PUB) endpoint (default: the control port + 1)");
+  net->add_option("--advertise", o->advertise,
+                  "Host viewers reach this machine by, put into the tile endpoint the server advertises (needed "
+                  "with a wildcard bind such as tcp://0.0.0.0:P)");
+  net->add_option("--key", o->key, "CURVE: this server's secret certificate (NAME.key from tilecast keygen)");
+  net->add_option("--allow", o->allow, "CURVE: a folder of viewers' public certificates (*.pub) to admit; SIGHUP re-reads it");
+  net->add_flag("--insecure", o->insecure, "Allow a non-loopback bind without --key: anyone who reaches it can drive the server");
+  auto* wire = cmd->add_option_group("Publishing");
+  wire->add_option("--codec", o->codec, "Tile compression: none, lz4 or zstd")
       ->check(CLI::IsMember({"none", "lz4", "zstd"}))
       ->capture_default_str();
-  cmd->add_option("--zstd-level", o->zstdLevel, "zstd level 1..19")->capture_default_str();
-  cmd->add_option("--format", o->format, "Pixel format: rgba8 or rgba32f")
+  wire->add_option("--zstd-level", o->zstdLevel, "zstd level 1..19")->check(CLI::Range(1, 19))->capture_default_str();
+  wire->add_option("--format", o->format, "Pixel format: rgba8 or rgba32f")
       ->check(CLI::IsMember({"rgba8", "rgba32f"}))
       ->capture_default_str();
-  cmd->add_option("--batch-bytes", o->batchBytes, "Send a message once it holds this many bytes (0: one per tile-level)")
+  wire->add_option("--batch-bytes", o->batchBytes, "Send a message once it holds this many bytes (0: one per tile-level)")
       ->capture_default_str();
-  cmd->add_option("--batch-ms", o->batchMs, "... or once its first tile-level waited this long")->capture_default_str();
-  cmd->add_option("--hwm", o->hwm, "PUB high-water mark in messages")->capture_default_str();
-  cmd->add_option("--link-bps", o->linkBytesPerSecond, "Emulate a link of this many bytes/s (0: off)");
-  cmd->add_option("--link-latency-ms", o->linkLatencyMs, "Emulated delay per message");
-  cmd->add_flag("--no-overlap", o->noOverlap, "Baseline: send each frame as one message once it is rendered");
-  cmd->add_option("--threads", o->threads, "Render threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--azimuth", o->azimuth, "Initial camera azimuth")->capture_default_str();
-  cmd->add_option("--elevation", o->elevation, "Initial camera elevation")->capture_default_str();
-  cmd->add_option("--zoom", o->zoom, "Initial zoom")->capture_default_str();
-  cmd->add_flag("-q,--quiet", o->quiet, "No progress or closing message");
+  wire->add_option("--batch-ms", o->batchMs, "... or once its first tile-level waited this long")
+      ->check(CLI::Range(0.0, 10000.0))
+      ->capture_default_str();
+  wire->add_option("--hwm", o->hwm, "PUB high-water mark in messages")->check(CLI::Range(1, 1000000))->capture_default_str();
+  wire->add_option("--link-bps", o->linkBytesPerSecond, "Emulate a link of this many bytes/s (0: off)")
+      ->check(CLI::Range(0.0, 1e12));
+  wire->add_option("--link-latency-ms", o->linkLatencyMs, "Emulated delay per message")->check(CLI::Range(0.0, 10000.0));
+  wire->add_flag("--no-overlap", o->noOverlap, "Baseline: send each frame as one message once it is rendered");
+  cmd->add_option("--threads", o->threads, "Render threads (0: all cores)")->check(CLI::Range(0, 4096))->capture_default_str();
+  cmd->add_flag("-q,--quiet", o->quiet, "No progress, per-frame or closing messages");
   cmd->callback([o] { run(*o); });
+
+  auto name = std::make_shared<std::string>();
+  CLI::App* keygen = app.add_subcommand("keygen", "Make a CURVE key pair: NAME.key (secret, mode 0600) and NAME.pub");
+  keygen->add_option("NAME", *name, "File name stem, e.g. server or viewer-alice")->required();
+  keygen->callback([name] { runKeygen(*name); });
 }
 
 }  // namespace tilecast::cli

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -23,7 +24,26 @@ struct ViewOptions {
   double timeoutS = 30;
   std::string fill = "replicate";
   int hwm = 1000;
+  bool atGiven = false;
+  std::string key, serverKey;  // CURVE: this viewer's secret certificate, the server's public one
 };
+
+// CURVE options from --key and --server-key (both or neither).
+std::optional<transport::CurveClientOptions> curveOptions(const ViewOptions& o) {
+  if (o.key.empty() && o.serverKey.empty()) return std::nullopt;
+  if (o.key.empty() || o.serverKey.empty())
+    throw UsageError(o.key.empty() ? "--server-key: needs --key (this viewer's NAME.key)"
+                                   : "--key: needs --server-key (the server's NAME.pub)");
+  transport::CurveClientOptions c;
+  try {
+    c.key = transport::readCurveCertificate(o.key);
+    c.serverPublicKey = transport::readCurveCertificate(o.serverKey).publicKey;
+  } catch (const std::exception& e) {
+    throw UsageError(e.what());
+  }
+  if (c.key.secretKey.empty()) throw UsageError("--key: " + o.key + " holds no secret key (give NAME.key, not NAME.pub)");
+  return c;
+}
 
 Image toImage(const transport::ProgressiveImage& p, transport::Fill fill) {
   Image img(p.width(), p.height());
@@ -50,13 +70,20 @@ void run(const ViewOptions& o) {
   if (!o.headless) throw UsageError("the interactive viewer is not built yet: use --headless");
   const transport::Fill fill = o.fill == "bilinear" ? transport::Fill::Bilinear : transport::Fill::Replicate;
   std::vector<double> percents = parsePercents(o.at);
-  if (!o.record.empty()) std::filesystem::create_directories(o.record);
-
+  if (o.atGiven && o.record.empty()) throw UsageError("--at: has no meaning without --record DIR");
   transport::SubscriberOptions so;
   so.controlEndpoint = o.endpoint;
   so.clientName = "tilecast view";
   so.receiveHighWaterMark = o.hwm;
-  transport::Subscriber sub(so);
+  so.curve = curveOptions(o);
+  if (!o.record.empty()) std::filesystem::create_directories(o.record);
+  std::unique_ptr<transport::Subscriber> connected;
+  try {
+    connected = std::make_unique<transport::Subscriber>(so);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("ENDPOINT: ") + e.what());
+  }
+  transport::Subscriber& sub = *connected;
   nlohmann::json welcome = nlohmann::json::parse(sub.welcome());
   std::uint64_t epoch = welcome.value("epoch", std::uint64_t(0));
 
@@ -123,7 +150,11 @@ void addViewCommand(CLI::App& app) {
   cmd->add_option("--elevation", o->elevation, "Set the camera elevation first");
   cmd->add_option("--zoom", o->zoom, "Set the zoom first");
   cmd->add_option("--record", o->record, "Save PNGs of the frame into this folder");
-  cmd->add_option("--at", o->at, "... when these percentages of its pixels have arrived")->capture_default_str();
+  cmd->add_option("--at", o->at, "... when these percentages of its pixels have arrived")
+      ->capture_default_str()
+      ->each([o](const std::string&) { o->atGiven = true; });
+  cmd->add_option("--key", o->key, "CURVE: this viewer's secret certificate (NAME.key from tilecast keygen)");
+  cmd->add_option("--server-key", o->serverKey, "CURVE: the server's public certificate (NAME.pub)");
   cmd->add_option("--fill", o->fill, "Missing pixels: replicate or bilinear")
       ->check(CLI::IsMember({"replicate", "bilinear"}))
       ->capture_default_str();

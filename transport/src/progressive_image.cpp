@@ -4,14 +4,18 @@
 #include <cmath>
 #include <cstring>
 
+#include "tilecast/parameters.hpp"
+
 namespace tilecast::transport {
 
 ProgressiveImage::ProgressiveImage(std::uint64_t epoch, int width, int height, Refinement refinement)
-    : m_epoch(epoch), m_width(width), m_height(height), m_refinement(refinement),
-      m_tiles(width, height, refinement.tileSize) {
+    : m_epoch(epoch), m_width(width), m_height(height), m_refinement(refinement) {
   refinement.validate();
-  m_pixels.assign(std::size_t(width) * height * 4, 0);
-  m_best.assign(std::size_t(m_tiles.count()), -1);
+  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide)
+    throw std::invalid_argument("progressive image: " + std::to_string(width) + "x" + std::to_string(height) +
+                                " is outside 1.." + std::to_string(kMaxImageSide) + " a side");
+  m_tiles = TileGrid(width, height, refinement.tileSize);
+  m_bands.resize(std::size_t(m_tiles.tilesY()));
 }
 
 namespace {
@@ -31,63 +35,102 @@ void toRgba8(const TileRecord& r, std::size_t n, std::uint8_t* dst) {
 
 }  // namespace
 
+ProgressiveImage::Band& ProgressiveImage::band(int tileY) {
+  Band& b = m_bands[std::size_t(tileY)];
+  if (b.best.empty()) {
+    const int rows = std::min(m_refinement.tileSize, m_height - tileY * m_refinement.tileSize);
+    b.pixels.assign(std::size_t(m_width) * std::size_t(rows) * 4, 0);
+    b.best.assign(std::size_t(m_tiles.tilesX()), -1);
+  }
+  return b;
+}
+
+int ProgressiveImage::bestLevel(int tileX, int tileY) const {
+  if (!m_tiles.contains(tileX, tileY)) return -1;
+  const Band& b = m_bands[std::size_t(tileY)];
+  return b.best.empty() ? -1 : b.best[std::size_t(tileX)];
+}
+
+std::size_t ProgressiveImage::allocatedBytes() const {
+  std::size_t n = m_bands.capacity() * sizeof(Band);
+  for (const Band& b : m_bands) n += b.pixels.capacity() + b.best.capacity();
+  return n;
+}
+
 void ProgressiveImage::apply(const TileRecord& r, bool fromSnapshot) {
-  if (!m_tiles.contains(r.tileX, r.tileY)) throw DecodeError("tile record: tile outside this frame");
-  std::int8_t& best = m_best[std::size_t(m_tiles.indexOf(r.tileX, r.tileY))];
+  // Every check comes before any change: a rejected record leaves the image as it was.
+  if (m_width == 0 || !m_tiles.contains(r.tileX, r.tileY)) throw DecodeError("tile record: tile outside this frame");
+  if (r.level >= m_refinement.levels)
+    throw DecodeError("tile record: level " + std::to_string(r.level) + " in a frame of " +
+                      std::to_string(m_refinement.levels) + " levels");
   const TileRect tile = m_tiles.tile(r.tileX, r.tileY);
-  auto pixel = [&](int x, int y) { return &m_pixels[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4]; };
-  if (fromSnapshot && r.level == 0 && best >= 0) {
+  if (r.fill()) {
+    if (r.level != 0 || std::int64_t(r.pixelCount) != std::int64_t(tile.width) * tile.height ||
+        r.pixels.size() != bytesPerPixel(r.format))
+      throw DecodeError("tile record: fill does not match the tile");
+  } else if (std::int64_t(r.pixelCount) != m_refinement.newPixels(tile.width, tile.height, r.level) ||
+             r.pixels.size() != r.rawSize()) {
+    throw DecodeError("tile record: pixel count does not match the tile");
+  }
+  Band& b = band(r.tileY);
+  std::int8_t& best = b.best[std::size_t(r.tileX)];
+  const bool restart = fromSnapshot && r.level == 0 && best >= 0;
+  const int from = restart ? -1 : best;
+  if (r.level <= from) return;  // a repeat (a snapshot overlapping the stream): nothing new
+  if (r.level != from + 1)
+    throw DecodeError("tile record: level " + std::to_string(r.level) + " arrived before level " +
+                      std::to_string(from + 1));
+  if (restart) {
     // A snapshot restates the tile from level 0: forget what we had so counts stay right.
     for (int k = 0; k <= best; ++k) m_known -= m_refinement.newPixels(tile.width, tile.height, k);
     best = -1;
   }
-  if (r.level <= best) return;  // a repeat (a snapshot overlapping the stream): nothing new
-  if (r.level != best + 1) throw DecodeError("tile record: level " + std::to_string(r.level) + " arrived before level " +
-                                             std::to_string(best + 1));
   if (r.fill()) {
-    if (int(r.pixelCount) != tile.width * tile.height || r.pixels.size() != bytesPerPixel(r.format))
-      throw DecodeError("tile record: fill does not match the tile");
     std::uint8_t value[4];
     toRgba8(r, 0, value);
     for (int y = 0; y < tile.height; ++y)
-      for (int x = 0; x < tile.width; ++x) std::memcpy(pixel(x, y), value, 4);
+      for (int x = 0; x < tile.width; ++x) std::memcpy(pixel(b, tile, x, y), value, 4);
     best = std::int8_t(m_refinement.levels - 1);  // every level is known: the tile is complete
     m_known += std::int64_t(tile.width) * tile.height;
     return;
   }
-  if (int(r.pixelCount) != m_refinement.newPixels(tile.width, tile.height, r.level) ||
-      r.pixels.size() != r.rawSize())
-    throw DecodeError("tile record: pixel count does not match the tile");
   std::size_t n = 0;
-  forEachNewPixel(m_refinement, tile.width, tile.height, r.level, [&](int x, int y) { toRgba8(r, n++, pixel(x, y)); });
+  forEachNewPixel(m_refinement, tile.width, tile.height, r.level,
+                  [&](int x, int y) { toRgba8(r, n++, pixel(b, tile, x, y)); });
   best = std::int8_t(r.level);
   m_known += std::int64_t(r.pixelCount);
 }
 
 std::vector<std::uint8_t> ProgressiveImage::rgba8(Fill fill) const {
-  std::vector<std::uint8_t> out = m_pixels;
-  for (int t = 0; t < m_tiles.count(); ++t) {
-    const int level = m_best[std::size_t(t)];
-    if (level < 0 || level == m_refinement.levels - 1) continue;
-    const int s = m_refinement.stride(level);
-    const TileRect tile = m_tiles.tile(t);
-    auto known = [&](int x, int y) { return &m_pixels[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4]; };
-    forEachReplicatedPixel(m_refinement, tile.width, tile.height, level, [&](int x, int y, int sx, int sy) {
-      std::uint8_t* dst = &out[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4];
-      if (fill == Fill::Replicate) {
-        std::memcpy(dst, known(sx, sy), 4);
-        return;
-      }
-      // Bilinear between the lattice points of this tile around (x, y), clamped at its edge.
-      const int sx1 = std::min(sx + s, ((tile.width - 1) / s) * s), sy1 = std::min(sy + s, ((tile.height - 1) / s) * s);
-      const float fx = sx1 > sx ? float(x - sx) / float(sx1 - sx) : 0.f;
-      const float fy = sy1 > sy ? float(y - sy) / float(sy1 - sy) : 0.f;
-      for (int c = 0; c < 4; ++c) {
-        float top = known(sx, sy)[c] + fx * float(known(sx1, sy)[c] - known(sx, sy)[c]);
-        float bottom = known(sx, sy1)[c] + fx * float(known(sx1, sy1)[c] - known(sx, sy1)[c]);
-        dst[c] = std::uint8_t(std::lround(top + fy * (bottom - top)));
-      }
-    });
+  std::vector<std::uint8_t> out(std::size_t(m_width) * std::size_t(m_height) * 4, 0);
+  const int T = m_refinement.tileSize;
+  for (int ty = 0; ty < m_tiles.tilesY(); ++ty) {
+    const Band& b = m_bands[std::size_t(ty)];
+    if (b.best.empty()) continue;
+    std::memcpy(&out[std::size_t(ty) * std::size_t(T) * std::size_t(m_width) * 4], b.pixels.data(), b.pixels.size());
+    for (int tx = 0; tx < m_tiles.tilesX(); ++tx) {
+      const int level = b.best[std::size_t(tx)];
+      if (level < 0 || level == m_refinement.levels - 1) continue;
+      const int s = m_refinement.stride(level);
+      const TileRect tile = m_tiles.tile(tx, ty);
+      auto known = [&](int x, int y) { return &b.pixels[(std::size_t(y) * m_width + tile.x0 + x) * 4]; };
+      forEachReplicatedPixel(m_refinement, tile.width, tile.height, level, [&](int x, int y, int sx, int sy) {
+        std::uint8_t* dst = &out[(std::size_t(tile.y0 + y) * m_width + tile.x0 + x) * 4];
+        if (fill == Fill::Replicate) {
+          std::memcpy(dst, known(sx, sy), 4);
+          return;
+        }
+        // Bilinear between the lattice points of this tile around (x, y), clamped at its edge.
+        const int sx1 = std::min(sx + s, ((tile.width - 1) / s) * s), sy1 = std::min(sy + s, ((tile.height - 1) / s) * s);
+        const float fx = sx1 > sx ? float(x - sx) / float(sx1 - sx) : 0.f;
+        const float fy = sy1 > sy ? float(y - sy) / float(sy1 - sy) : 0.f;
+        for (int c = 0; c < 4; ++c) {
+          float top = known(sx, sy)[c] + fx * float(known(sx1, sy)[c] - known(sx, sy)[c]);
+          float bottom = known(sx, sy1)[c] + fx * float(known(sx1, sy1)[c] - known(sx, sy1)[c]);
+          dst[c] = std::uint8_t(std::lround(top + fy * (bottom - top)));
+        }
+      });
+    }
   }
   return out;
 }

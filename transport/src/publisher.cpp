@@ -76,6 +76,11 @@ struct Publisher::Impl {
       : options(std::move(o)), socket(zmqContext(), zmq::socket_type::pub), builder(options.encode) {
     socket.set(zmq::sockopt::linger, 0);
     socket.set(zmq::sockopt::sndhwm, options.sendHighWaterMark);
+    if (!options.curveSecretKey.empty()) {
+      socket.set(zmq::sockopt::curve_server, true);
+      socket.set(zmq::sockopt::curve_secretkey, options.curveSecretKey);
+      socket.set(zmq::sockopt::zap_domain, options.zapDomain);
+    }
     try {
       socket.bind(options.endpoint);
     } catch (const zmq::error_t& e) {
@@ -142,6 +147,7 @@ struct Publisher::Impl {
     stats.records += records;
     stats.bytes += bytes.size();
     stats.rawBytes += raw;
+    if (complete) stats.completeEpoch = sending.epoch;
   }
 
   void add(QueuedTile&& t) {

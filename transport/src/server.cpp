@@ -1,13 +1,17 @@
 #include "tilecast/transport/server.hpp"
 
+#include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
+#include <cstring>
 #include <mutex>
 
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "zap.hpp"
 #include "zmq_context.hpp"
 
 namespace tilecast::transport {
@@ -24,77 +28,135 @@ class RequestError : public std::runtime_error {
 
 std::string pubEndpointFor(const std::string& control, const std::string& explicitPub) {
   if (!explicitPub.empty()) return explicitPub;
-  auto colon = control.rfind(':');
-  if (colon == std::string::npos) throw std::runtime_error("server: cannot derive a tile endpoint from " + control);
-  std::string port = control.substr(colon + 1);
+  const auto colon = control.rfind(':');
+  if (colon == std::string::npos) throw std::invalid_argument("server: cannot derive a tile endpoint from " + control);
+  const std::string port = control.substr(colon + 1);
   if (port == "*") return control.substr(0, colon + 1) + "*";
-  return control.substr(0, colon + 1) + std::to_string(std::stoi(port) + 1);
+  int p = 0;
+  auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), p);
+  if (ec != std::errc() || end != port.data() + port.size() || p < 1 || p >= 65535)
+    throw std::invalid_argument("server: the control endpoint " + control + " has no port the tile port can follow");
+  return control.substr(0, colon + 1) + std::to_string(p + 1);
 }
 
-Vec3 vec3(const json& j, const char* field) {
-  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-    throw RequestError(std::string("field '") + field + "': expected [x, y, z]");
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+// The options with the tile endpoint derived, the security rules applied and the allow list
+// registered: all before anything binds, so a refused configuration never listens, not even for a
+// moment, and no connection is ever accepted before its key can be checked. `allowedKeys` is set
+// to the size of the allow list.
+ServerOptions checkedOptions(ServerOptions o, std::size_t& allowedKeys) {
+  o.publisher.endpoint = pubEndpointFor(o.controlEndpoint, o.pubEndpoint);
+  for (const std::string& e : {o.controlEndpoint, o.publisher.endpoint})
+    if (!o.curve && !o.insecure && !isLoopbackEndpoint(e))
+      throw std::invalid_argument("server: " + e +
+                                  " is not a loopback address, and without CURVE anyone who reaches it can drive "
+                                  "the server; give a key and an allow list (tilecast serve --key --allow), or "
+                                  "accept that (--insecure)");
+  advertisedEndpoint(o.publisher.endpoint, o.advertiseHost);  // throws for a wildcard without a host
+  if (o.curve) {
+    if (o.curve->key.secretKey.empty())
+      throw std::invalid_argument("server: the CURVE key has no secret key (give the .key file, not the .pub)");
+    o.publisher.curveSecretKey = o.curve->key.secretKey;
+    o.publisher.zapDomain = ZapHandler::newDomain();
+    std::vector<std::string> keys;
+    try {
+      keys = readAllowedKeys(o.curve->allowDirectory);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("server: the allow list: ") + e.what());
+    }
+    ZapHandler::instance().allow(o.publisher.zapDomain, keys);
+    allowedKeys = keys.size();
+  }
+  return o;
 }
 
-double number(const json& req, const char* field, double current) {
-  if (!req.contains(field)) return current;
-  if (!req[field].is_number()) throw RequestError(std::string("field '") + field + "': expected a number");
-  double v = req[field].get<double>();
-  if (!std::isfinite(v)) throw RequestError(std::string("field '") + field + "': must be finite");
-  return v;
-}
+std::atomic<std::uint64_t> gMonitors{0};
 
 }  // namespace
 
 struct Server::Impl {
+  std::size_t allowedKeys = 0;  // first: checkedOptions() sets it
   ServerOptions options;
+  std::string advertisedPub;
   std::shared_ptr<Publisher> publisher;
   Engine engine;
-  zmq::socket_t control;
+  zmq::socket_t control, monitor;
   std::string controlEndpoint;
-  std::atomic<bool> stopping{false};
+  std::atomic<bool> stopping{false}, reloadRequested{false};
 
   // Frame state, touched by the serving thread only.
+  FrameParameters params;
   FrameRequest request;
-  double azimuth, elevation, zoom;
-  bool lookAtCamera = false;
   RenderHandle current;
+  std::uint64_t reportEpoch = 0;  // the frame whose report is due, 0: none
+  PublisherStats reportBase;      // the publisher's counters when that frame started
+  int viewers = 0;
 
   mutable std::mutex statsMutex;
   ServerStats stats;
 
   Impl(Scene scene, ServerOptions o)
-      : options(std::move(o)),
-        publisher(std::make_shared<Publisher>([&] {
-          PublisherOptions p = options.publisher;
-          p.endpoint = pubEndpointFor(options.controlEndpoint, options.pubEndpoint);
-          return p;
-        }())),
+      : options(checkedOptions(std::move(o), allowedKeys)),
+        publisher(std::make_shared<Publisher>(options.publisher)),
         engine(std::move(scene), EngineOptions{options.threads}),
         control(zmqContext(), zmq::socket_type::router),
-        request(options.initial),
-        azimuth(options.azimuthDeg), elevation(options.elevationDeg), zoom(options.zoom) {
+        monitor(zmqContext(), zmq::socket_type::pair),
+        params(options.initial) {
     control.set(zmq::sockopt::linger, 0);
     control.set(zmq::sockopt::maxmsgsize, std::int64_t(options.maxControlBytes));
     // A client that vanished must not make replies pile up.
     control.set(zmq::sockopt::router_mandatory, false);
+    if (options.curve) {
+      control.set(zmq::sockopt::curve_server, true);
+      control.set(zmq::sockopt::curve_secretkey, options.curve->key.secretKey);
+      control.set(zmq::sockopt::zap_domain, options.publisher.zapDomain);
+    }
+    // Connections come and go on the control socket: that is how many viewers there are.
+    const std::string monitorEndpoint = "inproc://tilecast-monitor-" + std::to_string(++gMonitors);
+    if (zmq_socket_monitor(control.handle(), monitorEndpoint.c_str(), ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED) == 0)
+      monitor.connect(monitorEndpoint);
     try {
       control.bind(options.controlEndpoint);
     } catch (const zmq::error_t& e) {
-      throw std::runtime_error("server: cannot bind " + options.controlEndpoint + ": " + e.what());
+      throw std::runtime_error("server: cannot bind the control endpoint " + options.controlEndpoint + ": " + e.what());
     }
     controlEndpoint = control.get(zmq::sockopt::last_endpoint);
-    if (request.scene.empty()) request.scene = engine.scene();
-    Field& primary = request.scene.primary();
-    if (primary.transferFunction.colourPoints().empty()) primary.transferFunction = defaultTransferFunction(volume());
-    request.camera = Camera::orbit(volume().grid(), azimuth, elevation, zoom);
-    // Reject a bad initial request here, at start-up, where the caller can report it.
+    advertisedPub = advertisedEndpoint(publisher->endpoint(), options.advertiseHost);
+    stats.allowedKeys = allowedKeys;
+    // Reject a bad initial frame here, at start-up, where the caller can report it.
+    request = makeFrameRequest(params, engine.scene());
     validateRequest(request);
   }
 
-  // The volume the camera frames and the transfer-function requests classify: the primary field's.
-  const Volume& volume() const { return *engine.scene().primary().volume; }
+  ~Impl() {
+    if (options.curve) ZapHandler::instance().forget(options.publisher.zapDomain);
+  }
+
+  void loadAllowList() {
+    std::vector<std::string> keys;
+    try {
+      keys = readAllowedKeys(options.curve->allowDirectory);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("server: the allow list: ") + e.what());
+    }
+    ZapHandler::instance().allow(options.publisher.zapDomain, keys);
+    allowedKeys = keys.size();
+    std::lock_guard lock(statsMutex);
+    stats.allowedKeys = allowedKeys;
+  }
+
+  void reloadAllowList() {
+    try {
+      loadAllowList();
+      notice("allow list reloaded: " + std::to_string(allowedKeys) + " keys from " +
+             options.curve->allowDirectory.string());
+    } catch (const std::exception& e) {
+      notice(std::string("allow list not reloaded, the old one stays: ") + e.what());
+    }
+  }
+
+  void notice(const std::string& text) {
+    if (options.onNotice) options.onNotice(text);
+  }
 
   json frameJson() const {
     return {{"epoch", request.epoch},
@@ -107,194 +169,206 @@ struct Server::Impl {
   }
 
   void startFrame() {
+    if (reportEpoch) report(true);
     ++request.epoch;
     publisher->beginFrame(request.epoch, request.size.width, request.size.height, request.refinement);
+    reportBase = publisher->stats();
     current = engine.render(request, publisher);  // cancels the frame in flight
+    reportEpoch = request.epoch;
     std::lock_guard lock(statsMutex);
     stats.epoch = request.epoch;
     ++stats.frames;
   }
 
-  void applyCamera(const json& req) {
-    if (req.contains("eye") || req.contains("lookAt")) {
-      Vec3 eye = vec3(req.value("eye", json()), "eye"), at = vec3(req.value("lookAt", json()), "lookAt");
-      Vec3 up = req.contains("up") ? vec3(req["up"], "up") : volume().grid().upDirection();
-      try {
-        request.camera = Camera::lookAtCamera(eye, at, up, request.camera.projection, request.camera.fovYDeg);
-      } catch (const std::invalid_argument& e) {
-        throw RequestError(e.what());
-      }
-      lookAtCamera = true;
-    } else {
-      double az = number(req, "azimuth", azimuth), el = number(req, "elevation", elevation), z = number(req, "zoom", zoom);
-      Projection p = req.value("ortho", request.camera.projection == Projection::Orthographic)
-                         ? Projection::Orthographic
-                         : Projection::Perspective;
-      try {
-        request.camera = Camera::orbit(volume().grid(), az, el, z, p);
-      } catch (const std::invalid_argument& e) {
-        throw RequestError(e.what());
-      }
-      azimuth = az;
-      elevation = el;
-      zoom = z;
-      lookAtCamera = false;
+  // The report of the frame in reportEpoch: complete once the publisher has sent its last
+  // tile-level, or cancelled by a newer one.
+  void report(bool cancelled) {
+    const PublisherStats now = publisher->stats();
+    if (options.onFrame) {
+      ServerFrameReport r;
+      r.epoch = reportEpoch;
+      r.width = request.size.width;
+      r.height = request.size.height;
+      current.waitForMs(cancelled ? 0 : 1000);  // done by now; the stats are final when it is
+      r.renderMs = current.stats().totalMs;
+      r.bytes = now.bytes - reportBase.bytes;
+      r.messages = now.messages - reportBase.messages;
+      r.viewers = viewers;
+      r.cancelled = cancelled;
+      options.onFrame(r);
     }
+    reportEpoch = 0;
   }
 
-  void applyTransferFunction(const json& req) {
-    TransferFunction& tf = request.scene.primary().transferFunction;
+  // One set_* request applied to a copy of the state; the state changes only if all of it holds.
+  void applyRequest(const std::string& body, ParameterRequest kind) {
     try {
-      if (req.contains("preset") && req["preset"].is_string())
-        tf = presetTransferFunction(req["preset"].get<std::string>(), volume().range(), guessHuOffset(volume()));
-      else if (req.contains("tf") && req["tf"].is_object())
-        tf = parseTransferFunction(req["tf"].dump(), volume().range(), "tf");
-      else
-        throw RequestError("set_transfer_function needs 'preset' (a name) or 'tf' (an object)");
-    } catch (const TransferFunctionError& e) {
+      const ParameterSet given = ParameterSet::fromJson(body, kind);
+      FrameParameters next = params;
+      applyParameters(given, next);
+      FrameRequest r = makeFrameRequest(next, engine.scene());
+      r.epoch = request.epoch;
+      validateRequest(r);
+      params = next;
+      request = std::move(r);
+    } catch (const std::invalid_argument& e) {  // ParameterError too
       throw RequestError(e.what());
     }
   }
 
-  void applyParams(const json& req) {
-    FrameRequest next = request;
-    RenderSettings& s = next.settings;
-    if (req.contains("mode")) {
-      if (!req["mode"].is_string()) throw RequestError("field 'mode': expected a string");
-      try {
-        s.mode = parseBlendMode(req["mode"].get<std::string>());
-      } catch (const std::invalid_argument& e) {
-        throw RequestError(std::string("field 'mode': ") + e.what());
-      }
+  // Only `allowed` fields besides type and id.
+  static void onlyFields(const json& req, std::initializer_list<const char*> allowed, const std::string& type) {
+    for (auto it = req.begin(); it != req.end(); ++it) {
+      if (it.key() == "type" || it.key() == "id") continue;
+      bool known = false;
+      for (const char* a : allowed) known |= it.key() == a;
+      if (!known) throw RequestError(it.key() + ": not a field of " + type);
     }
-    s.isoValue = number(req, "iso", s.isoValue);
-    s.stepMm = number(req, "stepMm", s.stepMm);
-    s.ertAlpha = number(req, "ert", s.ertAlpha);
-    auto flag = [&](const char* field, bool& target) {
-      if (!req.contains(field)) return;
-      if (!req[field].is_boolean()) throw RequestError(std::string("field '") + field + "': expected true or false");
-      target = req[field].get<bool>();
-    };
-    flag("shade", s.shade);
-    flag("preintegrate", s.preIntegrate);
-    flag("skip", s.skipEmptySpace);
-    if (req.contains("background")) s.background = vec3(req["background"], "background");
-    double w = number(req, "width", next.size.width), h = number(req, "height", next.size.height);
-    if (w < 1 || h < 1 || w > 4096 || h > 4096 || w != std::floor(w) || h != std::floor(h))
-      throw RequestError("fields 'width'/'height': expected integers in 1..4096");
-    next.size = {int(w), int(h)};
-    if (req.contains("levels")) {
-      double l = number(req, "levels", 0);
-      if (l < 1 || l > 8 || l != std::floor(l)) throw RequestError("field 'levels': expected an integer in 1..8");
-      next.refinement = Refinement::fromLevels(int(l));
-    }
-    if (req.contains("scheduler")) {
-      if (!req["scheduler"].is_string()) throw RequestError("field 'scheduler': expected a string");
-      try {
-        next.scheduler = parseScheduler(req["scheduler"].get<std::string>());
-      } catch (const std::invalid_argument& e) {
-        throw RequestError(e.what());
-      }
-    }
-    try {
-      validateRequest(next);
-    } catch (const std::invalid_argument& e) {
-      throw RequestError(e.what());
-    }
-    request = next;
   }
 
   // Serves one request; returns the reply frames and whether the frame must be re-rendered.
   // `id` is the request's "id", echoed in the reply so clients can match replies to requests.
   std::vector<zmq::message_t> handle(const std::string& body, bool& changed, json& id) {
     std::vector<zmq::message_t> reply;
+    try {
+      checkJsonNesting(body);
+    } catch (const ParameterError& e) {
+      throw RequestError(e.what());
+    }
     json req;
     try {
       req = json::parse(body);
-    } catch (const json::parse_error&) {
-      throw RequestError("not valid JSON");
+    } catch (const json::exception& e) {
+      const std::string what = e.what();
+      const std::size_t end = what.find("] ");
+      throw RequestError("request: not valid JSON (" + what.substr(end == std::string::npos ? 0 : end + 2, 120) + ")");
     }
-    if (req.is_object() && req.contains("id") && (req["id"].is_number() || req["id"].is_string())) id = req["id"];
+    if (!req.is_object() || !req.contains("type") || !req["type"].is_string())
+      throw RequestError("type: expected a JSON object with a string field 'type'");
+    if (req.contains("id")) {
+      if (!req["id"].is_number() && !req["id"].is_string()) throw RequestError("id: expected a number or a string");
+      id = req["id"];
+    }
     auto jsonReply = [&](json j) {
       if (!id.is_null()) j["id"] = id;
-      reply.emplace_back(j.dump());
+      reply.emplace_back(j.dump(-1, ' ', false, json::error_handler_t::replace));
     };
-    if (!req.is_object() || !req.contains("type") || !req["type"].is_string())
-      throw RequestError("expected a JSON object with a string field 'type'");
     const std::string type = req["type"].get<std::string>();
-    const FrameRequest before = request;
     if (type == "hello") {
+      onlyFields(req, {"client", "version"}, type);
+      if (req.contains("client") && !req["client"].is_string()) throw RequestError("client: expected a string");
+      if (req.contains("version") && !(req["version"].is_number_unsigned() && req["version"] == kVersion))
+        throw RequestError("version: this server speaks protocol version " + std::to_string(kVersion) +
+                           ", the client " + req["version"].dump() + "; use a client and server of the same version");
       json w = frameJson();
       w["type"] = "welcome";
       w["version"] = kVersion;
-      w["pub"] = publisher->endpoint();
+      w["pub"] = advertisedPub;
+      w["maxImageSide"] = kMaxImageSide;
       jsonReply(w);
     } else if (type == "set_camera" || type == "set_transfer_function" || type == "set_params") {
-      try {
-        if (type == "set_camera") applyCamera(req);
-        else if (type == "set_transfer_function") applyTransferFunction(req);
-        else applyParams(req);
-      } catch (...) {
-        request = before;
-        throw;
-      }
+      applyRequest(body, type == "set_camera"             ? ParameterRequest::Camera
+                         : type == "set_transfer_function" ? ParameterRequest::TransferFunction
+                                                           : ParameterRequest::Params);
       changed = true;
       // The frame that will show this is the next epoch (all coalesced requests share it).
       jsonReply({{"type", "ok"}, {"epoch", request.epoch + 1}});
     } else if (type == "snapshot") {
+      onlyFields(req, {}, type);
       Publisher::Snapshot snap = publisher->snapshot();
       jsonReply({{"type", "snapshot"}, {"epoch", snap.epoch}, {"sequence", snap.sequence}, {"parts", snap.messages.size()}});
       for (auto& m : snap.messages) reply.emplace_back(m.data(), m.size());
     } else if (type == "bye") {
+      onlyFields(req, {}, type);
       jsonReply({{"type", "bye"}});
     } else {
-      throw RequestError("unknown request type '" + type + "'");
+      throw RequestError("type: unknown request type '" + type.substr(0, 40) + "'");
     }
     return reply;
+  }
+
+  void sendReply(std::vector<zmq::message_t>& frames, std::vector<zmq::message_t>& reply) {
+    const bool withDelimiter = frames.size() == 3;  // from a REQ socket
+    control.send(frames[0], zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    if (withDelimiter) control.send(zmq::message_t(), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    for (std::size_t i = 0; i < reply.size(); ++i)
+      control.send(reply[i], i + 1 < reply.size() ? zmq::send_flags::sndmore | zmq::send_flags::dontwait
+                                                   : zmq::send_flags::dontwait);
+  }
+
+  // Takes every waiting request before rendering: a burst of camera updates renders once.
+  void serveRequests() {
+    bool changed = false;
+    std::vector<zmq::message_t> frames;
+    while (zmq::recv_multipart(control, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
+      // ROUTER: [identity, (empty delimiter from REQ), body]
+      if (frames.size() < 2 || frames.size() > 3 || (frames.size() == 3 && frames[1].size() != 0)) {
+        countRequest(true);
+        frames.clear();
+        continue;  // not a request this protocol knows: nothing sensible to answer
+      }
+      json id;
+      std::vector<zmq::message_t> reply;
+      std::string error;
+      try {
+        reply = handle(frames.back().to_string(), changed, id);
+      } catch (const RequestError& e) {
+        error = e.what();
+      } catch (const std::exception& e) {
+        // Whatever went wrong is this request's problem, never the other viewers': answer, go on.
+        error = std::string("internal error serving the request: ") + e.what();
+      }
+      if (!error.empty()) {
+        reply.clear();
+        json j = {{"type", "error"}, {"message", error}};
+        if (!id.is_null()) j["id"] = id;
+        reply.emplace_back(j.dump(-1, ' ', false, json::error_handler_t::replace));
+      }
+      countRequest(!error.empty());
+      sendReply(frames, reply);
+      frames.clear();
+    }
+    if (changed) startFrame();
+  }
+
+  void readMonitor() {
+    std::vector<zmq::message_t> event;
+    while (zmq::recv_multipart(monitor, std::back_inserter(event), zmq::recv_flags::dontwait)) {
+      if (!event.empty() && event[0].size() >= 2) {
+        std::uint16_t kind;
+        std::memcpy(&kind, event[0].data(), 2);
+        if (kind == ZMQ_EVENT_ACCEPTED) ++viewers;
+        if (kind == ZMQ_EVENT_DISCONNECTED && viewers > 0) --viewers;
+      }
+      event.clear();
+    }
+    std::lock_guard lock(statsMutex);
+    stats.viewers = viewers;
+  }
+
+  // Refusals happen on the ZAP handler's thread, with no event on our sockets: read each turn.
+  void readRefused() {
+    if (!options.curve) return;
+    const std::uint64_t refused = ZapHandler::instance().refused(options.publisher.zapDomain);
+    std::lock_guard lock(statsMutex);
+    stats.refused = refused;
   }
 
   void serve() {
     startFrame();
     while (!stopping.load()) {
-      zmq::pollitem_t items[] = {{control.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::pollitem_t items[] = {{control.handle(), 0, ZMQ_POLLIN, 0}, {monitor.handle(), 0, ZMQ_POLLIN, 0}};
       try {
-        zmq::poll(items, 1, std::chrono::milliseconds(20));
+        zmq::poll(items, 2, std::chrono::milliseconds(20));
       } catch (const zmq::error_t& e) {
-        if (e.num() == EINTR) continue;  // a signal (e.g. the one that stops us): look at the flag
+        if (e.num() == EINTR) continue;  // a signal (e.g. the one that stops us): look at the flags
         throw;
       }
-      if (!(items[0].revents & ZMQ_POLLIN)) continue;
-      // Take every waiting request before rendering: a burst of camera updates renders once.
-      bool changed = false;
-      std::vector<zmq::message_t> frames;
-      while (zmq::recv_multipart(control, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
-        // ROUTER: [identity, (empty delimiter from REQ), body]
-        std::vector<zmq::message_t> reply;
-        if (frames.size() < 2 || frames.size() > 3 || (frames.size() == 3 && frames[1].size() != 0)) {
-          countRequest(true);
-          frames.clear();
-          continue;  // not a request this protocol knows: nothing sensible to answer
-        }
-        const bool withDelimiter = frames.size() == 3;
-        json id;
-        try {
-          reply = handle(frames.back().to_string(), changed, id);
-          countRequest(false);
-        } catch (const RequestError& e) {
-          reply.clear();
-          json error = {{"type", "error"}, {"message", e.what()}};
-          if (!id.is_null()) error["id"] = id;
-          reply.emplace_back(error.dump());
-          countRequest(true);
-        }
-        control.send(frames[0], zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-        if (withDelimiter) control.send(zmq::message_t(), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-        for (std::size_t i = 0; i < reply.size(); ++i)
-          control.send(reply[i], i + 1 < reply.size() ? zmq::send_flags::sndmore | zmq::send_flags::dontwait
-                                                       : zmq::send_flags::dontwait);
-        frames.clear();
-      }
-      if (changed) startFrame();
+      if (reloadRequested.exchange(false) && options.curve) reloadAllowList();
+      if (items[1].revents & ZMQ_POLLIN) readMonitor();
+      readRefused();
+      if (items[0].revents & ZMQ_POLLIN) serveRequests();
+      if (reportEpoch && publisher->stats().completeEpoch >= reportEpoch) report(false);
     }
     engine.cancel();
   }
@@ -310,9 +384,10 @@ Server::Server(Scene scene, ServerOptions options)
     : m_impl(std::make_unique<Impl>(std::move(scene), std::move(options))) {}
 Server::~Server() = default;
 std::string Server::controlEndpoint() const { return m_impl->controlEndpoint; }
-std::string Server::pubEndpoint() const { return m_impl->publisher->endpoint(); }
+std::string Server::pubEndpoint() const { return m_impl->advertisedPub; }
 void Server::run() { m_impl->serve(); }
 void Server::stop() { m_impl->stopping.store(true); }
+void Server::reloadAllowList() { m_impl->reloadRequested.store(true); }
 ServerStats Server::stats() const {
   std::lock_guard lock(m_impl->statsMutex);
   return m_impl->stats;

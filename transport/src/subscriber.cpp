@@ -34,6 +34,33 @@ struct Pending {
 
 // A reply that has not come in this long is given up (the server may have dropped it, or us).
 constexpr double kReplyTimeoutMs = 3000;
+// Stream messages handled before the network thread looks at the control socket again: a flood
+// of tiles must not keep a snapshot reply (or a user's request) waiting.
+constexpr int kStreamMessagesPerTurn = 64;
+
+// "tcp://HOST:PORT" or "ipc://..."; anything else is a user's mistake worth a clear message.
+void checkEndpoint(const std::string& endpoint) {
+  const bool tcp = endpoint.rfind("tcp://", 0) == 0, ipc = endpoint.rfind("ipc://", 0) == 0;
+  const auto colon = endpoint.rfind(':');
+  if (ipc || (tcp && colon > 5 && colon + 1 < endpoint.size())) return;
+  throw std::invalid_argument("endpoint '" + endpoint + "': expected tcp://HOST:PORT" +
+                              (!tcp && colon != std::string::npos ? " (did you mean tcp://" + endpoint + "?)" : ""));
+}
+
+// A tile endpoint bound to every interface (an older server's welcome) is reached at the host
+// the control endpoint names.
+std::string reachable(const std::string& pub, const std::string& control) {
+  for (const char* wildcard : {"tcp://0.0.0.0:", "tcp://*:", "tcp://[::]:"}) {
+    const std::string w = wildcard;
+    if (pub.rfind(w, 0) == 0) return control.substr(0, control.rfind(':') + 1) + pub.substr(w.size());
+  }
+  return pub;
+}
+
+bool sameGeometry(const MessageHeader& a, const ProgressiveImage& image) {
+  return a.width == image.width() && a.height == image.height() && a.refinement == image.refinement();
+}
+
 }  // namespace
 
 struct Subscriber::Impl {
@@ -57,11 +84,15 @@ struct Subscriber::Impl {
   std::uint64_t expectedEpoch = 0;  // the newest frame we know exists (welcome, ok replies)
   bool snapshotPending = false;
   bool needSnapshot = false;
+  bool repairFailed = false;  // something since the last snapshot reply did not fit
+  double backoffMs = 0;       // before the next snapshot request; 0 after one that repaired
+  Clock::time_point nextSnapshotAt = Clock::now();
   struct Held {
     Message message;
-    std::size_t bytes;
+    std::size_t wireBytes, decodedBytes;
   };
   std::vector<Held> buffered;  // stream messages held while a snapshot is on its way
+  std::size_t bufferedBytes = 0;
   std::uint64_t lastSequence = 0;
   Clock::time_point frameRequested = Clock::now();
   Clock::time_point lastTiles = Clock::now();
@@ -69,26 +100,41 @@ struct Subscriber::Impl {
 
   explicit Impl(SubscriberOptions o)
       : options(std::move(o)), dealer(zmqContext(), zmq::socket_type::dealer), sub(zmqContext(), zmq::socket_type::sub) {
-    dealer.set(zmq::sockopt::linger, 0);
-    sub.set(zmq::sockopt::linger, 0);
+    checkEndpoint(options.controlEndpoint);
+    for (zmq::socket_t* s : {&dealer, &sub}) {
+      s->set(zmq::sockopt::linger, 0);
+      if (options.curve) {
+        s->set(zmq::sockopt::curve_serverkey, options.curve->serverPublicKey);
+        s->set(zmq::sockopt::curve_publickey, options.curve->key.publicKey);
+        s->set(zmq::sockopt::curve_secretkey, options.curve->key.secretKey);
+      }
+    }
     sub.set(zmq::sockopt::rcvhwm, options.receiveHighWaterMark);
     sub.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes));
+    dealer.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes) * 4);
     dealer.connect(options.controlEndpoint);
-    dealer.send(zmq::buffer(json({{"type", "hello"}, {"client", options.clientName}, {"id", 0}}).dump()));
+    dealer.send(zmq::buffer(
+        json({{"type", "hello"}, {"client", options.clientName}, {"version", kVersion}, {"id", 0}}).dump()));
     zmq::pollitem_t items[] = {{dealer.handle(), 0, ZMQ_POLLIN, 0}};
     zmq::poll(items, 1, std::chrono::milliseconds(long(options.connectTimeoutMs)));
     zmq::message_t msg;
     if (!(items[0].revents & ZMQ_POLLIN) || !dealer.recv(msg, zmq::recv_flags::dontwait))
-      throw std::runtime_error("subscriber: no answer from " + options.controlEndpoint);
+      throw std::runtime_error("subscriber: no answer from " + options.controlEndpoint + " within " +
+                               std::to_string(long(options.connectTimeoutMs)) + " ms (is a server running there? " +
+                               (options.curve ? "Does it know this client's key, and is the server key its own?"
+                                              : "A server started with --key answers only clients with a key.") +
+                               ")");
     welcomeText = msg.to_string();
     json w = json::parse(welcomeText, nullptr, false);
+    if (w.is_object() && w.value("type", "") == "error")
+      throw std::runtime_error("subscriber: the server refused hello: " + w.value("message", welcomeText));
     if (!w.is_object() || w.value("type", "") != "welcome" || !w.contains("pub") || !w["pub"].is_string())
-      throw std::runtime_error("subscriber: unexpected reply to hello: " + welcomeText);
+      throw std::runtime_error("subscriber: unexpected reply to hello: " + welcomeText.substr(0, 200));
     if (!w.contains("version") || w["version"] != kVersion)
       throw std::runtime_error("subscriber: the server speaks protocol version " + w.value("version", json()).dump() +
-                               ", this client " + std::to_string(kVersion));
+                               ", this client " + std::to_string(kVersion) + "; use a viewer and server of one version");
     sub.set(zmq::sockopt::subscribe, "");
-    sub.connect(w["pub"].get<std::string>());
+    sub.connect(reachable(w["pub"].get<std::string>(), options.controlEndpoint));
     expectedEpoch = w.value("epoch", std::uint64_t(0));
     frameRequested = Clock::now();
     thread = std::thread([this] { run(); });
@@ -124,11 +170,27 @@ struct Subscriber::Impl {
   }
 
   void askSnapshot() {
-    if (snapshotPending) return;
+    if (snapshotPending || Clock::now() < nextSnapshotAt) return;
     snapshotPending = true;
+    needSnapshot = false;
     send({json({{"type", "snapshot"}}), true, nullptr, {}});
     std::lock_guard lock(mutex);
     ++stats.snapshots;
+  }
+
+  // After a snapshot reply: a repair that did not hold (its records, or the stream after it, did
+  // not fit) makes the next request wait, twice as long each time; one that held resets the wait.
+  void scheduleNextSnapshot() {
+    backoffMs = repairFailed ? std::clamp(backoffMs * 2, options.snapshotBackoffMinMs, options.snapshotBackoffMaxMs) : 0;
+    nextSnapshotAt = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double, std::milli>(backoffMs));
+    repairFailed = false;
+  }
+
+  void rejected() {
+    ++stats.malformed;  // called with `mutex` held
+    needSnapshot = true;
+    repairFailed = true;
   }
 
   // Applies a decoded message to the image; called with `mutex` held.
@@ -138,8 +200,18 @@ struct Subscriber::Impl {
       ++stats.staleDropped;
       return;
     }
+    if (h.epoch == image.epoch() && image.width() != 0 && !sameGeometry(h, image)) {
+      // Of this frame, yet of another size or refinement: not to be applied to this frame's tiles.
+      rejected();
+      return;
+    }
     if (h.epoch > image.epoch() || image.width() == 0) {
-      image = ProgressiveImage(h.epoch, h.width, h.height, h.refinement);
+      try {
+        image = ProgressiveImage(h.epoch, h.width, h.height, h.refinement);
+      } catch (const std::invalid_argument&) {
+        rejected();
+        return;
+      }
       stats.frame = {};
       stats.frame.epoch = h.epoch;
       auto it = requestedAt.find(h.epoch);
@@ -151,8 +223,7 @@ struct Subscriber::Impl {
       try {
         image.apply(r, fromSnapshot);
       } catch (const DecodeError&) {
-        ++stats.malformed;  // out of order: a snapshot will restate the tile
-        needSnapshot = true;
+        rejected();  // out of order, or not of this frame: a snapshot will restate the tile
       }
       stats.frame.rawBytes += r.rawSize();  // a fill: the pixels of its whole tile
     }
@@ -175,10 +246,36 @@ struct Subscriber::Impl {
     if (callback) callback(image);
   }
 
+  static std::size_t decodedBytes(const Message& m) {
+    std::size_t n = sizeof(Message) + m.records.size() * sizeof(TileRecord);
+    for (const TileRecord& r : m.records) n += r.pixels.size();
+    return n;
+  }
+
+  // Holds a stream message until the snapshot is in. Past the bound everything held is dropped:
+  // the next snapshot restates all of it anyway.
+  void hold(Message m, std::size_t wireBytes) {
+    const std::size_t bytes = decodedBytes(m);
+    if (buffered.size() + 1 > options.maxBufferedMessages || bufferedBytes + bytes > options.maxBufferedBytes) {
+      buffered.clear();
+      buffered.shrink_to_fit();
+      bufferedBytes = 0;
+      needSnapshot = true;
+      std::lock_guard lock(mutex);
+      ++stats.bufferOverflows;
+      return;
+    }
+    bufferedBytes += bytes;
+    buffered.push_back({std::move(m), wireBytes, bytes});
+    std::lock_guard lock(mutex);
+    stats.maxBufferedBytes = std::max(stats.maxBufferedBytes, bufferedBytes);
+  }
+
   void onStream(zmq::message_t& raw) {
     Message m;
     try {
       m = decodeMessage({static_cast<const std::uint8_t*>(raw.data()), raw.size()}, options.limits);
+      if (m.header.type != MessageType::Tiles) throw DecodeError("tile message: a snapshot part on the tile stream");
     } catch (const DecodeError&) {
       std::lock_guard lock(mutex);
       ++stats.malformed;
@@ -196,17 +293,15 @@ struct Subscriber::Impl {
       needSnapshot = true;
     }
     lastSequence = std::max(lastSequence, m.header.sequence);
-    if (snapshotPending || needSnapshot) {
-      buffered.push_back({std::move(m), raw.size()});
-      return;
-    }
+    if (snapshotPending || needSnapshot) return hold(std::move(m), raw.size());
     deliver(m, false, raw.size());
   }
 
   void onSnapshot(std::vector<zmq::message_t>& frames) {
     snapshotPending = false;
     json head = json::parse(frames[0].to_string(), nullptr, false);
-    const std::uint64_t seq = head.is_object() ? head.value("sequence", std::uint64_t(0)) : 0;
+    const json seqJson = head.is_object() ? head.value("sequence", json()) : json();
+    const std::uint64_t seq = seqJson.is_number_unsigned() ? seqJson.get<std::uint64_t>() : 0;
     for (std::size_t i = 1; i < frames.size(); ++i) {
       try {
         Message m = decodeMessage({static_cast<const std::uint8_t*>(frames[i].data()), frames[i].size()}, options.limits);
@@ -214,25 +309,27 @@ struct Subscriber::Impl {
         deliver(m, true, frames[i].size());
       } catch (const DecodeError&) {
         std::lock_guard lock(mutex);
-        ++stats.malformed;
+        rejected();
       }
     }
     // Stream messages newer than the snapshot now apply, in order; a hole among them needs
     // another snapshot.
     std::vector<Held> held;
     held.swap(buffered);
+    bufferedBytes = 0;
     std::uint64_t expect = seq + 1;
     for (Held& h : held) {
       if (h.message.header.sequence <= seq) continue;
       if (h.message.header.sequence != expect) needSnapshot = true;
       if (needSnapshot) {
-        buffered.push_back(std::move(h));
+        hold(std::move(h.message), h.wireBytes);
         continue;
       }
-      deliver(h.message, false, h.bytes);
+      deliver(h.message, false, h.wireBytes);
       expect = h.message.header.sequence + 1;
     }
     if (seq > lastSequence) lastSequence = seq;
+    scheduleNextSnapshot();
   }
 
   void onReply(std::vector<zmq::message_t>& frames) {
@@ -244,7 +341,13 @@ struct Subscriber::Impl {
     if (it == awaiting.end()) return;  // expired already
     Pending p = std::move(it->second);
     awaiting.erase(it);
-    if (p.internalSnapshot) return onSnapshot(frames);
+    if (p.internalSnapshot) {
+      if (r.value("type", "") == "snapshot") return onSnapshot(frames);
+      snapshotPending = false;  // an error reply: try again later
+      repairFailed = true;
+      scheduleNextSnapshot();
+      return;
+    }
     if (r.value("type", "") == "ok" && r.contains("epoch") && r["epoch"].is_number_unsigned()) {
       const std::uint64_t epoch = r["epoch"].get<std::uint64_t>();
       expectedEpoch = std::max(expectedEpoch, epoch);
@@ -252,7 +355,7 @@ struct Subscriber::Impl {
       requestedAt.emplace(epoch, p.sent);
     }
     r.erase("id");
-    if (p.reply) p.reply->set_value(r.dump());
+    if (p.reply) p.reply->set_value(r.dump(-1, ' ', false, json::error_handler_t::replace));
   }
 
   void run() {
@@ -276,14 +379,14 @@ struct Subscriber::Impl {
       }
       if (items[0].revents & ZMQ_POLLIN) {
         zmq::message_t raw;
-        while (sub.recv(raw, zmq::recv_flags::dontwait)) onStream(raw);
+        for (int n = 0; n < kStreamMessagesPerTurn && sub.recv(raw, zmq::recv_flags::dontwait); ++n) onStream(raw);
       }
-      if (items[1].revents & ZMQ_POLLIN) {
-        std::vector<zmq::message_t> frames;
-        while (zmq::recv_multipart(dealer, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
-          onReply(frames);
-          frames.clear();
-        }
+      // The control socket is read every turn, whether or not the poll saw it: the stream may
+      // have kept the poll busy.
+      std::vector<zmq::message_t> frames;
+      while (zmq::recv_multipart(dealer, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
+        onReply(frames);
+        frames.clear();
       }
       expireReplies();
       bool behind;
@@ -297,10 +400,7 @@ struct Subscriber::Impl {
         needSnapshot = true;
         lastTiles = Clock::now();
       }
-      if (needSnapshot && !snapshotPending) {
-        needSnapshot = false;
-        askSnapshot();
-      }
+      if (needSnapshot) askSnapshot();
     }
   }
 };
@@ -325,7 +425,8 @@ std::string Subscriber::request(const std::string& body, double timeoutMs) {
 std::uint64_t Subscriber::setCamera(double az, double el, double zoom) {
   std::string reply = request(json({{"type", "set_camera"}, {"azimuth", az}, {"elevation", el}, {"zoom", zoom}}).dump());
   json r = json::parse(reply, nullptr, false);
-  if (!r.is_object() || r.value("type", "") != "ok") throw std::runtime_error("subscriber: set_camera failed: " + reply);
+  if (!r.is_object() || r.value("type", "") != "ok" || !r.contains("epoch") || !r["epoch"].is_number_unsigned())
+    throw std::runtime_error("subscriber: set_camera failed: " + reply);
   return r["epoch"].get<std::uint64_t>();
 }
 

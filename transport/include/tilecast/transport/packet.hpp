@@ -14,12 +14,14 @@
 #include <string>
 #include <vector>
 
+#include "tilecast/parameters.hpp"
 #include "tilecast/tile_sink.hpp"
 
 namespace tilecast::transport {
 
 inline constexpr std::uint32_t kMagic = 0x54534354;  ///< "TCST" as little-endian bytes
-inline constexpr std::uint16_t kVersion = 2;  ///< 2: fill records (Codec::Fill)
+/// 3: one parameter table, unknown fields refused, CURVE; 2: fill records (Codec::Fill)
+inline constexpr std::uint16_t kVersion = 3;
 inline constexpr std::size_t kMessageHeaderBytes = 40;
 inline constexpr std::size_t kRecordHeaderBytes = 24;
 
@@ -132,7 +134,7 @@ class MessageBuilder {
 struct DecodeLimits {
   std::size_t maxMessageBytes = 64u << 20;
   std::uint32_t maxRecords = 1u << 16;
-  int maxImageSide = 16384;
+  int maxImageSide = kMaxImageSide;  ///< the one maximum (parameters.hpp)
 };
 
 class DecodeError : public std::runtime_error {

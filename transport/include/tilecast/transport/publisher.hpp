@@ -34,6 +34,10 @@ struct PublisherOptions {
   /// The baseline without overlapped output: hold every tile-level until the frame is complete,
   /// then send the whole frame as one message.
   bool holdUntilComplete = false;
+  /// CURVE: the server's secret key (Z85) and the ZAP domain whose allow list admits subscribers.
+  /// Empty: no encryption (a Server sets these from its own options).
+  std::string curveSecretKey;
+  std::string zapDomain;
 };
 
 /// What a Publisher has sent so far.
@@ -42,6 +46,7 @@ struct PublisherStats {
   std::uint64_t bytes = 0;     ///< as sent
   std::uint64_t rawBytes = 0;  ///< the pixels the records stand for, before compression (rawSize)
   std::uint64_t droppedStale = 0;  ///< queued tile-levels of superseded frames never sent
+  std::uint64_t completeEpoch = 0;  ///< the newest frame whose every tile-level has been sent
 };
 
 /// Thread-safe. Throws std::runtime_error if the endpoint cannot be bound.

@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "tilecast/transport/curve.hpp"
 #include "tilecast/transport/packet.hpp"
 #include "tilecast/transport/progressive_image.hpp"
 
@@ -22,7 +24,16 @@ struct SubscriberOptions {
   /// With an incomplete frame and no tile message for this long, ask for a snapshot: a message
   /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
   double idleRepairMs = 150;
+  /// Stream messages held while a snapshot is on its way, at most (by count and by decoded
+  /// bytes); beyond, they are all dropped and a new snapshot is asked for once this one is in.
+  std::size_t maxBufferedMessages = 256;
+  std::size_t maxBufferedBytes = 64u << 20;
+  /// Snapshot requests that did not repair the frame are spaced out from this, doubling up to
+  /// the maximum, so a server whose snapshots keep failing is not asked again at once.
+  double snapshotBackoffMinMs = 25, snapshotBackoffMaxMs = 2000;
   DecodeLimits limits;
+  /// CURVE: this client's key pair and the server's public key. Without it, plain TCP.
+  std::optional<CurveClientOptions> curve;
 };
 
 /// Per frame, times from the moment the frame was asked for (the set_* request that started it,
@@ -39,13 +50,21 @@ struct SubscriberStats {
   SubscriberFrameStats frame;  ///< the current frame
   std::uint64_t messages = 0, bytes = 0;
   std::uint64_t gaps = 0, snapshots = 0, malformed = 0, staleDropped = 0;
+  std::uint64_t bufferOverflows = 0;   ///< times the buffer held for a snapshot was full and dropped
+  std::size_t maxBufferedBytes = 0;    ///< the most it held (decoded bytes)
 };
 
 /// Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
 class Subscriber {
  public:
-  /// Connects and says hello; throws std::runtime_error if the server does not answer in time or
-  /// speaks another protocol version.
+  /// Connects and says hello; throws std::runtime_error if the server does not answer in time (the
+  /// message says what may be wrong: no server, or one that wants a CURVE key) or speaks another
+  /// protocol version, std::invalid_argument for an endpoint that is not tcp://HOST:PORT (or ipc://).
+  ///
+  /// Trusts nothing the server sends: a tile message that does not fit the frame it belongs to is
+  /// rejected (counted in malformed) and repaired by a snapshot; frames are capped by
+  /// options.limits; the network thread turns to the control socket after a bounded number of
+  /// stream messages, however fast they come.
   explicit Subscriber(SubscriberOptions options);
   ~Subscriber();
   Subscriber(const Subscriber&) = delete;

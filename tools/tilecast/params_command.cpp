@@ -1,0 +1,120 @@
+// `tilecast params`: the one parameter description, as a table, as JSON (for clients such as
+// tools/tilecast_client.py to check theirs against) or as the Markdown of docs/PROTOCOL.md.
+#include <cstdio>
+#include <sstream>
+
+#include "cli_common.hpp"
+
+namespace tilecast::cli {
+
+namespace {
+
+const char* typeName(ParameterType t) {
+  switch (t) {
+    case ParameterType::Flag: return "bool";
+    case ParameterType::Number: return "number";
+    case ParameterType::Integer: return "integer";
+    case ParameterType::Choice: return "string";
+    case ParameterType::Numbers: return "numbers";
+    case ParameterType::NumberOrAuto: return "number or auto";
+    case ParameterType::TransferFunction: return "string or object";
+  }
+  return "?";
+}
+
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string range(const ParameterDescription& p) {
+  switch (p.type) {
+    case ParameterType::Flag: return "true, false";
+    case ParameterType::Choice: {
+      std::string c(p.choices);
+      std::string out;
+      for (char ch : c) out += ch == '|' ? std::string(", ") : std::string(1, ch);
+      return out;
+    }
+    case ParameterType::TransferFunction: {
+      std::string out = "auto";
+      for (const auto& n : presetNames()) out += ", " + n;
+      return out + ", {...}";
+    }
+    case ParameterType::Numbers: return std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max);
+    default: return number(p.min) + " … " + number(p.max);
+  }
+}
+
+nlohmann::ordered_json asJson() {
+  nlohmann::ordered_json all = nlohmann::ordered_json::array();
+  for (const ParameterDescription& p : parameterDescriptions()) {
+    nlohmann::ordered_json j = {{"name", p.name},
+                                {"option", "--" + std::string(p.option)},
+                                {"request", toString(p.request)},
+                                {"type", typeName(p.type)},
+                                {"unit", p.unit},
+                                {"default", p.defaultValue},
+                                {"modes", nlohmann::ordered_json::array()},
+                                {"help", p.help}};
+    for (BlendMode m : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average, BlendMode::Xray,
+                        BlendMode::Iso})
+      if (p.modes & modeBit(m)) j["modes"].push_back(toString(m));
+    if (p.type == ParameterType::Number || p.type == ParameterType::Integer || p.type == ParameterType::Numbers ||
+        p.type == ParameterType::NumberOrAuto) {
+      j["min"] = p.min;
+      j["max"] = p.max;
+    }
+    if (p.type == ParameterType::Numbers) {
+      j["count"] = p.count;
+      j["integer"] = p.integer;
+    }
+    if (p.type == ParameterType::Integer) j["integer"] = true;
+    if (p.type == ParameterType::Choice) {
+      j["choices"] = nlohmann::ordered_json::array();
+      std::string c(p.choices);
+      std::stringstream ss(c);
+      for (std::string item; std::getline(ss, item, '|');) j["choices"].push_back(item);
+    }
+    if (p.type == ParameterType::TransferFunction) j["presets"] = presetNames();
+    all.push_back(j);
+  }
+  return all;
+}
+
+// The table of docs/PROTOCOL.md, between its markers (a test compares the two).
+void printMarkdown() {
+  std::printf("| field | request | type | unit | range | default | modes | meaning (command line) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const ParameterDescription& p : parameterDescriptions())
+    std::printf("| `%s` | %s | %s | %s | %s | %s | %s | %s (`--%s`) |\n", std::string(p.name).c_str(), toString(p.request),
+                typeName(p.type), std::string(p.unit).c_str(), range(p).c_str(), std::string(p.defaultValue).c_str(),
+                modeNames(p.modes).c_str(), std::string(p.help).c_str(), std::string(p.option).c_str());
+}
+
+void printText() {
+  for (const ParameterDescription& p : parameterDescriptions())
+    std::printf("--%-13s %-22s %-24s %s%s%s\n    %s\n", std::string(p.option).c_str(), toString(p.request),
+                (range(p) + (p.unit.empty() ? "" : " " + std::string(p.unit))).c_str(),
+                p.defaultValue.empty() ? "" : "default ", std::string(p.defaultValue).c_str(),
+                p.modes == kAllModes ? "" : ("; " + modeNames(p.modes)).c_str(), std::string(p.help).c_str());
+}
+
+}  // namespace
+
+void addParamsCommand(CLI::App& app) {
+  auto format = std::make_shared<std::string>("text");
+  CLI::App* cmd = app.add_subcommand("params", "Describe every frame parameter (render and serve options, protocol fields)");
+  auto* group = cmd->add_option_group("Format");
+  group->add_flag_callback("--json", [format] { *format = "json"; }, "One JSON array, one object per parameter");
+  group->add_flag_callback("--markdown", [format] { *format = "markdown"; }, "The table of docs/PROTOCOL.md");
+  group->require_option(0, 1);
+  cmd->callback([format] {
+    if (*format == "json") std::printf("%s\n", asJson().dump(1).c_str());
+    else if (*format == "markdown") printMarkdown();
+    else printText();
+  });
+}
+
+}  // namespace tilecast::cli
