@@ -174,7 +174,10 @@ TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever
     CHECK_THAT(errorOf([&] { resolveSettings(s, scene, {128, 128}); }), StartsWith("step:"));
   }
   s.stepMm = 0;
-  CHECK(resolveSettings(s, scene, {128, 128}).stepMm > 0);
+  CHECK(resolveSettings(s, scene, {128, 128}).stepMm == 0);  // left to the quality control
+  s.qualityDb = 0;
+  CHECK(resolveSettings(s, scene, {128, 128}).stepMm == 0.5 * minComponent(v->grid().spacingMm));
+  s.qualityDb = 45;
   // The budget: the volume's diagonal over the step, at most 2^18 samples a pixel.
   const double minStep = kMinStepVoxels * minComponent(v->grid().spacingMm);
   s.stepMm = minStep * 1.01;
@@ -185,6 +188,49 @@ TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever
   s.stepMm = 0;
   CHECK_NOTHROW(resolveSettings(s, scene, {kMaxImageSide, 1}));
   CHECK_THAT(errorOf([&] { resolveSettings(s, scene, {kMaxImageSide + 1, 1}); }), StartsWith("size:"));
+}
+
+TEST_CASE("the step the quality control chooses obeys the same smallest step and sample budget",
+          "[engine][parameters][step][quality]") {
+  // A slab 64 x 64 mm and 8 um thick: 1/16 of its smallest spacing (the finest step the quality
+  // control tries) would take 3.6e5 samples across its 90 mm diagonal, beyond the budget of 2^18.
+  Grid g;
+  g.dims = {64, 64, 2};
+  g.spacingMm = {1, 1, 0.004};
+  auto volume = std::make_shared<Volume>(g, VoxelType::F32);
+  std::uint32_t state = 12345;
+  for (float& x : volume->voxels<float>()) {
+    state = state * 1664525u + 1013904223u;
+    x = float(state >> 8) / float(1 << 24);
+  }
+  const std::shared_ptr<const Volume> v = volume;
+  // A steep, opaque function: no step the budget allows reaches 80 dB on this noise.
+  const TransferFunction steep({{0, {1, 0.5, 0.2}}, {1, {0.2, 0.5, 1}}},
+                               {{0.4, 0}, {0.45, 1}, {0.55, 1}, {0.6, 0}}, 0.001);
+  const Scene scene = Scene::single(v, steep);
+  const double floorMm = smallestStepMm(g);
+  REQUIRE(floorMm > minComponent(g.spacingMm) / 16);  // the budget, not the ladder, is the limit here
+  RenderSettings s;
+  s.qualityDb = 80;
+  const SamplingChoice look = chooseSampling(scene, s);
+  INFO("look: step " << look.stepMm << " mm, floor " << floorMm << " mm, predicted " << look.predictedPsnrDb << " dB");
+  CHECK(look.chosen);
+  CHECK(look.belowTarget);  // it would have gone finer ...
+  CHECK(look.stepMm >= floorMm);  // ... but stops at the bound
+  const Camera cam = Camera::orbit(g, 30, 60, 1.2);
+  const SamplingChoice view = chooseSampling(scene, s, cam, {32, 32});
+  CHECK(view.stepMm >= floorMm);
+  Engine engine(scene, EngineOptions{1});
+  FrameRequest r;
+  r.scene = scene;
+  r.camera = cam;
+  r.settings = s;
+  r.size = {32, 32};
+  r.refinement = Refinement::fromLevels(1);
+  RenderHandle h = engine.render(r, std::make_shared<ImageAssembler>(r.size, r.refinement));
+  h.wait();
+  CHECK(h.stats().stepMm >= floorMm);
+  CHECK(h.stats().samples <= std::uint64_t(32 * 32 * kMaxSamplesPerPixel));
 }
 
 TEST_CASE("window/level in composite shifts and scales the transfer function's value axis",

@@ -68,6 +68,11 @@ nlohmann::ordered_json statsJson(const RenderOptions& o, const FrameRequest& req
   nlohmann::ordered_json j = {{"render_ms", renderMs},
                               {"level0_ms", stats.level0Ms},
                               {"setup_ms", stats.setupMs},
+                              {"step_mm", stats.stepMm},
+                              {"ert", stats.ertAlpha},
+                              {"predicted_psnr_db", std::isinf(stats.predictedPsnrDb)
+                                                        ? nlohmann::ordered_json()
+                                                        : nlohmann::ordered_json(stats.predictedPsnrDb)},
                               {"rays", stats.rays},
                               {"samples", stats.samples},
                               {"samples_per_s", renderMs > 0 ? double(stats.samples) / (renderMs / 1000) : 0.0},

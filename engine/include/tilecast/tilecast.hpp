@@ -16,6 +16,7 @@
 #include "tilecast/image_metrics.hpp"
 #include "tilecast/parameters.hpp"
 #include "tilecast/phantom.hpp"
+#include "tilecast/quality.hpp"
 #include "tilecast/rasterize.hpp"
 #include "tilecast/reference_render.hpp"
 #include "tilecast/refinement.hpp"

@@ -23,7 +23,11 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   if (given.has("mode")) s.mode = parseBlendMode(given.get("mode").text);
   if (given.has("iso")) s.isoValue = number(given, "iso");
   if (given.has("step")) s.stepMm = number(given, "step");
-  if (given.has("quality")) s.quality = number(given, "quality");
+  if (given.has("quality")) {
+    s.qualityDb = number(given, "quality");
+    if (s.qualityDb > 0 && s.qualityDb < 20)
+      throw ParameterError("quality", "must be 0 (no target) or in 20..80 dB, got " + std::to_string(s.qualityDb));
+  }
   if (given.has("shade")) s.shade = given.get("shade").flag;
   if (given.has("light")) {
     const auto& l = given.get("light").numbers;
@@ -33,7 +37,7 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
                                           std::to_string(l.at(std::size_t(i))));
     s.lighting = {l.at(0), l.at(1), l.at(2), l.at(3)};
   }
-  if (given.has("ert")) s.ertAlpha = number(given, "ert");
+  if (given.has("ert")) s.ertAlpha = number(given, "ert");  // NaN (auto): chosen for the quality
   if (given.has("preintegrate")) s.preIntegrate = given.get("preintegrate").flag;
   if (given.has("skip")) s.skipEmptySpace = given.get("skip").flag;
   if (given.has("macrocell")) s.macrocellSize = int(number(given, "macrocell"));

@@ -1,5 +1,6 @@
 #include "tilecast/render_settings.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -44,8 +45,10 @@ void checkValues(const RenderSettings& s, ImageSize size) {
     throw std::invalid_argument("size: " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                                 " is outside 1.." + std::to_string(kMaxImageSide) + " a side");
   if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("step: must be a number >= 0 (mm)");
-  if (!(s.quality >= 20 && s.quality <= 80)) throw std::invalid_argument("quality: must be in 20..80 dB");
-  if (!(s.ertAlpha > 0 && s.ertAlpha <= 1)) throw std::invalid_argument("render: early termination alpha must be in (0, 1]");
+  if (!std::isnan(s.ertAlpha) && !(s.ertAlpha > 0 && s.ertAlpha <= 1))
+    throw std::invalid_argument("ert: early termination alpha must be in (0, 1] (or NaN: chosen for the quality)");
+  if (!(s.qualityDb == 0 || (s.qualityDb >= 20 && s.qualityDb <= 80)))
+    throw std::invalid_argument("quality: must be 0 (off) or in 20..80 dB");
   if (s.tileSize <= 0) throw std::invalid_argument("render: tile size must be positive");
   if (s.threads < 0) throw std::invalid_argument("render: thread count must not be negative");
   if (s.macrocellSize < 2 || s.macrocellSize > 64)
@@ -71,6 +74,10 @@ void checkStep(double stepMm, const Grid& grid) {
 
 }  // namespace
 
+double smallestStepMm(const Grid& grid) {
+  return std::max(kMinStepVoxels * minComponent(grid.spacingMm), 2 * grid.radiusMm() / kMaxSamplesPerPixel);
+}
+
 RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size) {
   checkValues(settings, size);
   scene.validate();
@@ -86,8 +93,11 @@ RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scen
   RenderSettings s = settings;
   const Grid& grid = field.volume->grid();
   const ValueRange range = field.volume->range();
-  if (s.stepMm == 0) s.stepMm = 0.5 * minComponent(grid.spacingMm);
-  checkStep(s.stepMm, grid);
+  if (s.qualityDb == 0) {  // no target: the fixed defaults
+    if (s.stepMm == 0) s.stepMm = std::max(0.5 * minComponent(grid.spacingMm), smallestStepMm(grid));
+    if (std::isnan(s.ertAlpha)) s.ertAlpha = 0.99;
+  }
+  if (s.stepMm != 0) checkStep(s.stepMm, grid);  // a chosen step is bounded where it is chosen
   if (!(s.window.hi > s.window.lo)) s.window = range;
   if (std::isnan(s.muZeroValue)) s.muZeroValue = range.lo;
   return s;
