@@ -35,6 +35,32 @@ help)
   for sub in render info phantom convert dvh; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
   expect 2 "subcommand is required" -- "$tc"
   ;;
+params)
+  # The one parameter description: docs/PROTOCOL.md's table is `tilecast params --markdown`.
+  expect 0 "--step" -- "$tc" params
+  "$tc" params --json | python3 -c 'import json, sys; t = json.load(sys.stdin); assert {p["name"] for p in t} >= {"step", "quality", "tf", "azimuth"}' \
+    || fail "params --json is not the table"
+  doc="$(dirname "$0")/../../docs/PROTOCOL.md"
+  "$tc" params --markdown > table.md || fail "params --markdown failed"
+  sed -n '/^<!-- parameters: tilecast params --markdown -->$/,/^<!-- end of parameters -->$/p' "$doc" | sed '1d;$d' > doc-table.md
+  [ -s doc-table.md ] || fail "docs/PROTOCOL.md has no parameter table between its markers"
+  diff -u doc-table.md table.md > table.diff || fail "docs/PROTOCOL.md's parameter table is not tilecast params --markdown (run tools/update_protocol_table.sh): $(cat table.diff)"
+  ;;
+keygen-serve)
+  # CURVE keys: NAME.key private (0600), NAME.pub public, never overwritten.
+  expect 0 "" -- "$tc" keygen server
+  [ "$(stat -c %a server.key)" = "600" ] || fail "server.key is not mode 0600"
+  grep -q 'public-key = "' server.pub || fail "server.pub has no public key"
+  grep -q 'secret-key' server.pub && fail "server.pub holds the secret key"
+  expect 1 "server.*not overwriting" -- "$tc" keygen server
+  # Without a key only loopback is served; a wildcard bind needs a host to advertise (finding 9).
+  expect 2 "--insecure" -- "$tc" serve phantom:sphere:16 --bind tcp://0.0.0.0:0
+  expect 2 "--advertise" -- "$tc" serve phantom:sphere:16 --bind tcp://0.0.0.0:0 --insecure
+  expect 2 "--allow" -- "$tc" serve phantom:sphere:16 --key server.key
+  expect 2 "--key" -- "$tc" serve phantom:sphere:16 --allow .
+  expect 2 "^tilecast: --step: 1e-300 mm is below the smallest step" -- "$tc" serve phantom:sphere:16 --step 1e-300
+  expect 2 "tcp://localhost:5555" -- "$tc" view --headless localhost:5555
+  ;;
 render-default)
   expect 0 '"render_ms"' -- "$tc" render phantom:shepp-logan --size 96x64 --stats -o default.png
   [ "$(png_size default.png)" = "96x64" ] || fail "default.png has the wrong size"

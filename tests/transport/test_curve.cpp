@@ -99,7 +99,7 @@ TEST_CASE("key pairs are written in ZeroMQ's certificate format, the secret one 
   CHECK_THAT(errorOf([&] { readAllowedKeys(dir.path / "missing"); }), Catch::Contains("not a directory"));
 }
 
-TEST_CASE("a CURVE server admits only allowed keys; unknown and keyless clients get nothing and it serves on",
+TEST_CASE("a CURVE server admits only allowed keys: unknown and keyless clients get nothing, and it serves on",
           "[transport][curve][server]") {
   if (!curveAvailable()) {
     WARN("libzmq without CURVE: nothing to test");
