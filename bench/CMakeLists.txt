@@ -31,3 +31,8 @@ target_link_libraries(tilecast_bench_accuracy PRIVATE tilecast::engine tilecast_
 target_compile_definitions(tilecast_bench_accuracy PRIVATE
   TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   TILECAST_BUILD_CONFIG="$<CONFIG>")
+
+# The soak test (docs/RELIABILITY.md): 16 viewers of every kind of behaviour, 1000 frames, every
+# completed frame checked against the offline render. Run by hand.
+add_executable(tilecast_soak soak/soak.cpp)
+target_link_libraries(tilecast_soak PRIVATE tilecast::engine tilecast::transport tilecast_flags)
