@@ -9,6 +9,21 @@ option(TILECAST_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(TILECAST_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(TILECAST_NATIVE "Tune the build for this machine's CPU (-march=native)" OFF)
 
+# Instrument everything (libraries, tools, tests) with these sanitizers, e.g. address,undefined.
+# The suite passes under it; tests/sanitizers/ holds the suppressions and says why each is there.
+set(TILECAST_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (empty: none)")
+option(TILECAST_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(TILECAST_SANITIZE)
+  add_compile_options(-fsanitize=${TILECAST_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${TILECAST_SANITIZE})
+endif()
+if(TILECAST_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TILECAST_FUZZ needs clang (Debian's clang-14 and libfuzzer-14-dev): CXX=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

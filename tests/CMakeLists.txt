@@ -41,13 +41,31 @@ target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transpor
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE
   TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+# Under -DTILECAST_SANITIZE every test runs with the checked-in suppressions (tests/sanitizers/).
+set(TILECAST_TEST_ENVIRONMENT)
+if(TILECAST_SANITIZE)
+  set(TILECAST_TEST_ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_init_order=1"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/ubsan.supp:print_stacktrace=1:halt_on_error=1")
+endif()
+# Gives every test of the calling folder that environment (each folder's CMakeLists calls it last).
+function(tilecast_sanitizer_environment)
+  get_property(dir_tests DIRECTORY PROPERTY TESTS)
+  if(TILECAST_TEST_ENVIRONMENT AND dir_tests)
+    set_tests_properties(${dir_tests} PROPERTIES ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
+  endif()
+endfunction()
 catch_discover_tests(tilecast_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-  PROPERTIES SKIP_RETURN_CODE 4)
+  PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
 
 add_subdirectory(consumer)
 add_subdirectory(cli)
+add_subdirectory(fuzz)
 
 # engine/src is ordered by layer as docs/ARCHITECTURE.md says; every include points down.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layers.engine COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
+
+tilecast_sanitizer_environment()

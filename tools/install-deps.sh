@@ -12,6 +12,7 @@ packages=(
   catch2 libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libgdcm-dev libnifti2-dev fonts-dejavu-core
+  clang-14 libfuzzer-14-dev
   python3 python3-zmq python3-lz4 python3-numpy python3-matplotlib
 )
 

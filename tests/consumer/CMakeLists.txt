@@ -11,5 +11,7 @@ add_test(NAME consumer.find_package
     "-DGENERATOR=${CMAKE_GENERATOR}"
     "-DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}"
     "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}"
+    "-DSANITIZE=${TILECAST_SANITIZE}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
 set_tests_properties(consumer.find_package PROPERTIES TIMEOUT 300)
+tilecast_sanitizer_environment()

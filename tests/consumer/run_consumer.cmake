@@ -3,6 +3,7 @@
 #   CONSUMER_SOURCE_DIR  the consumer project
 #   WORK_DIR             scratch space, emptied first: WORK_DIR/prefix and WORK_DIR/build
 #   CONFIG               the build type (empty for none), GENERATOR, MAKE_PROGRAM, CXX_COMPILER
+#   SANITIZE             the sanitizers the package was built with (its users must link them too)
 cmake_minimum_required(VERSION 3.25)
 
 foreach(var TILECAST_BINARY_DIR CONSUMER_SOURCE_DIR WORK_DIR GENERATOR)
@@ -38,6 +39,10 @@ if(NOT "${MAKE_PROGRAM}" STREQUAL "")
 endif()
 if(NOT "${CXX_COMPILER}" STREQUAL "")
   list(APPEND configure_args "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
+endif()
+
+if(NOT "${SANITIZE}" STREQUAL "")
+  list(APPEND configure_args "-DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE}")
 endif()
 
 message(STATUS "consumer: configuring ${CONSUMER_SOURCE_DIR}")
