@@ -180,7 +180,7 @@ TransferFunction parseTransferFunction(std::string_view text, ValueRange range, 
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e400
     throw TransferFunctionError(source + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw TransferFunctionError(source + ": expected a JSON object");
