@@ -35,6 +35,32 @@ help)
   for sub in render info phantom convert dvh; do expect 0 "Usage|OPTIONS" -- "$tc" $sub --help; done
   expect 2 "subcommand is required" -- "$tc"
   ;;
+params)
+  # The one parameter description: docs/PROTOCOL.md's table is `tilecast params --markdown`.
+  expect 0 "--step" -- "$tc" params
+  "$tc" params --json | python3 -c 'import json, sys; t = json.load(sys.stdin); assert {p["name"] for p in t} >= {"step", "quality", "tf", "azimuth"}' \
+    || fail "params --json is not the table"
+  doc="$(dirname "$0")/../../docs/PROTOCOL.md"
+  "$tc" params --markdown > table.md || fail "params --markdown failed"
+  sed -n '/^<!-- parameters: tilecast params --markdown -->$/,/^<!-- end of parameters -->$/p' "$doc" | sed '1d;$d' > doc-table.md
+  [ -s doc-table.md ] || fail "docs/PROTOCOL.md has no parameter table between its markers"
+  diff -u doc-table.md table.md > table.diff || fail "docs/PROTOCOL.md's parameter table is not tilecast params --markdown (run tools/update_protocol_table.sh): $(cat table.diff)"
+  ;;
+keygen-serve)
+  # CURVE keys: NAME.key private (0600), NAME.pub public, never overwritten.
+  expect 0 "" -- "$tc" keygen server
+  [ "$(stat -c %a server.key)" = "600" ] || fail "server.key is not mode 0600"
+  grep -q 'public-key = "' server.pub || fail "server.pub has no public key"
+  grep -q 'secret-key' server.pub && fail "server.pub holds the secret key"
+  expect 1 "server.*not overwriting" -- "$tc" keygen server
+  # Without a key only loopback is served; a wildcard bind needs a host to advertise (finding 9).
+  expect 2 "--insecure" -- "$tc" serve phantom:sphere:16 --bind tcp://0.0.0.0:0
+  expect 2 "--advertise" -- "$tc" serve phantom:sphere:16 --bind tcp://0.0.0.0:0 --insecure
+  expect 2 "--allow" -- "$tc" serve phantom:sphere:16 --key server.key
+  expect 2 "--key" -- "$tc" serve phantom:sphere:16 --allow .
+  expect 2 "^tilecast: --step: 1e-300 mm is below the smallest step" -- "$tc" serve phantom:sphere:16 --step 1e-300
+  expect 2 "tcp://localhost:5555" -- "$tc" view --headless localhost:5555
+  ;;
 render-default)
   expect 0 '"render_ms"' -- "$tc" render phantom:shepp-logan --size 96x64 --stats -o default.png
   [ "$(png_size default.png)" = "96x64" ] || fail "default.png has the wrong size"
@@ -63,9 +89,33 @@ render-errors)
   expect 2 "png" -- "$tc" render phantom:sphere:16 -o a.bmpx
   expect 2 "mode" -- "$tc" render phantom:sphere:16 --mode nonsense -o a.png
   expect 1 "unknown phantom" -- "$tc" render phantom:teapot -o a.png
-  expect 1 "nope.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
+  # Every bad parameter is a usage error (2) that names its option; a missing input file is 1.
+  expect 2 "^tilecast: --tf: unknown preset 'nope'.*ct-bone" -- "$tc" render phantom:sphere:16 --tf nope -o a.png
+  expect 2 "^tilecast: --tf: cannot open the transfer function file 'missing.json'" -- \
+    "$tc" render phantom:sphere:16 --tf missing.json -o a.png
   echo '{"colour": 3}' > bad.json
-  expect 1 "bad.json.*colour" -- "$tc" render phantom:sphere:16 --tf bad.json -o a.png
+  expect 2 "bad.json.*colour" -- "$tc" render phantom:sphere:16 --tf bad.json -o a.png
+  echo '{"color": [[0, 1, 1, 1]], "opacity": [[0, 0.5]], "colour": [[0, 1, 0, 0]]}' > both.json
+  expect 2 "both.json.*not both" -- "$tc" render phantom:sphere:16 --tf both.json -o a.png
+  echo '{"colour": [[0, 1, 1, 1]], "opacity": [[0, 0.5]], "opacty": [[0, 1]]}' > typo.json
+  expect 2 "typo.json.*opacty.*unknown field" -- "$tc" render phantom:sphere:16 --tf typo.json -o a.png
+  # A tiny step is refused, not rendered black (finding 6); so is one beyond the sample budget.
+  expect 2 "^tilecast: --step: 1e-300 mm is below the smallest step" -- "$tc" render phantom:sphere:16 --step 1e-300 -o a.png
+  expect 2 "^tilecast: --step: 0.0003 mm would take .* the budget of 2\^18" -- "$tc" render phantom:sphere:64 --step 0.0003 -o a.png
+  # Garbage values (finding 7), conflicts and meaningless options.
+  expect 2 "^tilecast: --background: value 1 must be in 0..1" -- "$tc" render phantom:sphere:16 --background 1e308,-1e308,5 -o a.png
+  expect 2 "^tilecast: --azimuth: must be in -3600..3600" -- "$tc" render phantom:sphere:16 --azimuth 1e308 -o a.png
+  expect 2 "^tilecast: --mu: has no meaning in mode composite" -- "$tc" render phantom:sphere:16 --mu 0.1 -o a.png
+  expect 2 "^tilecast: --fov: has no meaning for an orthographic orbit" -- "$tc" render phantom:sphere:16 --ortho --fov 20 -o a.png
+  expect 2 "^tilecast: --azimuth: conflicts with eye" -- "$tc" render phantom:sphere:16 --azimuth 10 --eye 1,2,3 --look-at 0,0,0 -o a.png
+  expect 2 "^tilecast: --tile: .*multiple" -- "$tc" render phantom:sphere:16 --levels 5 --tile 8 -o a.png
+  expect 2 "^tilecast: --block-size: has no meaning with the linear layout" -- "$tc" render phantom:sphere:16 --block-size 4 -o a.png
+  expect 2 "^tilecast: --size: value 1 must be in 1..8192" -- "$tc" render phantom:sphere:16 --size 16384x16 -o a.png
+  expect 2 "^tilecast: --preintegrate: has no meaning for --reference" -- "$tc" render phantom:sphere:16 --reference --preintegrate on -o a.exr
+  # Window/level has a meaning in composite: it moves the transfer function, so the image changes.
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q -o plain.png || fail "plain render failed"
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q --window -1000,1000 -o windowed.png || fail "windowed render failed"
+  cmp -s plain.png windowed.png && fail "--window changed nothing in composite"
   expect 2 "step" -- "$tc" render phantom:sphere:16 --step -1 -o a.png
   expect 1 "a_dir/x.png" -- "$tc" render phantom:sphere:16 -o a_dir/x.png
   ;;

@@ -1,7 +1,8 @@
 // The control-protocol additions the interactive viewer needs (docs/PROTOCOL.md): the
-// `histogram` and `frame_stats` requests and set_params' `tile` and `light`. Kept apart from
-// server.cpp's parameter parsing so each can change on its own; they throw std::invalid_argument
-// naming the field at fault, which the server turns into an error reply.
+// `histogram` and `frame_stats` requests. (Its set_params `tile` and `light` are parameters of
+// the one table, tilecast/parameters.hpp, validated as every other.) They throw
+// std::invalid_argument whose message begins with the field at fault ("bins: ..."), which the
+// server turns into an error reply.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,9 +24,5 @@ nlohmann::json histogramReply(const Volume& volume, const FrameRequest& current,
 /// set-up times and the step, early termination and predicted PSNR it used). What the server
 /// alone knows and a viewer's statistics show.
 nlohmann::json frameStatsReply(const RenderHandle& current);
-
-/// Applies set_params' `tile` (tile size in pixels, with or without `levels`) and `light`
-/// ([ambient, diffuse, specular, shininess]) to `next`.
-void applyTileAndLight(const nlohmann::json& request, FrameRequest& next);
 
 }  // namespace tilecast::transport

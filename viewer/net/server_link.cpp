@@ -4,9 +4,11 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <iterator>
 #include <mutex>
 #include <thread>
 
+#include "tilecast/parameters.hpp"
 #include "tilecast/transport/subscriber.hpp"
 
 namespace tilecast::viewer {
@@ -14,6 +16,35 @@ namespace tilecast::viewer {
 namespace {
 
 using nlohmann::json;
+
+// Whether a waiting set_params can absorb a newer one and mean what the two would in turn. The
+// server refuses a parameter without a meaning in the request's mode (parameters.hpp), so a
+// newer mode must not be merged into fields that only the older mode uses (shade, then mip).
+bool mergeable(const json& older, const json& newer) {
+  if (!newer.contains("mode") || !newer["mode"].is_string()) return true;
+  BlendMode mode;
+  try {
+    mode = parseBlendMode(newer["mode"].get<std::string>());
+  } catch (const std::invalid_argument&) {
+    return true;  // the server names the bad mode either way
+  }
+  for (const auto& [key, value] : older.items()) {
+    const ParameterDescription* p = findParameter(key);
+    if (p && !(p->modes & modeBit(mode))) return false;
+  }
+  return true;
+}
+
+// A newer set_params' fields over a waiting one's. `levels` or `tile` alone sets the refinement
+// whole (a tile size alone implies its levels, and levels alone their tile), so the other one
+// waiting goes: otherwise the two would have to agree.
+void mergeParams(json& older, const json& newer) {
+  if (newer.contains("tile") != newer.contains("levels")) {
+    older.erase("tile");
+    older.erase("levels");
+  }
+  for (const auto& [key, value] : newer.items()) older[key] = value;
+}
 
 struct Outgoing {
   std::vector<json> requests;  // sent one after the other
@@ -84,11 +115,13 @@ struct ServerLink::Impl {
     {
       std::lock_guard lock(mutex);
       ticket = o.ticket = nextTicket++;
-      auto same = std::find_if(outbox.begin(), outbox.end(), [&](const Outgoing& w) { return !o.kind.empty() && w.kind == o.kind; });
-      if (same == outbox.end()) {
+      // The newest waiting item of the same kind (set_params may wait twice, see mergeable).
+      auto last = std::find_if(outbox.rbegin(), outbox.rend(), [&](const Outgoing& w) { return !o.kind.empty() && w.kind == o.kind; });
+      auto same = last == outbox.rend() ? outbox.end() : std::prev(last.base());
+      if (same == outbox.end() || (o.kind == "set_params" && !mergeable(same->requests[0], o.requests[0]))) {
         outbox.push_back(std::move(o));
       } else if (o.kind == "set_params") {
-        for (auto& [key, value] : o.requests[0].items()) same->requests[0][key] = value;
+        mergeParams(same->requests[0], o.requests[0]);
         same->eventTime = o.eventTime;
         same->ticket = o.ticket;
       } else {
@@ -105,6 +138,7 @@ struct ServerLink::Impl {
     so.clientName = options.clientName;
     so.receiveHighWaterMark = options.receiveHighWaterMark;
     so.connectTimeoutMs = options.connectTimeoutMs;
+    so.curve = options.curve;
     const std::uint64_t gen = generation + 1;
     so.onMessage = [this, gen](const transport::Message& m, bool fromSnapshot, std::size_t bytes) {
       newestEpoch.store(std::max(newestEpoch.load(), m.header.epoch));
@@ -134,9 +168,11 @@ struct ServerLink::Impl {
     } catch (const std::exception& e) {
       post(note(LinkEvent::Kind::Error, gen, std::string("no volume description from the server: ") + e.what()));
     }
-    post(std::move(c));
+    // The status first: the event wakes the caller, who must then see the link connected (all of
+    // a small frame's messages may have come already, and no later event would wake it again).
     setStatus("connected to " + options.endpoint, true);
     lastContact = Clock::now();
+    post(std::move(c));
     return true;
   }
 

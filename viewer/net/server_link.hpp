@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/volume_info.hpp"
+#include "tilecast/transport/curve.hpp"
 #include "tilecast/transport/packet.hpp"
 
 namespace tilecast::viewer {
@@ -56,6 +57,7 @@ struct LinkOptions {
   double retryMs = 1000;   ///< between attempts while the server cannot be reached
   double pingMs = 1000;    ///< an idle link says hello this often, to notice a lost or restarted server
   double requestTimeoutMs = 3000;
+  std::optional<transport::CurveClientOptions> curve;  ///< CURVE; without it, plain TCP
   std::function<void()> wake;  ///< called (on the link's threads) after events were queued
 };
 

@@ -34,11 +34,16 @@ void ViewerApp::loadSession(const std::string& file, Clock::time_point at) {
   m_settings.render.isoValue = s.settings.isoValue;
   m_settings.render.preIntegrate = s.settings.preIntegrate;
   const Lighting& l = s.settings.lighting;
-  json params = {{"mode", toString(s.settings.mode)}, {"shade", s.settings.shade},
-                 {"light", {l.ambient, l.diffuse, l.specular, l.shininess}}, {"quality", s.settings.qualityDb},
-                 {"stepMm", s.settings.stepMm},
-                 {"iso", s.settings.isoValue}, {"preintegrate", s.settings.preIntegrate}};
-  if (s.width > 0 && s.height > 0) params["width"] = s.width, params["height"] = s.height;
+  // Only what the session's mode uses: the server refuses a parameter without a meaning in it.
+  const BlendMode mode = s.settings.mode;
+  json params = {{"mode", toString(mode)}, {"quality", s.settings.qualityDb}, {"step", s.settings.stepMm}};
+  if (mode == BlendMode::Composite || mode == BlendMode::Iso) {
+    params["shade"] = s.settings.shade;
+    params["light"] = {l.ambient, l.diffuse, l.specular, l.shininess};
+  }
+  if (mode == BlendMode::Iso) params["iso"] = s.settings.isoValue;
+  if (mode == BlendMode::Composite) params["preintegrate"] = s.settings.preIntegrate;
+  if (s.width > 0 && s.height > 0) params["size"] = {s.width, s.height};
   sendParams(params, at);
   if (s.tf) {
     m_settings.tf = *s.tf;

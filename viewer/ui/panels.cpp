@@ -113,16 +113,19 @@ void renderingSection(ViewerApp& app) {
       app.sendParams({{"iso", iso}}, now);
     }
   }
-  if (ImGui::Checkbox("shading", &r.shade)) app.sendParams({{"shade", r.shade}}, now);
-  Lighting& l = r.lighting;
-  float light[4] = {float(l.ambient), float(l.diffuse), float(l.specular), float(l.shininess)};
-  bool lit = ImGui::SliderFloat("ambient", &light[0], 0, 1);
-  lit |= ImGui::SliderFloat("diffuse", &light[1], 0, 1);
-  lit |= ImGui::SliderFloat("specular", &light[2], 0, 1);
-  lit |= ImGui::SliderFloat("shininess", &light[3], 1, 128, "%.0f");
-  if (lit) {
-    l = {light[0], light[1], light[2], std::round(light[3])};
-    app.sendParams({{"light", {l.ambient, l.diffuse, l.specular, l.shininess}}}, now);
+  // Shading and lighting have a meaning in composite and iso only: the server refuses them elsewhere.
+  if (r.mode == BlendMode::Composite || r.mode == BlendMode::Iso) {
+    if (ImGui::Checkbox("shading", &r.shade)) app.sendParams({{"shade", r.shade}}, now);
+    Lighting& l = r.lighting;
+    float light[4] = {float(l.ambient), float(l.diffuse), float(l.specular), float(l.shininess)};
+    bool lit = ImGui::SliderFloat("ambient", &light[0], 0, 1);
+    lit |= ImGui::SliderFloat("diffuse", &light[1], 0, 1);
+    lit |= ImGui::SliderFloat("specular", &light[2], 0, 1);
+    lit |= ImGui::SliderFloat("shininess", &light[3], 1, 128, "%.0f");
+    if (lit) {
+      l = {light[0], light[1], light[2], std::round(light[3])};
+      app.sendParams({{"light", {l.ambient, l.diffuse, l.specular, l.shininess}}}, now);
+    }
   }
   bool target = r.qualityDb > 0;
   if (ImGui::Checkbox("quality target", &target)) {
@@ -141,11 +144,12 @@ void renderingSection(ViewerApp& app) {
   float step = float(r.stepMm);
   if (ImGui::SliderFloat("step (mm)", &step, 0, 4, step == 0 ? (target ? "chosen" : "default") : "%.2f")) {
     r.stepMm = step;
-    app.sendParams({{"stepMm", step}}, now);
+    app.sendParams({{"step", step}}, now);
   }
   tooltip("0: chosen for the quality target, or half the smallest voxel spacing without one.\n"
           "Opacity is per mm, so the step trades accuracy, not the look.");
-  if (ImGui::Checkbox("pre-integration", &r.preIntegrate)) app.sendParams({{"preintegrate", r.preIntegrate}}, now);
+  if (r.mode == BlendMode::Composite && ImGui::Checkbox("pre-integration", &r.preIntegrate))
+    app.sendParams({{"preintegrate", r.preIntegrate}}, now);
 }
 
 void imageSection(ViewerApp& app) {
@@ -163,7 +167,7 @@ void imageSection(ViewerApp& app) {
   if (s.sizeEdit[0] == 0 || s.sizeEdit[1] == 0) s.sizeEdit[0] = s.width, s.sizeEdit[1] = s.height;
   ImGui::InputInt2("size", s.sizeEdit);
   ImGui::SameLine();
-  if (ImGui::SmallButton("set")) app.sendParams({{"width", s.sizeEdit[0]}, {"height", s.sizeEdit[1]}}, now);
+  if (ImGui::SmallButton("set")) app.sendParams({{"size", {s.sizeEdit[0], s.sizeEdit[1]}}}, now);
   int fill = app.frame().fill() == transport::Fill::Bilinear ? 1 : 0;
   if (ImGui::RadioButton("replicate", &fill, 0)) app.setFill(transport::Fill::Replicate);
   ImGui::SameLine();

@@ -36,7 +36,8 @@ struct SamplingChoice {
   /// view's: over the image); +infinity if no probe differed, 0 when the settings fixed both.
   double predictedPsnrDb = 0;
   bool chosen = false;  ///< false: the settings gave both the step and early termination
-  /// True when even the finest step allowed (1/16 of the smallest spacing) misses the target: then
+  /// True when even the finest step allowed (1/16 of the smallest spacing, or smallestStepMm() when
+  /// that is larger: a chosen step obeys the same bounds as a given one) misses the target: then
   /// that step is used, and the prediction says by how much the target is missed.
   bool belowTarget = false;
 };
