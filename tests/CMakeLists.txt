@@ -27,12 +27,16 @@ add_executable(tilecast_tests
   engine/test_rtstruct.cpp
   engine/test_nifti.cpp
   engine/test_dvh.cpp
+  engine/test_parameters.cpp
   transport/test_packet.cpp
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
   transport/test_server.cpp
   transport/test_viewer_requests.cpp
   engine/test_histogram.cpp
+  transport/test_server_hostile.cpp
+  transport/test_subscriber_hostile.cpp
+  transport/test_curve.cpp
 )
 target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transport Catch2::Catch2 tilecast_flags PkgConfig::OIIO ZLIB::ZLIB TBB::tbb
   cppzmq nlohmann_json::nlohmann_json gdcmMSFF tilecast_nifti)
@@ -40,9 +44,24 @@ target_link_libraries(tilecast_tests PRIVATE tilecast::engine tilecast::transpor
 target_include_directories(tilecast_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(tilecast_tests PRIVATE
   TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+# Under -DTILECAST_SANITIZE every test runs with the checked-in suppressions (tests/sanitizers/).
+set(TILECAST_TEST_ENVIRONMENT)
+if(TILECAST_SANITIZE)
+  set(TILECAST_TEST_ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_init_order=1"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/ubsan.supp:print_stacktrace=1:halt_on_error=1")
+endif()
+# Gives every test of the calling folder that environment (each folder's CMakeLists calls it last).
+function(tilecast_sanitizer_environment)
+  get_property(dir_tests DIRECTORY PROPERTY TESTS)
+  if(TILECAST_TEST_ENVIRONMENT AND dir_tests)
+    set_tests_properties(${dir_tests} PROPERTIES ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
+  endif()
+endfunction()
 catch_discover_tests(tilecast_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-  PROPERTIES SKIP_RETURN_CODE 4)
+  PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
 
 # The viewer's model and link: no window needed.
 add_executable(tilecast_viewer_tests
@@ -70,7 +89,10 @@ endif()
 
 add_subdirectory(consumer)
 add_subdirectory(cli)
+add_subdirectory(fuzz)
 
 # engine/src is ordered by layer as docs/ARCHITECTURE.md says; every include points down.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layers.engine COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
+
+tilecast_sanitizer_environment()

@@ -79,7 +79,7 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   const ValueHistogram direct = computeHistogram(*phantom(), 64);
   CHECK(h["counts"].get<std::vector<std::uint64_t>>() == direct.counts);
   // The current transfer function follows set_transfer_function.
-  ask(s, {{"type", "set_transfer_function"}, {"preset", "ct-glass"}});
+  ask(s, {{"type", "set_transfer_function"}, {"tf", "ct-glass"}});
   CHECK(ask(s, {{"type", "histogram"}})["tf"]["name"] == "ct-glass");
   CHECK(ask(s, {{"type", "histogram"}})["counts"].size() == 256);
   // ... and so do set_params' quality and ert.
@@ -87,9 +87,19 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   const json p = ask(s, {{"type", "histogram"}})["params"];
   CHECK(p["quality"] == 30.0);
   CHECK(p["ert"] == 0.95);
+  // ... and step, under set_params' name for it.
+  ask(s, {{"type", "set_params"}, {"step", 0.5}});
+  CHECK(ask(s, {{"type", "histogram"}})["params"]["step"] == 0.5);
+  // Hardened like every request: the field at fault first, unknown fields refused.
   const json bad = ask(s, {{"type", "histogram"}, {"bins", 0}});
   CHECK(bad["type"] == "error");
-  CHECK_THAT(bad["message"].get<std::string>(), Catch::Contains("bins"));
+  CHECK_THAT(bad["message"].get<std::string>(), Catch::StartsWith("bins:"));
+  const json unknown = ask(s, {{"type", "histogram"}, {"bin", 64}});
+  CHECK(unknown["type"] == "error");
+  CHECK_THAT(unknown["message"].get<std::string>(), Catch::StartsWith("bin:"));
+  const json stats = ask(s, {{"type", "frame_stats"}, {"epoch", 1}});
+  CHECK(stats["type"] == "error");
+  CHECK_THAT(stats["message"].get<std::string>(), Catch::StartsWith("epoch:"));
 }
 
 TEST_CASE("set_params tile sets the tile size; with levels, tiles of several cells", "[transport][server][tile]") {
@@ -140,7 +150,8 @@ TEST_CASE("frame_stats: the engine's numbers of the frame, with the sampling its
   RenderSettings settings = o.initial.settings;
   settings.qualityDb = 30;
   const SamplingChoice c = chooseSampling(Scene::single(phantom(), defaultTransferFunction(*phantom())), settings,
-                                          Camera::orbit(phantom()->grid(), o.azimuthDeg, o.elevationDeg, o.zoom),
+                                          Camera::orbit(phantom()->grid(), o.initial.view.azimuthDeg, o.initial.view.elevationDeg,
+                                                        o.initial.view.zoom),
                                           o.initial.size);
   CHECK(st["stepMm"] == c.stepMm);
   CHECK(st["ertAlpha"] == c.ertAlpha);
@@ -156,7 +167,8 @@ TEST_CASE("set_params light changes the shading as render's lighting does", "[tr
   RenderSettings lit = o.initial.settings;
   lit.lighting = {0.5, 0.3, 0.9, 8};
   const Image expected = render(Scene::single(phantom(), defaultTransferFunction(*phantom())),
-                                Camera::orbit(phantom()->grid(), o.azimuthDeg, o.elevationDeg, o.zoom), lit, o.initial.size);
+                                Camera::orbit(phantom()->grid(), o.initial.view.azimuthDeg, o.initial.view.elevationDeg,
+                                                        o.initial.view.zoom), lit, o.initial.size);
   TileLevel all;
   all.rgba = expected.rgba;
   all.pixelCount = expected.width * expected.height;

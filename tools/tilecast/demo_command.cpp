@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.hpp"
+#include "cli_parameters.hpp"
 #include "serve_command.hpp"
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
@@ -41,11 +42,14 @@ class DemoServer {
     transport::ServerOptions s;
     s.controlEndpoint = o.bind;
     if (s.controlEndpoint.size() > 2 && s.controlEndpoint.ends_with(":0")) s.controlEndpoint.back() = '*';
-    s.initial.size = parseSize(o.size, "--size");
+    // The frame's size and levels are parameters of the one table, checked as serve checks them.
     try {
-      s.initial.refinement = Refinement::fromLevels(o.levels);
+      ParameterSet given;
+      given.setText("size", o.size);
+      given.setText("levels", std::to_string(o.levels));
+      applyParameters(given, s.initial);
     } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("--levels: ") + e.what());
+      throwAsUsageError(e);
     }
     auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
     m_server = std::make_unique<transport::Server>(Scene::single(volume, defaultTransferFunction(*volume)), s);
@@ -101,7 +105,7 @@ void run(const DemoOptions& o) {
     w.quitAfterFrames = o.frames;
     w.turntable = o.frames > 0;  // frames to count: the camera turns after each one
     w.turntableStepDeg = o.stepDeg;
-    const ImageSize size = parseSize(o.window, "--window");
+    const ImageSize size = parseWindowSize(o.window, "--window");
     w.windowWidth = size.width;
     w.windowHeight = size.height;
     if (viewer::runViewerWindow(w) != 0) throw std::runtime_error("the viewer failed (see above)");

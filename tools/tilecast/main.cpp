@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   tilecast::cli::addViewCommand(app);
   tilecast::cli::addDemoCommand(app);
   tilecast::cli::addDiffCommand(app);
+  tilecast::cli::addParamsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

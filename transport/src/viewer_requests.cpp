@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "tilecast/histogram.hpp"
 #include "tilecast/render_settings.hpp"
@@ -30,15 +31,9 @@ json paramsJson(const RenderSettings& s) {
   const Lighting& l = s.lighting;
   return {{"mode", toString(s.mode)}, {"shade", s.shade},
           {"light", {l.ambient, l.diffuse, l.specular, l.shininess}},
-          {"quality", s.qualityDb}, {"stepMm", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate},
+          {"quality", s.qualityDb}, {"step", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate},
           // NaN (chosen for the quality target) has no JSON spelling: null says the same.
           {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}};
-}
-
-double finiteNumber(const json& j, const char* field) {
-  if (!j.is_number() || !std::isfinite(j.get<double>()))
-    throw std::invalid_argument(std::string("field '") + field + "': expected finite numbers");
-  return j.get<double>();
 }
 
 }  // namespace
@@ -47,8 +42,11 @@ json histogramReply(const Volume& volume, const FrameRequest& current, const jso
   int bins = 256;
   if (request.contains("bins")) {
     const json& b = request["bins"];
-    if (!b.is_number_integer() || b.get<long long>() < 1 || b.get<long long>() > 4096)
-      throw std::invalid_argument("field 'bins': expected an integer in 1..4096");
+    if (!b.is_number_integer() || b.get<long long>() < 1 || b.get<long long>() > 4096) {
+      const std::string shown = b.dump(-1, ' ', false, json::error_handler_t::replace);
+      throw std::invalid_argument("bins: expected an integer in 1..4096, got " +
+                                  (shown.size() > 40 ? shown.substr(0, 37) + "..." : shown));
+    }
     bins = b.get<int>();
   }
   const ValueHistogram h = computeHistogram(volume, bins);
@@ -76,32 +74,6 @@ json frameStatsReply(const RenderHandle& current) {
             {"ertAlpha", s.ertAlpha}, {"predictedPsnrDb", psnr}, {"rays", s.rays},
             {"samples", s.samples}, {"threads", s.threads}, {"emptyTiles", s.emptyTiles}});
   return r;
-}
-
-void applyTileAndLight(const json& req, FrameRequest& next) {
-  if (req.contains("tile")) {
-    const json& t = req["tile"];
-    if (!t.is_number_integer()) throw std::invalid_argument("field 'tile': expected an integer tile size in pixels");
-    const int tile = t.get<int>();
-    // With `levels` too, the tile holds several cells of the given levels (as `render --levels --tile`).
-    if (req.contains("levels")) {
-      Refinement r{next.refinement.levels, tile};
-      r.validate();
-      next.refinement = r;
-    } else {
-      next.refinement = Refinement::fromTileSize(tile);
-    }
-  }
-  if (req.contains("light")) {
-    const json& l = req["light"];
-    if (!l.is_array() || l.size() != 4)
-      throw std::invalid_argument("field 'light': expected [ambient, diffuse, specular, shininess]");
-    Lighting light{finiteNumber(l[0], "light"), finiteNumber(l[1], "light"), finiteNumber(l[2], "light"),
-                   finiteNumber(l[3], "light")};
-    if (light.ambient < 0 || light.diffuse < 0 || light.specular < 0 || light.shininess < 0)
-      throw std::invalid_argument("field 'light': every coefficient must be >= 0");
-    next.settings.lighting = light;
-  }
 }
 
 }  // namespace tilecast::transport

@@ -67,7 +67,7 @@ Camera cameraFor(const Grid& grid, const OrbitView& v) {
     const double distance = orbit.orthoHeightMm / 2 / std::tan(orbit.fovYDeg * std::numbers::pi / 360);
     eye = orbit.lookAt + shift - normalize(orbit.lookAt - orbit.eye) * distance;
   }
-  // As the server's look-at request does: the current projection and field of view are kept.
+  // As the server's look-at request does, given this field of view (cameraRequests sends it).
   return Camera::lookAtCamera(eye, orbit.lookAt + shift, orbit.up, p, orbit.fovYDeg);
 }
 
@@ -82,11 +82,18 @@ double mmPerPixel(const Grid& grid, const OrbitView& v, int heightPx) {
 std::vector<json> cameraRequests(const Grid* grid, const OrbitView& v, const OrbitView* previous) {
   json orbit = {{"type", "set_camera"}, {"azimuth", v.azimuthDeg}, {"elevation", v.elevationDeg},
                 {"zoom", v.zoom}, {"ortho", v.ortho}};
+  // The server keeps `fov` from request to request (a pan's look-at request sets the zoomed one),
+  // so a perspective orbit restates the orbit's own. (An orthographic orbit takes none: the
+  // server refuses it there, where zoom alone sets the view's size.)
+  if (!v.ortho) orbit["fov"] = Camera{}.fovYDeg;
   if (!v.panned() || !grid) return {orbit};
   std::vector<json> out;
   if (!previous || previous->zoom != v.zoom || previous->ortho != v.ortho) out.push_back(orbit);
   const Camera c = cameraFor(*grid, v);
-  out.push_back({{"type", "set_camera"}, {"eye", vec(c.eye)}, {"lookAt", vec(c.lookAt)}, {"up", vec(c.up)}});
+  // With its field of view: the orbit's, narrowed by the zoom (perspective), or the one that makes
+  // the orthographic view height at the look-at point the orbit's.
+  out.push_back({{"type", "set_camera"}, {"eye", vec(c.eye)}, {"lookAt", vec(c.lookAt)}, {"up", vec(c.up)},
+                 {"fov", c.fovYDeg}});
   return out;
 }
 

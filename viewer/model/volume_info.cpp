@@ -62,7 +62,7 @@ RenderSettings parseSettings(const json& p) {
   if (!l.is_array() || l.size() != 4) bad("params.light");
   s.lighting = {finite(l[0], "params.light"), finite(l[1], "params.light"), finite(l[2], "params.light"),
                 finite(l[3], "params.light")};
-  s.stepMm = finite(p.value("stepMm", json(0)), "params.stepMm");
+  s.stepMm = finite(p.value("step", json(0)), "params.step");
   s.isoValue = finite(p.value("iso", json(0)), "params.iso");
   s.qualityDb = finite(p.value("quality", json(s.qualityDb)), "params.quality");
   // null: chosen for the quality target (RenderSettings' NaN, which JSON cannot spell).

@@ -82,6 +82,7 @@ ViewerApp::ViewerApp(GLFWwindow* window, const WindowOptions& options)
         LinkOptions l;
         l.endpoint = options.endpoint;
         l.receiveHighWaterMark = options.receiveHighWaterMark;
+        l.curve = options.curve;
         l.wake = [] { glfwPostEmptyEvent(); };  // thread-safe: ends glfwWaitEvents on the UI thread
         return l;
       }()),
@@ -263,12 +264,12 @@ void ViewerApp::beginMotion(Clock::time_point at) {
     return;
   m_motionStep = true;
   m_lastMotionStepMm = m_chosenStepMm;
-  m_ticketSent = m_link.send({{"type", "set_params"}, {"stepMm", m_chosenStepMm}}, at);
+  m_ticketSent = m_link.send({{"type", "set_params"}, {"step", m_chosenStepMm}}, at);
 }
 
 void ViewerApp::endMotion(Clock::time_point at) {
   if (!std::exchange(m_motionStep, false)) return;
-  m_ticketSent = m_link.send({{"type", "set_params"}, {"stepMm", 0}}, at);
+  m_ticketSent = m_link.send({{"type", "set_params"}, {"step", 0}}, at);
 }
 
 void ViewerApp::setView(const OrbitView& view, Clock::time_point at) {
@@ -309,7 +310,7 @@ void ViewerApp::sendPreset(const std::string& preset, Clock::time_point at) {
       return;
     }
   }
-  m_ticketSent = m_link.send({{"type", "set_transfer_function"}, {"preset", preset}}, at);
+  m_ticketSent = m_link.send({{"type", "set_transfer_function"}, {"tf", preset}}, at);
 }
 
 void ViewerApp::pointerPress(PointerButton b, double x, double y, bool shift, Clock::time_point at) {

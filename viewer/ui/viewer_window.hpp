@@ -4,7 +4,10 @@
 #pragma once
 
 #include <cmath>
+#include <optional>
 #include <string>
+
+#include "tilecast/transport/curve.hpp"
 
 namespace tilecast::viewer {
 
@@ -23,6 +26,8 @@ struct WindowOptions {
   double scriptTimeoutS = 120;   ///< a script's wait-complete gives up after this long
   /// The camera to set once connected (NaN: leave the server's); as `render --azimuth ...`.
   double azimuthDeg = NAN, elevationDeg = NAN, zoom = NAN;
+  /// CURVE: this viewer's key pair and the server's public key (--key, --server-key). Without it, plain TCP.
+  std::optional<transport::CurveClientOptions> curve;
 };
 
 /// True if a window can be opened here (an X or Wayland display is set and answers). Leaves GLFW

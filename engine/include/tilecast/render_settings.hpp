@@ -46,7 +46,7 @@ struct RenderSettings {
   /// this target from the scene's data and transfer function (see quality.hpp). 0: no target, the
   /// fixed defaults (half the smallest voxel spacing, early termination at 0.99).
   double qualityDb = 45;
-  /// Sample spacing along a ray; 0: chosen for qualityDb.
+  /// Sample spacing along a ray; 0: chosen for qualityDb. Never below smallestStepMm().
   double stepMm = 0;
   bool shade = true;  ///< composite and iso: Blinn–Phong with a headlight
   Lighting lighting;
@@ -55,7 +55,10 @@ struct RenderSettings {
   double ertAlpha = NAN;
   double isoValue = 0;
   Vec3 background{0, 0, 0};
-  /// MIP, MinIP and average: the data window mapped to black..white (lo == hi: the volume's range).
+  /// MIP, MinIP and average: the data window mapped to black..white. Composite: the volume's
+  /// range is mapped onto it, i.e. the transfer function's value axis is shifted and scaled so
+  /// that what it showed at the range's ends it shows at the window's (a narrower window
+  /// compresses the function's features into it). lo == hi: the volume's range, no change.
   ValueRange window{0, 0};
   /// X-ray: μ(v) = muPerMm · max(0, (v − muZeroValue) / (range.hi − muZeroValue)), in 1/mm.
   double muPerMm = 0.02;
@@ -74,14 +77,30 @@ struct RenderSettings {
   int tileSize = 16;  ///< one-shot render(): pixels per tile, the unit of parallel work
 };
 
+/// The smallest step, as a fraction of the smallest voxel spacing. Below it a ray's float
+/// parameter can hardly advance (a step of 1e-300 mm is 0 as a float, and the ray never moves);
+/// the stability tests use steps of 1/1600 voxel.
+inline constexpr double kMinStepVoxels = 1.0 / 4096;
+/// A frame's sample budget, per pixel: a ray across the volume's whole diagonal may take at most
+/// 2^18 samples (the stability tests take 10^5 through a thin slab). It bounds what any step,
+/// given or chosen from a quality target, can make a frame cost: a 128 × 128 frame at most
+/// 2^32 samples, under a minute on two cores, where 1e-4 mm on the CT head would be 4 × 10^6
+/// samples per ray.
+inline constexpr double kMaxSamplesPerPixel = 262144;
+
+/// The smallest step a frame of this grid may use, given or chosen: kMinStepVoxels of its
+/// smallest spacing, or what takes kMaxSamplesPerPixel samples across its diagonal, the larger.
+double smallestStepMm(const Grid& grid);
+
 /// The settings a frame of `scene` at `size` is rendered with: every value checked and the
 /// defaults that do not need the renderer made concrete for the scene's first field (window,
 /// muZeroValue; with qualityDb 0 also stepMm and ertAlpha). Under a quality target, stepMm 0 and
 /// ertAlpha NaN stay as they are: the frame chooses them when it starts (chooseSampling() in
-/// quality.hpp says what it will choose). The one place where settings are validated;
-/// render(), Engine::render() and the reference renderer all go through it. Throws
-/// std::invalid_argument naming the field that is wrong (a non-positive size or step, a NaN
-/// parameter, composite mode without a transfer function, ...). Thread-safe.
+/// quality.hpp says what it will choose, never below smallestStepMm()). The one place where
+/// settings are validated; render(), Engine::render() and the reference renderer all go through
+/// it. Throws std::invalid_argument naming the field that is wrong (a size beyond kMaxImageSide,
+/// a step below smallestStepMm(), a NaN parameter, composite mode without a transfer function,
+/// ...). Thread-safe.
 RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scene, ImageSize size);
 
 }  // namespace tilecast

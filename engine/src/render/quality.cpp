@@ -177,9 +177,12 @@ SamplingChoice search(const Scene& scene, const RenderSettings& s) {
     return c;
   }
   ProbeJudge judge(scene, s, probeRays(scene.primary().volume->grid()), spacing);
-  for (double h = kCoarsestStep * spacing; h >= kFinestStep * spacing * 0.999; h /= kLadder) {
-    c.stepMm = h;
-    const double rms = judge.rms(h, c.ertAlpha);
+  // A chosen step obeys the same bounds as a given one (the smallest step, the sample budget).
+  const double floorMm = smallestStepMm(scene.primary().volume->grid());
+  const double finest = std::max(kFinestStep * spacing, floorMm);
+  for (double h = std::max(kCoarsestStep * spacing, finest); h >= finest * 0.999; h /= kLadder) {
+    c.stepMm = std::max(h, floorMm);
+    const double rms = judge.rms(c.stepMm, c.ertAlpha);
     c.predictedPsnrDb = psnrOf(rms);
     if (rms <= allowedRms(s.qualityDb, kMarginDb)) return c;
   }
@@ -233,8 +236,10 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   // The view's own pixels: finer while they miss the target, coarser (at most two rungs) while
   // they beat it with room to spare.
   double rms = judge.rms(c.stepMm, c.ertAlpha);
-  while (rms > allowed && c.stepMm / kLadder >= kFinestStep * spacing * 0.999) {
-    c.stepMm /= kLadder;
+  const double floorMm = smallestStepMm(scene.primary().volume->grid());
+  const double finest = std::max(kFinestStep * spacing, floorMm);
+  while (rms > allowed && c.stepMm / kLadder >= finest * 0.999) {
+    c.stepMm = std::max(c.stepMm / kLadder, floorMm);
     rms = judge.rms(c.stepMm, c.ertAlpha);
   }
   for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= kCoarsestStep * spacing * 1.001; ++rung) {
