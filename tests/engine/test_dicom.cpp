@@ -3,6 +3,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <map>
 
 #include "dicom_test_util.hpp"
 #include "tilecast/volume_io.hpp"
@@ -251,4 +254,139 @@ TEST_CASE("the shared MR series loads with the geometry its files state", "[io][
   CHECK(v.range().hi == 1826);
   CHECK(v.metadata.modality == "MR");
   CHECK(v.metadata.seriesUid == "1.3.6.1.4.1.14519.5.2.1.149357697745643823053302398129943470751");
+}
+
+namespace {
+
+std::string readFile(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void writeFile(const fs::path& file, const std::string& bytes) {
+  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+void put16(std::string& b, std::size_t at, std::uint16_t v) { b[at] = char(v & 0xFF), b[at + 1] = char(v >> 8); }
+void put32(std::string& b, std::size_t at, std::uint32_t v) {
+  put16(b, at, std::uint16_t(v)), put16(b, at + 2, std::uint16_t(v >> 16));
+}
+std::uint16_t get16(const std::string& b, std::size_t at) {
+  return std::uint16_t(std::uint8_t(b[at]) | std::uint8_t(b[at + 1]) << 8);
+}
+
+// Where each element of an explicit-VR meta group written by GDCM starts, and where the group ends.
+struct MetaLayout {
+  struct Element {
+    std::size_t offset, header;
+    std::uint32_t length;
+  };
+  std::map<std::uint16_t, Element> elements;
+  std::size_t end = 0;
+};
+
+MetaLayout metaLayout(const std::string& b) {
+  REQUIRE(b.compare(128, 4, "DICM") == 0);
+  MetaLayout m;
+  std::size_t p = 132;
+  while (get16(b, p) == 0x0002) {
+    std::string vr = b.substr(p + 4, 2);
+    bool vl32 = vr == "OB" || vr == "OW" || vr == "UN" || vr == "UT" || vr == "SQ";
+    std::size_t header = vl32 ? 12 : 8;
+    std::uint32_t length = vl32 ? std::uint32_t(get16(b, p + 8)) | std::uint32_t(get16(b, p + 10)) << 16 : get16(b, p + 6);
+    m.elements[get16(b, p + 2)] = {p, header, length};
+    p += header + length;
+  }
+  m.end = p;
+  return m;
+}
+
+}  // namespace
+
+// GDCM asserts (aborting the process) on these meta groups instead of failing; each must be a
+// VolumeError naming the file, the element and what was expected, whether the file is loaded by
+// name or found in a folder.
+TEST_CASE("a malformed File Meta Information group is refused naming the file and element", "[io][dicom]") {
+  TempDir dir;
+  const fs::path good = dir / "good.dcm";
+  dicomtest::Slice{}.write(good);
+  CHECK_NOTHROW(loadVolume(good));
+  const std::string original = readFile(good);
+  const MetaLayout meta = metaLayout(original);
+  REQUIRE(meta.elements.count(0x0001));
+  REQUIRE(meta.elements.count(0x0002));
+  REQUIRE(meta.elements.count(0x0010));
+  const auto version = meta.elements.at(0x0001), sopClass = meta.elements.at(0x0002), ts = meta.elements.at(0x0010);
+  REQUIRE(version.header == 12);
+
+  struct Case {
+    const char* what;
+    std::string bytes;
+    std::vector<const char*> expected;
+  };
+  std::vector<Case> cases;
+  auto edited = [&](auto&& edit) {
+    std::string b = original;
+    edit(b);
+    return b;
+  };
+  // The fuzz finding: (0002,0001) declaring 160 MB in a file of a few hundred bytes.
+  cases.push_back({"a value longer than the file",
+                   edited([&](std::string& b) { put32(b, version.offset + 8, 0x0A000002); }),
+                   {"FileMetaInformationVersion (0002,0001)", "declares a value of 167772162 bytes", "remain in the file"}});
+  cases.push_back({"the same without the preamble", cases.back().bytes.substr(132),
+                   {"FileMetaInformationVersion (0002,0001)", "remain in the file"}});
+  cases.push_back({"an undefined length", edited([&](std::string& b) { put32(b, version.offset + 8, 0xFFFFFFFF); }),
+                   {"FileMetaInformationVersion (0002,0001)", "undefined length"}});
+  cases.push_back({"a file that ends with the meta group", original.substr(0, meta.end),
+                   {"File Meta Information (0002,xxxx)", "expected the data set to follow"}});
+  cases.push_back({"a file that ends inside an element's header", original.substr(0, sopClass.offset + 5),
+                   {"MediaStorageSOPClassUID (0002,0002)", "ends inside the element's header"}});
+  cases.push_back({"a sequence in the group", edited([&](std::string& b) { b.replace(sopClass.offset + 4, 2, "SQ"); }),
+                   {"MediaStorageSOPClassUID (0002,0002)", "sequence"}});
+  cases.push_back({"no VR in an explicit group",
+                   edited([&](std::string& b) { b.replace(sopClass.offset + 4, 2, std::string(2, '\0')); }),
+                   {"MediaStorageSOPClassUID (0002,0002)", "not a value representation"}});
+  cases.push_back({"an unknown transfer syntax", edited([&](std::string& b) {
+                     b.replace(ts.offset + ts.header, ts.length, std::string("1.2.3").append(ts.length - 5, '\0'));
+                   }),
+                   {"TransferSyntaxUID (0002,0010)", "'1.2.3' is not a transfer syntax"}});
+  cases.push_back({"no transfer syntax", edited([&](std::string& b) { put16(b, ts.offset + 2, 0x0011); }),
+                   {"TransferSyntaxUID (0002,0010)", "missing"}});
+  {
+    // The group in implicit VR (as old GE files have it), with the version's length too long.
+    std::string implicit = original.substr(0, 132);
+    for (const auto& [element, e] : meta.elements) {
+      std::string head(8, '\0');
+      put16(head, 0, 0x0002), put16(head, 2, element);
+      put32(head, 4, element == 0x0001 ? 0x7FFFFFF0u : e.length);
+      implicit += head + original.substr(e.offset + e.header, e.length);
+    }
+    cases.push_back({"an implicit-VR group with a value longer than the file", implicit + original.substr(meta.end),
+                     {"FileMetaInformationVersion (0002,0001)", "remain in the file"}});
+  }
+  {
+    // A command element (0000,0000) of implicit VR before explicit-VR data elements.
+    std::string b(128, '\0');
+    b += "DICM";
+    b += std::string("\0\0\0\0\4\0\0\0\0\0\0\0", 12);
+    b += original.substr(meta.end);
+    cases.push_back({"a leading command element", b, {"command element (0000,0000)"}});
+  }
+
+  for (const Case& c : cases) {
+    INFO(c.what);
+    TempDir folder;
+    const fs::path file = folder / "bad.dcm";
+    writeFile(file, c.bytes);
+    std::string message = errorOf([&] { loadVolume(file); });
+    CHECK_THAT(message, Contains("bad.dcm"));
+    for (const char* e : c.expected) CHECK_THAT(message, Contains(e));
+    if (get16(c.bytes, c.bytes.compare(128, 4, "DICM") == 0 ? 132 : 0) != 0x0002) continue;
+    // Found in a folder (without the .dcm name, as slices often are), it is still that error.
+    fs::rename(file, folder / "bad");
+    message = errorOf([&] { loadVolume(folder.path); });
+    CHECK_THAT(message, Contains((folder / "bad").string() + ":"));
+    for (const char* e : c.expected) CHECK_THAT(message, Contains(e));
+  }
 }
