@@ -9,6 +9,7 @@
 
 #include "dicom_test_util.hpp"
 #include "tilecast/volume_io.hpp"
+#include "../error_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace tilecast;
@@ -16,17 +17,9 @@ using Catch::Matchers::Contains;
 using dicomtest::Slice;
 using dicomtest::TempDir;
 
+using tilecast::test::errorOf;
+
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 // n slices of a series along `normal` from `origin`, slice k filled with 1000 + 10k, written in
 // reverse file-name order so that only the positions can sort them.
 std::vector<Slice> series(int n, Vec3 origin, Vec3 row, Vec3 col, double gapMm) {

@@ -9,23 +9,16 @@
 
 #include "dicom_test_util.hpp"
 #include "tilecast/volume_io.hpp"
+#include "../error_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace tilecast;
 using Catch::Matchers::Contains;
 using dicomtest::TempDir;
 
+using tilecast::test::errorOf;
+
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 // A 4 × 3 × 2 volume whose voxel (i, j, k) holds i + 10 j + 100 k, in the given type.
 struct NiftiSpec {
   int datatype = DT_INT16;

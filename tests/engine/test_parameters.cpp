@@ -8,23 +8,16 @@
 
 #include "render_test_util.hpp"
 #include "tilecast/tilecast.hpp"
+#include "../error_text.hpp"
 
 using namespace tilecast;
 using tilecast::test::bitEqual;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
+using tilecast::test::errorOf;
+
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 ParameterSet json(const std::string& text, ParameterRequest request = ParameterRequest::Params) {
   return ParameterSet::fromJson(text, request);
 }

@@ -6,23 +6,16 @@
 
 #include "dicom_test_util.hpp"
 #include "tilecast/volume_io.hpp"
+#include "../error_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace tilecast;
 using Catch::Matchers::Contains;
 using dicomtest::TempDir;
 
+using tilecast::test::errorOf;
+
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 // A 16-bit RTDOSE of frames × 3 × 2, stored value of voxel (i, j, f) = 100 f + 10 j + i.
 struct Dose16 {
   int frames = 4;

@@ -9,22 +9,15 @@
 #include "tilecast/rasterize.hpp"
 #include "tilecast/rt_struct.hpp"
 #include "tilecast/volume_io.hpp"
+#include "../error_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace tilecast;
 using Catch::Matchers::Contains;
 
+using tilecast::test::errorOf;
+
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 fs::path rtDir() { return fs::path(TILECAST_SHARED_DATA) / "dicom-rt"; }
 
 Contour square(double x0, double y0, double x1, double y1, double z) {

@@ -18,14 +18,16 @@
 #include "tilecast/transport/curve.hpp"
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
+#include "../error_text.hpp"
 
 using namespace tilecast;
 using namespace tilecast::transport;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
+using tilecast::test::errorOf;
 
+namespace {
 struct TempDir {
   fs::path path;
   TempDir() {
@@ -42,15 +44,6 @@ struct TempDir {
 std::shared_ptr<const Volume> phantom() {
   static const auto v = std::make_shared<const Volume>(makeSheppLogan(32));
   return v;
-}
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 // Waits for a condition the server reaches on its own thread; false after `timeoutMs`.
