@@ -65,7 +65,8 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
     m_empty[std::size_t(c)] = m_prefix[std::size_t(read.last) + 1] - m_prefix[std::size_t(read.first)] == 0;
   }
-  m_reach = chessboardReach(m_grid, m_empty);
+  // Pre-integrated segments cross faces between transparent cells: they cannot leap.
+  if (!preIntegrated) m_reach = chessboardReach(m_grid, m_empty);
 }
 
 }  // namespace tilecast::detail

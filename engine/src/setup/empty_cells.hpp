@@ -31,6 +31,7 @@ class EmptyCells {
   // Per cell, its chessboard distance in cells to the nearest cell that is not empty (0 for those,
   // at most kMaxReach; outside the grid counts as empty): every cell less than reach(c) cells
   // from c on every axis is empty, so a ray may leap across that cube at once (space leaping).
+  // Point-sampled classification only (empty for pre-integration).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between
