@@ -39,6 +39,7 @@ add_library(tilecast_engine SHARED
   src/render/quality.cpp
   src/sink/tile_sink.cpp
   src/sink/image_assembler.cpp
+  src/schedule/ready_heaps.cpp
   src/schedule/schedulers.cpp
   src/schedule/frame_state.cpp
   src/schedule/frame.cpp

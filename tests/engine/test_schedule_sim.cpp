@@ -147,6 +147,26 @@ TEST_CASE("a workload from a trace keeps the measured costs", "[engine][sim]") {
   CHECK_THROWS_WITH(SimWorkload::fromTrace(s.trace), Catch::Contains("cancelled"));
 }
 
+TEST_CASE("several runs of a frame cost the median of each tile-level's measurements", "[engine][sim]") {
+  const SimWorkload a = irregularWorkload(4, 3, 3);
+  SimWorkload b = a, c = a;
+  b.costMs[5] = 40 * a.costMs[5];  // preempted in one run
+  c.costMs[5] = 1.1 * a.costMs[5];
+  c.costMs[7] = 0.5 * a.costMs[7];
+  const std::vector<SimWorkload> runs = {a, b, c};
+  const SimWorkload m = SimWorkload::medianOf(runs);
+  CHECK(m.costMs[5] == 1.1 * a.costMs[5]);
+  CHECK(m.costMs[7] == a.costMs[7]);
+  CHECK(m.costMs[0] == a.costMs[0]);
+  const std::vector<SimWorkload> two = {a, c};
+  CHECK(SimWorkload::medianOf(two).costMs[7] == Approx(0.75 * a.costMs[7]));
+  SimWorkload other = irregularWorkload(4, 3, 3);
+  other.tileLevels[2] = 1;  // another frame: one more empty tile
+  const std::vector<SimWorkload> mixed = {a, other};
+  CHECK_THROWS_WITH(SimWorkload::medianOf(mixed), Catch::Contains("not of the same frame"));
+  CHECK_THROWS_AS(SimWorkload::medianOf({}), std::invalid_argument);
+}
+
 TEST_CASE("a filled tile has one task: its finer levels are never scheduled", "[engine][sim]") {
   // Of sampleFrame's 3 × 2 tiles in 2 levels, tile (2,1) was empty: its level 0 is a fill.
   FrameStats s = sampleFrame();

@@ -17,7 +17,7 @@ namespace tilecast::cli {
 namespace {
 
 struct SimulateOptions {
-  std::string trace;
+  std::vector<std::string> traces;
   std::vector<int> procs{kSweepProcessors.begin(), kSweepProcessors.end()};
   std::string csv;
   bool noOverhead = false;
@@ -27,7 +27,7 @@ const char* policyTitle(Scheduler s) {
   switch (s) {
     case Scheduler::Levels: return "levels: a shared tile counter per level, barrier between levels";
     case Scheduler::Queues: return "queues (Hancock & Hubbold): per-processor tile queues, round-robin over levels, steal 1/N";
-    case Scheduler::FlowGraph: return "flowgraph: one shared priority queue, coarsest level first (as oneTBB node priorities)";
+    case Scheduler::FlowGraph: return "flowgraph: per-processor ready heaps, coarsest level then most expensive first, steal the most urgent";
   }
   return "?";
 }
@@ -73,17 +73,30 @@ void writeCsv(const std::string& file, const std::vector<SimResult>& rows) {
 void run(const SimulateOptions& o) {
   for (int p : o.procs)
     if (p < 1 || p > 4096) throw UsageError("--procs: processor counts must be in 1..4096, got " + std::to_string(p));
-  FrameStats frame = readChromeTraceFrame(o.trace);
+  std::vector<SimWorkload> runs;
+  FrameStats frame;
+  for (const std::string& trace : o.traces) {
+    frame = readChromeTraceFrame(trace);
+    try {
+      runs.push_back(SimWorkload::fromTrace(frame.trace));
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(trace + ": " + e.what());
+    }
+  }
   SimWorkload work;
   try {
-    work = SimWorkload::fromTrace(frame.trace);
+    work = SimWorkload::medianOf(runs);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(o.trace + ": " + e.what());
+    std::string names;
+    for (const std::string& trace : o.traces) names += (names.empty() ? "" : ", ") + trace;
+    throw std::runtime_error(names + ": " + e.what());
   }
   SimOptions options;
   if (o.noOverhead) options.cost = CostModel::zero();
 
-  std::printf("trace: %s\n", o.trace.c_str());
+  for (const std::string& trace : o.traces) std::printf("trace: %s\n", trace.c_str());
+  if (o.traces.size() > 1)
+    std::printf("each tile-level costs the median of its %zu measurements; the last trace's frame:\n", o.traces.size());
   std::printf("frame: %d x %d tiles, %d levels, %d tile-levels; measured %.3f ms on %d threads "
               "(level 0 done at %.3f ms)\n",
               work.tilesX, work.tilesY, work.levels, work.tasks(), frame.totalMs, frame.threads, frame.level0Ms);
@@ -105,7 +118,9 @@ void addSimulateCommand(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
   CLI::App* cmd = app.add_subcommand(
       "simulate", "Replay a frame trace on P virtual processors under each scheduler (speed-up, response time)");
-  cmd->add_option("TRACE", o->trace, "Chrome trace JSON written by `tilecast render --trace`")
+  cmd->add_option("TRACE", o->traces,
+                  "Chrome trace JSON written by `tilecast render --trace`; several traces of the same frame: "
+                  "each tile-level costs the median of its measurements")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--procs", o->procs, "Processor counts, comma-separated")->delimiter(',')->capture_default_str();

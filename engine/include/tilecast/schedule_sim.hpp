@@ -18,10 +18,11 @@
 ///   renders one level of its front tile and moves the tile to its back; an idle processor takes
 ///   ceil(n/P) tiles from the front of the fullest queue. Tiles in flight (being rendered, or being
 ///   moved by a thief) cannot be stolen.
-/// - FlowGraph: oneTBB sends the bodies of prioritised nodes through one graph-wide priority queue,
-///   so the model is a single ready queue, coarsest level first and oldest first within a level.
-///   Every idle processor takes from it; takes are serialised (flowGraphTaskUs each, one at a time),
-///   which is what limits this policy at high P. A finished level makes the tile's next level ready.
+/// - FlowGraph: one ready heap per processor, as runFlowGraph: tiles dealt round-robin; a
+///   processor takes its own best item (coarsest level, then the largest predicted cost from the
+///   previous level's samples, then row-major), an idle one the most urgent top of any other heap;
+///   a finished level puts the tile's next level into the finishing processor's heap. Nothing is
+///   shared by all processors, so no take is serialised.
 ///
 /// Thread safety: pure functions of their arguments.
 #pragma once
@@ -36,14 +37,18 @@
 namespace tilecast {
 
 /// What scheduling costs beyond the tile-levels' own work, in microseconds of one processor's time.
-/// The defaults are round figures of the right order for a current x86 server: an uncontended lock
-/// or a deque push/pop costs tens to hundreds of nanoseconds, a cache line fetched from another core
-/// about 0.1 µs, and a steal touches several such lines (and often fails).
+/// The per-task costs are fitted to measured frames and frozen here: a one-thread frame's tile
+/// phase minus its tile-levels' summed cost, per task (`bench/fit_schedule_model.py`, CT head,
+/// 512×512, 5 levels, medians of 5; BENCHMARKS.md §2). With them the model predicts the measured
+/// 2-thread tile phase of every scheduler within 1.1 %. Steals and barriers are too rare at two
+/// threads to fit; theirs are round figures of the right order (a cache line fetched from another
+/// core costs about 0.1 µs, and a steal or barrier round touches several).
 struct CostModel {
-  double flowGraphTaskUs = 1.0;     ///< FlowGraph: take a body from the shared priority queue (serialised)
-  double queuePopUs = 0.5;          ///< Queues: lock the local queue, pop the front, push the tile back
-  double counterTakeUs = 0.2;       ///< Levels: fetch_add on the shared tile counter (one contended line)
-  double stealUs = 5.0;             ///< Queues: one steal (lock two queues, move ceil(n/P) tiles)
+  double flowGraphTaskUs = 0.72;    ///< FlowGraph: pop the own heap, spawn the level's body, run it
+  double queuePopUs = 0.46;         ///< Queues: lock the local queue, pop the front, push the tile back
+  double counterTakeUs = 0.47;      ///< Levels: take a tile of the level (parallel_for's range split)
+  double stealUs = 5.0;             ///< Queues: one steal (lock two queues, move ceil(n/P) tiles); FlowGraph:
+                                    ///< look at every heap's top, take one item, wake a thread
   double barrierUsPerRound = 10.0;  ///< Levels: a barrier costs this × ceil(log2 P) (a tree barrier)
 
   static CostModel zero() { return {0, 0, 0, 0, 0}; }
@@ -58,6 +63,7 @@ struct SimWorkload {
   int tilesX = 0, tilesY = 0, levels = 0;
   std::vector<double> costMs;
   std::vector<int> pixels;
+  std::vector<std::uint64_t> samples;  ///< per tile-level, as costMs; may be empty (unknown)
   std::vector<int> tileLevels;
 
   /// From a complete frame's trace; the grid and level count are the largest indices + 1, and a
@@ -65,6 +71,11 @@ struct SimWorkload {
   /// is empty, misses or repeats a tile-level (a cancelled frame), holds a level of a filled tile
   /// other than its fill, or holds a record that ends before it starts.
   static SimWorkload fromTrace(std::span<const TaskRecord> trace);
+  /// The same frame measured several times: each tile-level costs the median of its measured
+  /// costs (its sample count is the first's), so a task the OS preempted in one run does not
+  /// count as its cost. Throws std::invalid_argument if the runs differ in grid, levels or filled
+  /// tiles, or if there are none.
+  static SimWorkload medianOf(std::span<const SimWorkload> runs);
   /// Every tile's level k costs levelCostMs[k] and renders levelPixels[k] pixels (same lengths).
   static SimWorkload uniform(int tilesX, int tilesY, std::span<const double> levelCostMs,
                              std::span<const int> levelPixels);

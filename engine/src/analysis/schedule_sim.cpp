@@ -50,6 +50,7 @@ SimWorkload SimWorkload::fromTrace(std::span<const TaskRecord> trace) {
   // The levels a filled tile lacks stay at cost 0 and no pixels.
   w.costMs.assign(n, 0.0);
   w.pixels.assign(n, 0);
+  w.samples.assign(n, 0);
   std::vector<char> seen(n, 0);
   for (const TaskRecord& r : trace) {
     const std::size_t i = tileOf(r) * std::size_t(w.levels) + std::size_t(r.level);
@@ -61,6 +62,28 @@ SimWorkload SimWorkload::fromTrace(std::span<const TaskRecord> trace) {
       throw std::invalid_argument("simulator: tile-level " + where + " ends before it starts");
     w.costMs[i] = r.endMs - r.startMs;
     w.pixels[i] = r.pixels;
+    w.samples[i] = r.samples;
+  }
+  return w;
+}
+
+SimWorkload SimWorkload::medianOf(std::span<const SimWorkload> runs) {
+  if (runs.empty()) throw std::invalid_argument("simulator: no workloads to take the median of");
+  SimWorkload w = runs.front();
+  for (const SimWorkload& r : runs) {
+    r.validate();
+    if (r.tilesX != w.tilesX || r.tilesY != w.tilesY || r.levels != w.levels || r.tileLevels != w.tileLevels)
+      throw std::invalid_argument("simulator: the traces are not of the same frame (grid " + std::to_string(r.tilesX) +
+                                  "x" + std::to_string(r.tilesY) + ", " + std::to_string(r.levels) +
+                                  " levels, or other empty tiles, against " + std::to_string(w.tilesX) + "x" +
+                                  std::to_string(w.tilesY) + ", " + std::to_string(w.levels) + ")");
+  }
+  std::vector<double> costs(runs.size());
+  for (std::size_t i = 0; i < w.costMs.size(); ++i) {
+    for (std::size_t r = 0; r < runs.size(); ++r) costs[r] = runs[r].costMs[i];
+    std::sort(costs.begin(), costs.end());
+    const std::size_t mid = costs.size() / 2;
+    w.costMs[i] = costs.size() % 2 ? costs[mid] : 0.5 * (costs[mid - 1] + costs[mid]);
   }
   return w;
 }

@@ -1,11 +1,13 @@
 // The event-driven policies of the scheduling simulator: Queues (Hancock & Hubbold) and FlowGraph
-// (a shared priority queue). A processor is either running a task, making a steal attempt, or
+// (per-processor ready heaps). A processor is either running a task, making a steal attempt, or
 // waiting; a waiting processor is woken whenever there may be work for it again.
 #include <algorithm>
 #include <deque>
+#include <optional>
 #include <stdexcept>
 
 #include "analysis/schedule_sim_run.hpp"
+#include "schedule/ready_heaps.hpp"
 
 namespace tilecast::sim {
 
@@ -98,56 +100,48 @@ struct QueuesPolicy {
   }
 };
 
-// oneTBB runs prioritised flow-graph tasks through one graph-wide priority queue: a spawned
-// selector task takes the highest-priority ready body. So the model is a single ready queue,
-// coarsest level first and oldest first within a level, which every idle processor serves.
-// Taking from it is serialised (one lock, one contended cache line) and costs flowGraphTaskUs.
+// runFlowGraph: the same ReadyHeaps, one per processor. A processor takes the best item of its
+// own heap (flowGraphTaskUs of its own time: nothing is shared, so nothing is serialised); an idle
+// one takes the most urgent top of any other heap (stealUs) and runs it. A tile's next level goes
+// into the heap of the processor that finished the level, ranked by that level's sample count
+// (by its measured cost in nanoseconds where the workload has no sample counts).
 struct FlowGraphPolicy {
-  struct Task {
-    Item item;
-    std::uint64_t stamp;
-  };
   const SimWorkload& work;
   const CostModel& cost;
   Run& run;
   EventQueue& events;
-  std::vector<std::deque<Task>> ready;  // by level
-  std::size_t readyCount = 0;
-  std::uint64_t stamps = 0;
-  double queueFreeUs = 0;  // the ready queue is busy with another take until then
+  detail::ReadyHeaps heaps;
   std::int64_t remaining = 0;
   std::vector<char>* waiting = nullptr;
 
-  void push(Item item) {
-    ready[std::size_t(item.level)].push_back({item, stamps++});
-    ++readyCount;
+  bool stealable() { return heaps.anyReady(); }
+  void start(int p, Item item, double atUs) {
+    events.post(atUs + run.costUs(item), p, Event::Kind::TaskDone, item, atUs);
   }
-  bool stealable() const { return readyCount > 0; }
   void dispatch(int p, double nowUs) {
     if (remaining == 0) return;
-    if (readyCount == 0) {
-      (*waiting)[std::size_t(p)] = 1;  // idle workers sleep until new work is spawned
+    if (std::optional<detail::ReadyItem> own = heaps.popOwn(p)) {
+      run.overhead(cost.flowGraphTaskUs);
+      return start(p, {own->tile, own->level}, nowUs + cost.flowGraphTaskUs);
+    }
+    std::optional<detail::ReadyItem> stolen = heaps.steal(p);
+    if (!stolen) {
+      (*waiting)[std::size_t(p)] = 1;
       return;
     }
-    Item item{};
-    for (auto& level : ready) {
-      if (level.empty()) continue;
-      item = level.front().item;
-      level.pop_front();
-      --readyCount;
-      break;
-    }
-    const double takeStartUs = std::max(nowUs, queueFreeUs);
-    queueFreeUs = takeStartUs + cost.flowGraphTaskUs;
-    run.overhead(queueFreeUs - nowUs);  // waiting for the queue is scheduling time too
-    events.post(queueFreeUs + run.costUs(item), p, Event::Kind::TaskDone, item, queueFreeUs);
+    run.overhead(cost.stealUs);
+    run.stealAttempt(true);
+    start(p, {stolen->tile, stolen->level}, nowUs + cost.stealUs);
   }
   void stealDone(int p, double nowUs) { dispatch(p, nowUs); }
   void taskDone(int p, Item item, double startUs, double nowUs) {
     run.done(item, p, startUs, nowUs);
     --remaining;
-    // The finished level's output edge makes the tile's next level ready.
-    if (item.level + 1 < work.tileLevels[std::size_t(item.tile)]) push({item.tile, item.level + 1});
+    if (item.level + 1 < work.tileLevels[std::size_t(item.tile)]) {
+      const std::size_t i = run.index(item);
+      const auto samples = work.samples.empty() ? std::uint64_t(work.costMs[i] * 1e6) : work.samples[i];
+      heaps.push(p, {item.tile, item.level + 1, detail::costClassOf(samples)});
+    }
     dispatch(p, nowUs);
   }
 };
@@ -171,9 +165,9 @@ SimResult simulateQueues(const SimWorkload& work, int processors, const SimOptio
 SimResult simulateFlowGraph(const SimWorkload& work, int processors, const SimOptions& options) {
   Run run(work, options.keepSchedule);
   EventQueue events;
-  FlowGraphPolicy policy{work, options.cost, run, events, std::vector<std::deque<FlowGraphPolicy::Task>>(
-                                                              std::size_t(work.levels))};
-  for (int t = 0; t < work.tiles(); ++t) policy.push({t, 0});
+  FlowGraphPolicy policy{work, options.cost, run, events, detail::ReadyHeaps(processors)};
+  // Dealt round-robin, as runFlowGraph deals them.
+  for (int t = 0; t < work.tiles(); ++t) policy.heaps.push(t % processors, {t, 0, 0});
   runEvents(policy, events, processors, work.tasks());
   return run.finish(Scheduler::FlowGraph, processors);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <vector>
 
 #include "core/check.hpp"
@@ -51,8 +52,9 @@ class TileLevelTasks {
         m_records(std::size_t(plan.tiles.count()) * frame.request.refinement.levels),
         m_delivered(m_records.size(), 0) {}
 
-  // Renders and delivers level `level` of tile `tile`; false if the frame was cancelled.
-  bool run(int tile, int level);
+  // Renders and delivers level `level` of tile `tile`; returns its samples, or nothing if the
+  // frame was cancelled.
+  std::optional<std::uint64_t> run(int tile, int level);
   FrameStats collect(FrameStats stats) const;
 
  private:
@@ -67,8 +69,8 @@ class TileLevelTasks {
   std::atomic<std::uint64_t> m_rays{0}, m_samples{0};
 };
 
-bool TileLevelTasks::run(int tile, int level) {
-  if (m_frame.cancelled.load(std::memory_order_relaxed)) return false;
+std::optional<std::uint64_t> TileLevelTasks::run(int tile, int level) {
+  if (m_frame.cancelled.load(std::memory_order_relaxed)) return std::nullopt;
   const FrameRequest& r = m_frame.request;
   const int slot = std::clamp(tbb::this_task_arena::current_thread_index(), 0, m_slots - 1);
   const TileRect rect = m_plan.tiles.tile(tile);
@@ -93,7 +95,7 @@ bool TileLevelTasks::run(int tile, int level) {
   job.value = m_value[std::size_t(slot)].data();
   const double t0 = m_frame.msSinceStart();
   const TileResult res = m_renderTile(job, &m_frame.cancelled);
-  if (res.cancelled) return false;
+  if (res.cancelled) return std::nullopt;
   TILECAST_CHECK_EQ(res.pixels, r.refinement.newPixels(job.width, job.height, level));
   m_rays.fetch_add(res.rays, std::memory_order_relaxed);
   m_samples.fetch_add(res.samples, std::memory_order_relaxed);
@@ -111,9 +113,9 @@ bool TileLevelTasks::run(int tile, int level) {
                         m_frame.sequence.fetch_add(1, std::memory_order_relaxed), d.fill};
     m_delivered[index] = 1;
   });
-  if (!delivered) return false;
+  if (!delivered) return std::nullopt;
   m_frame.pixelsDelivered.fetch_add(completed, std::memory_order_relaxed);
-  return true;
+  return res.samples;
 }
 
 FrameStats TileLevelTasks::collect(FrameStats stats) const {

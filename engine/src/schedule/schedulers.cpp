@@ -1,5 +1,6 @@
 #include "schedule/schedulers.hpp"
 
+#include <algorithm>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -10,6 +11,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/flow_graph.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "schedule/ready_heaps.hpp"
 
 namespace tilecast::detail {
 
@@ -32,30 +36,69 @@ void runLevels(std::span<const int> tileLevels, int levels, const TileLevelTask&
 
 void runFlowGraph(std::span<const int> tileLevels, int levels, int threads, const TileLevelTask& task,
                   tbb::task_group_context& context) {
-  // Each level is a FIFO buffer feeding a node of `threads` concurrent bodies that pulls from it
-  // (rejecting policy). The buffers keep tiles in row-major order, so neighbouring tiles, which
-  // read the same voxels, run close together in time; with a body limit of one per thread, only a
-  // few tasks per level are ever spawned, so the graph's priority queue stays tiny and coarser
-  // levels (higher node priority) still run first whenever they have work.
-  using Buffer = tbb::flow::queue_node<int>;
-  using Node = tbb::flow::multifunction_node<int, std::tuple<int>, tbb::flow::rejecting>;
-  tbb::flow::graph graph(context);
-  std::vector<std::unique_ptr<Buffer>> buffers;
+  // One node per level, without node priorities: a prioritised node's bodies go through one
+  // graph-wide priority queue that every thread takes from, and those takes are serialised (the
+  // simulator puts that at 82 % of linear on 63 processors). Instead each thread keeps its own
+  // heap of ready tile-levels (ReadyHeaps: coarsest level first, then the most expensive) and
+  // runs a chain: render, put the tile's next level into its own heap, put its best item into that
+  // level's node, which spawns the body into the thread's own task deque. An idle thread steals
+  // the most urgent item of another heap. At most `threads` chains run; one ends when no heap has
+  // work, and a thread that makes new work while fewer chains run starts another, which an idle
+  // worker steals from its deque.
+  using Node = tbb::flow::function_node<int, tbb::flow::continue_msg>;
+  const int slots = std::max(threads, 1);
+  ReadyHeaps ready(slots);
+  // Dealt round-robin, so every heap holds some of the image's expensive tiles.
+  for (std::size_t t = 0; t < tileLevels.size(); ++t) ready.push(int(t % std::size_t(slots)), {int(t), 0, 0});
+  std::atomic<int> chains{0};
   std::vector<std::unique_ptr<Node>> nodes;
-  const std::size_t concurrency = std::size_t(std::max(threads, 1));
+  tbb::flow::graph graph(context);
+
+  auto slotOf = [slots] { return std::clamp(tbb::this_task_arena::current_thread_index(), 0, slots - 1); };
+  auto tryStartChain = [&] {
+    for (int n = chains.load(); n < slots;)
+      if (chains.compare_exchange_weak(n, n + 1)) return true;
+    return false;
+  };
+  // Continues the calling thread's chain with the best item it can find, or ends the chain.
+  auto next = [&](int slot) {
+    for (;;) {
+      std::optional<ReadyItem> item = ready.popOwn(slot);
+      if (!item) item = ready.steal(slot);
+      if (item) {
+        nodes[std::size_t(item->level)]->try_put(item->tile);
+        return;
+      }
+      chains.fetch_sub(1);
+      // A thread that pushed work just before the decrement saw all chains running and started
+      // none; look once more so that work is not left to a single thread.
+      if (!ready.anyReady() || !tryStartChain()) return;
+    }
+  };
   for (int level = 0; level < levels; ++level) {
-    auto priority = static_cast<tbb::flow::node_priority_t>(levels - level);
-    buffers.push_back(std::make_unique<Buffer>(graph));
-    nodes.push_back(std::make_unique<Node>(
-        graph, concurrency,
-        [&task, tileLevels, level](int tile, Node::output_ports_type& out) {
-          if (task(tile, level) && level + 1 < tileLevels[std::size_t(tile)]) std::get<0>(out).try_put(tile);
-        },
-        priority));
-    tbb::flow::make_edge(*buffers[level], *nodes[level]);
-    if (level > 0) tbb::flow::make_edge(tbb::flow::output_port<0>(*nodes[level - 1]), *buffers[level]);
+    nodes.push_back(std::make_unique<Node>(graph, tbb::flow::unlimited, [&, level](int tile) {
+      const int slot = slotOf();
+      const std::optional<std::uint64_t> samples = task(tile, level);
+      if (!samples) {  // cancelled: the chain ends here
+        chains.fetch_sub(1);
+        return tbb::flow::continue_msg();
+      }
+      if (level + 1 < tileLevels[std::size_t(tile)]) {
+        ready.push(slot, {tile, level + 1, costClassOf(*samples)});
+        if (tryStartChain()) next(slot);
+      }
+      next(slot);
+      return tbb::flow::continue_msg();
+    }));
   }
-  for (std::size_t t = 0; t < tileLevels.size(); ++t) buffers[0]->try_put(int(t));
+  for (int c = 0; c < slots && tryStartChain(); ++c) {
+    if (std::optional<ReadyItem> item = ready.popOwn(c)) {
+      nodes[0]->try_put(item->tile);
+    } else {
+      chains.fetch_sub(1);
+      break;
+    }
+  }
   graph.wait_for_all();
 }
 

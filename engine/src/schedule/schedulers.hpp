@@ -2,7 +2,9 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 
 #include "tilecast/frame.hpp"
@@ -11,9 +13,9 @@
 
 namespace tilecast::detail {
 
-// Renders level `level` of tile `tile`; returns false if the frame was cancelled, in which case
-// the tile's finer levels must not run.
-using TileLevelTask = std::function<bool(int tile, int level)>;
+// Renders level `level` of tile `tile` and returns the samples it took, or nothing if the frame
+// was cancelled, in which case the tile's finer levels must not run.
+using TileLevelTask = std::function<std::optional<std::uint64_t>(int tile, int level)>;
 
 // Each runs inside the frame's arena and returns when every task ran or the frame was cancelled.
 // Tile t is rendered in levels 0 .. tileLevels[t] − 1 (1 ≤ tileLevels[t] ≤ levels): an empty
