@@ -21,6 +21,7 @@ add_library(tilecast_engine SHARED
   src/io/image_stack.cpp
   src/io/rescale.cpp
   src/io/dicom_object.cpp
+  src/io/dicom_file_check.cpp
   src/io/dicom_image.cpp
   src/io/dicom_series.cpp
   src/io/dicom_rtdose.cpp

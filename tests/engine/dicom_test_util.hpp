@@ -69,10 +69,11 @@ struct Object {
     de.SetByteValue(static_cast<const char*>(data), gdcm::VL(std::uint32_t(bytes)));
     set.Replace(de);
   }
-  void write(const fs::path& file) const {
+  void write(const fs::path& file,
+             gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::ExplicitVRLittleEndian) const {
     gdcm::Writer w;
     w.GetFile().SetDataSet(set);
-    w.GetFile().GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
+    w.GetFile().GetHeader().SetDataSetTransferSyntax(ts);
     w.SetFileName(file.string().c_str());
     if (!w.Write()) throw std::runtime_error("cannot write " + file.string());
   }
@@ -125,7 +126,10 @@ struct Slice {
     if (!omit.count({0x7FE0, 0x0010})) o.pixels(v.data(), v.size() * 2);
     return o;
   }
-  void write(const fs::path& file) const { object().write(file); }
+  void write(const fs::path& file,
+             gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::ExplicitVRLittleEndian) const {
+    object().write(file, ts);
+  }
 };
 
 // Re-encodes a DICOM image file with one of GDCM's codecs.

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 
 #include "dicom_test_util.hpp"
 #include "tilecast/volume_io.hpp"
@@ -294,6 +295,22 @@ MetaLayout metaLayout(const std::string& b) {
   return m;
 }
 
+// The preamble and the meta group of `b` in implicit VR (as old GE files have it), its group
+// length counting the group as written; `versionLength` replaces what (0002,0001) declares.
+std::string implicitMeta(const std::string& b, const MetaLayout& meta,
+                         std::optional<std::uint32_t> versionLength = {}) {
+  REQUIRE(meta.elements.begin()->first == 0x0000);
+  std::string out = b.substr(0, 132);
+  for (const auto& [element, e] : meta.elements) {
+    std::string head(8, '\0');
+    put16(head, 0, 0x0002), put16(head, 2, element);
+    put32(head, 4, element == 0x0001 && versionLength ? *versionLength : e.length);
+    out += head + b.substr(e.offset + e.header, e.length);
+  }
+  put32(out, 132 + 8, std::uint32_t(out.size() - 132 - 12));
+  return out;
+}
+
 }  // namespace
 
 // GDCM asserts (aborting the process) on these meta groups instead of failing; each must be a
@@ -346,18 +363,9 @@ TEST_CASE("a malformed File Meta Information group is refused naming the file an
                    {"TransferSyntaxUID (0002,0010)", "'1.2.3' is not a transfer syntax"}});
   cases.push_back({"no transfer syntax", edited([&](std::string& b) { put16(b, ts.offset + 2, 0x0011); }),
                    {"TransferSyntaxUID (0002,0010)", "missing"}});
-  {
-    // The group in implicit VR (as old GE files have it), with the version's length too long.
-    std::string implicit = original.substr(0, 132);
-    for (const auto& [element, e] : meta.elements) {
-      std::string head(8, '\0');
-      put16(head, 0, 0x0002), put16(head, 2, element);
-      put32(head, 4, element == 0x0001 ? 0x7FFFFFF0u : e.length);
-      implicit += head + original.substr(e.offset + e.header, e.length);
-    }
-    cases.push_back({"an implicit-VR group with a value longer than the file", implicit + original.substr(meta.end),
-                     {"FileMetaInformationVersion (0002,0001)", "remain in the file"}});
-  }
+  cases.push_back({"an implicit-VR group with a value longer than the file",
+                   implicitMeta(original, meta, 0x7FFFFFF0u) + original.substr(meta.end),
+                   {"FileMetaInformationVersion (0002,0001)", "remain in the file"}});
   {
     // A command element (0000,0000) of implicit VR before explicit-VR data elements.
     std::string b(128, '\0');
@@ -382,4 +390,198 @@ TEST_CASE("a malformed File Meta Information group is refused naming the file an
     CHECK_THAT(message, Contains((folder / "bad").string() + ":"));
     for (const char* e : c.expected) CHECK_THAT(message, Contains(e));
   }
+}
+
+namespace {
+
+// Elements, items and delimiters written byte by byte (little endian) in the encoding of the
+// file they go into, with whatever lengths a test declares.
+struct RawElements {
+  bool explicitVr = true;
+  std::string bytes;
+
+  RawElements& element(std::uint16_t group, std::uint16_t element, const std::string& vr, std::uint32_t length,
+                       const std::string& value = "") {
+    std::string h(4, '\0');
+    put16(h, 0, group), put16(h, 2, element);
+    const bool vl32 = vr == "OB" || vr == "OW" || vr == "UN" || vr == "UT" || vr == "SQ";
+    if (!explicitVr) {
+      h.resize(8), put32(h, 4, length);
+    } else if (vl32) {
+      h += vr + std::string(6, '\0'), put32(h, 8, length);
+    } else {
+      h += vr + std::string(2, '\0'), put16(h, 6, std::uint16_t(length));
+    }
+    bytes += h + value;
+    return *this;
+  }
+  RawElements& tag(std::uint16_t element, std::uint32_t length) {  // an item or a delimiter
+    std::string h(8, '\0');
+    put16(h, 0, 0xFFFE), put16(h, 2, element), put32(h, 4, length);
+    bytes += h;
+    return *this;
+  }
+  RawElements& item(std::uint32_t length) { return tag(0xE000, length); }
+  RawElements& itemEnd() { return tag(0xE00D, 0); }
+  RawElements& sequenceEnd() { return tag(0xE0DD, 0); }
+};
+
+constexpr std::uint32_t kUndefined = 0xFFFFFFFFu;
+
+// A slice without pixels written by GDCM in `ts`, and how the tests' elements are encoded in it.
+std::string sliceWithoutPixels(const TempDir& dir, gdcm::TransferSyntax::TSType ts) {
+  dicomtest::Slice slice;
+  slice.omit.insert({0x7FE0, 0x0010});
+  slice.write(dir / "base.dcm", ts);
+  return readFile(dir / "base.dcm");
+}
+
+// Where GDCM wrote the PixelData element of a file of one slice (its last element).
+std::size_t pixelDataOffset(const std::string& b, bool explicitVr) {
+  const std::size_t at = b.rfind(std::string("\xE0\x7F\x10\x00", 4));
+  REQUIRE(at != std::string::npos);
+  REQUIRE(b.size() - at == (explicitVr ? 12u : 8u) + 4 * 3 * 2);
+  return at;
+}
+
+}  // namespace
+
+// Debian's GDCM allocates and zeroes the length an element declares before it finds the file too
+// short (the fuzz finding: 1.7 GB for a 2 KB RTDOSE). The walk before it refuses each such length,
+// naming the file, the element (inside its sequences), its byte offset and the bytes available.
+TEST_CASE("an element, item or fragment longer than what holds it is refused naming file, tag and offset",
+          "[io][dicom]") {
+  TempDir dir;
+  const std::string implicitBase = sliceWithoutPixels(dir, gdcm::TransferSyntax::ImplicitVRLittleEndian);
+  const std::string explicitBase = sliceWithoutPixels(dir, gdcm::TransferSyntax::ExplicitVRLittleEndian);
+  struct Case {
+    const char* what;
+    bool explicitVr;
+    RawElements tail;
+    std::vector<std::string> expected;  // besides the file's name
+  };
+  auto raw = [](bool explicitVr) { return RawElements{explicitVr, {}}; };
+  const std::string at = "(at byte ";
+  std::vector<Case> cases;
+  cases.push_back({"implicit VR, past the end of the file (the fuzz finding)", false,
+                   raw(false).element(0x2D20, 0x702D, "", 1702130785, "abcd"),
+                   {"(2D20,702D)", "declares 1702130785 bytes " + at + std::to_string(implicitBase.size()) + ")",
+                    "but only 4 remain in the file"}});
+  cases.push_back({"explicit VR, past the end of the file", true,
+                   raw(true).element(0x0042, 0x0011, "OB", 0x7FFFFFF0, "abcdef"),
+                   {"EncapsulatedDocument (0042,0011)", "declares 2147483632 bytes " + at +
+                                                             std::to_string(explicitBase.size()) + ")",
+                    "but only 6 remain in the file"}});
+  cases.push_back({"inside a defined-length item of a defined-length sequence", true,
+                   raw(true)
+                       .element(0x0008, 0x1140, "SQ", 20)
+                       .item(12)
+                       .element(0x0008, 0x1150, "UI", 60, std::string("1.2\0", 4))
+                       .element(0x0042, 0x0010, "ST", 80, std::string(80, ' ')),
+                   {"ReferencedImageSequence (0008,1140)[0] > ReferencedSOPClassUID (0008,1150)",
+                    "declares 60 bytes " + at + std::to_string(explicitBase.size() + 20) + ")",
+                    "but only 4 remain in its item (ends at byte"}});
+  cases.push_back({"an item longer than its defined-length sequence", true,
+                   raw(true)
+                       .element(0x0008, 0x1140, "SQ", 20)
+                       .item(100)
+                       .element(0x0008, 0x1150, "UI", 4, std::string("1.2\0", 4))
+                       .element(0x0042, 0x0010, "ST", 80, std::string(80, ' ')),
+                   {"ReferencedImageSequence (0008,1140)[0]", "declares 100 bytes", "but only 12 remain in its sequence"}});
+  cases.push_back({"inside an undefined-length item of an undefined-length sequence (implicit VR)", false,
+                   raw(false)
+                       .element(0x0008, 0x1140, "", kUndefined)
+                       .item(kUndefined)
+                       .element(0x0008, 0x1150, "", 0x7FFFFFF0, std::string("1.2\0", 4)),
+                   {"ReferencedImageSequence (0008,1140)[0] > ReferencedSOPClassUID (0008,1150)",
+                    "declares 2147483632 bytes", "but only 4 remain in the file"}});
+  cases.push_back({"a second item of an undefined-length sequence, explicit VR", true,
+                   raw(true)
+                       .element(0x0008, 0x1140, "SQ", kUndefined)
+                       .item(kUndefined)
+                       .itemEnd()
+                       .item(0x10000000),
+                   {"ReferencedImageSequence (0008,1140)[1]", "declares 268435456 bytes", "remain in the file"}});
+  cases.push_back({"a huge encapsulated pixel data fragment", true,
+                   raw(true)
+                       .element(0x7FE0, 0x0010, "OB", kUndefined)
+                       .item(0)
+                       .item(0x7FFFFFF0)
+                       .element(0x0008, 0x0000, "UL", 4, "abcd"),
+                   {"PixelData (7FE0,0010) fragment 1", "declares 2147483632 bytes", "but only 12 remain in the file"}});
+  {
+    RawElements deep = raw(false);
+    for (int level = 0; level < 40; ++level) deep.element(0x0008, 0x1140, "", kUndefined).item(kUndefined);
+    cases.push_back({"sequences nested 40 deep", false, deep,
+                     {"ReferencedImageSequence (0008,1140)[0] > ReferencedImageSequence (0008,1140)",
+                      "is nested 33 sequences deep", "more than the 32"}});
+  }
+  cases.push_back({"an undefined length on a value that is no sequence (GDCM asserts)", true,
+                   raw(true).element(0x0042, 0x0011, "OB", kUndefined, std::string(16, '\0')),
+                   {"EncapsulatedDocument (0042,0011)", "has an undefined length", "with VR OB"}});
+  cases.push_back({"an item outside any sequence (GDCM asserts in implicit VR)", false, raw(false).item(0),
+                   {"(FFFE,E000)", "where a data element belongs"}});
+
+  for (const Case& c : cases) {
+    INFO(c.what);
+    TempDir folder;
+    const fs::path file = folder / "bad.dcm";
+    writeFile(file, (c.explicitVr ? explicitBase : implicitBase) + c.tail.bytes);
+    const std::string message = errorOf([&] { loadVolume(file); });
+    CHECK_THAT(message, Contains(file.string() + ":"));
+    for (const std::string& e : c.expected) CHECK_THAT(message, Contains(e));
+    // Found in a folder it is the same error, not a file skipped.
+    CHECK_THAT(errorOf([&] { loadVolume(folder.path); }), Contains(c.expected.front()));
+  }
+}
+
+TEST_CASE("sequences and items of defined and undefined length load as before", "[io][dicom]") {
+  for (const bool explicitVr : {true, false}) {
+    INFO((explicitVr ? "explicit VR" : "implicit VR"));
+    TempDir dir;
+    dicomtest::Slice slice;
+    slice.values = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+    slice.write(dir / "plain.dcm",
+                explicitVr ? gdcm::TransferSyntax::ExplicitVRLittleEndian : gdcm::TransferSyntax::ImplicitVRLittleEndian);
+    const std::string plain = readFile(dir / "plain.dcm");
+    const std::size_t pixels = pixelDataOffset(plain, explicitVr);
+    // Before PixelData, in tag order: a defined-length sequence of a defined-length item and an
+    // undefined-length one holding an undefined-length sequence, and an empty sequence.
+    RawElements inner{explicitVr, {}};
+    inner.element(0x0040, 0x0009, "SH", 6, "STEP02");
+    RawElements s{explicitVr, {}};
+    const std::uint32_t firstItem = 8 + 6;
+    const std::uint32_t nested = (explicitVr ? 12 : 8) + 8 + std::uint32_t(inner.bytes.size()) + 8 + 8;
+    s.element(0x0040, 0x0275, "SQ", 8 + firstItem + 8 + std::uint32_t(inner.bytes.size()) + nested + 8)
+        .item(firstItem)
+        .element(0x0040, 0x0009, "SH", 6, "STEP01")
+        .item(kUndefined);
+    s.bytes += inner.bytes;
+    s.element(0x0040, 0x0275, "SQ", kUndefined).item(kUndefined);
+    s.bytes += inner.bytes;
+    s.itemEnd().sequenceEnd().itemEnd();
+    s.element(0x0040, 0x0340, "SQ", 0);
+    const fs::path file = dir / "sequences.dcm";
+    writeFile(file, plain.substr(0, pixels) + s.bytes + plain.substr(pixels));
+    const Volume reference = loadVolume(dir / "plain.dcm");
+    Volume v;
+    REQUIRE_NOTHROW(v = loadVolume(file));
+    REQUIRE(v.bytes().size() == reference.bytes().size());
+    CHECK(std::equal(v.bytes().begin(), v.bytes().end(), reference.bytes().begin()));
+  }
+}
+
+TEST_CASE("a deflated data set is refused: its lengths cannot be checked before GDCM inflates it", "[io][dicom]") {
+  TempDir dir;
+  dicomtest::Slice{}.write(dir / "good.dcm");
+  std::string b = readFile(dir / "good.dcm");
+  const MetaLayout meta = metaLayout(b);
+  const auto ts = meta.elements.at(0x0010);
+  const std::string deflated("1.2.840.10008.1.2.1.99");
+  b.replace(ts.offset + ts.header, ts.length, deflated);
+  put16(b, ts.offset + 6, std::uint16_t(deflated.size()));
+  writeFile(dir / "deflated.dcm", b);
+  const std::string message = errorOf([&] { loadVolume(dir / "deflated.dcm"); });
+  CHECK_THAT(message, Contains("deflated.dcm") && Contains("TransferSyntaxUID (0002,0010)") &&
+                          Contains("Deflated Explicit VR Little Endian") && Contains("not supported"));
 }

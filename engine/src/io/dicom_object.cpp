@@ -14,10 +14,9 @@
 #include <gdcmVR.h>
 
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <mutex>
 
+#include "io/dicom_file_check.hpp"
 #include "io/io_util.hpp"
 
 namespace tilecast::io {
@@ -71,96 +70,7 @@ void checkComplete(const fs::path& path, const gdcm::File& file) {
                           " bytes short of the data its header describes: truncated pixel data");
 }
 
-std::uint16_t u16(const unsigned char* p) { return std::uint16_t(p[0] | p[1] << 8); }
-std::uint32_t u32(const unsigned char* p) { return std::uint32_t(u16(p)) | std::uint32_t(u16(p + 2)) << 16; }
-
-// "TransferSyntaxUID (0002,0010)", from GDCM's dictionary; the tag alone when it has no keyword.
-std::string elementName(std::uint16_t group, std::uint16_t element) {
-  const char* keyword = gdcm::Global::GetInstance().GetDicts().GetDictEntry(gdcm::Tag(group, element)).GetKeyword();
-  std::string name = tagName({group, element, keyword ? keyword : ""});
-  return name[0] == ' ' ? name.substr(1) : name;
-}
-
 }  // namespace
-
-void checkFileMeta(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw VolumeError(file, "", "cannot open the file");
-  const std::uint64_t size = fileSize(file, file, "");
-  auto readAt = [&](std::uint64_t at, unsigned char* out, std::size_t n) {
-    if (at > size || size - at < n) return false;
-    in.clear();
-    in.seekg(std::streamoff(at));
-    in.read(reinterpret_cast<char*>(out), std::streamsize(n));
-    return in.gcount() == std::streamsize(n);
-  };
-  const std::string group2 = "File Meta Information (0002,xxxx)";
-  auto fail = [&](const std::string& field, const std::string& message) { throw VolumeError(file, field, message); };
-
-  // GDCM takes the first 132 bytes as the preamble when they end in "DICM", else starts at 0.
-  unsigned char b[12];
-  std::uint64_t pos = 0;
-  if (readAt(128, b, 4) && std::memcmp(b, "DICM", 4) == 0) pos = 132;
-  if (!readAt(pos, b, 4)) return;  // no first tag: GDCM refuses the file
-  // GDCM reads a leading command element (0000,xxxx), which no file holds, by a guess of its
-  // encoding that it asserts on when the guess is wrong.
-  if (u16(b) == 0x0000)
-    fail("", "starts with the command element " + tagName({0, u16(b + 2), ""}).substr(1) +
-                 "; expected the meta group (0002,xxxx) or a data element");
-  if (u16(b) != 0x0002) return;  // no meta group: GDCM guesses the data set's encoding
-  if (!readAt(pos + 4, b + 4, 2)) fail(group2, "the file ends inside the group's first element");
-
-  // Explicit VR little endian, as the standard requires, when the first element has a VR GDCM
-  // knows; else GDCM reads the group as implicit VR little endian (old GE files), and so do we.
-  const char firstVr[2] = {char(b[4]), char(b[5])};
-  const bool explicitVr = gdcm::VR::IsValid(firstVr);
-  std::string transferSyntax;
-  bool hasTransferSyntax = false;
-  while (true) {
-    if (!readAt(pos, b, 4))
-      fail(group2, "the file ends " + std::string(pos == size ? "right after" : "inside") + " the group (at byte " +
-                       std::to_string(pos) + "); expected the data set to follow it");
-    const std::uint16_t group = u16(b), element = u16(b + 2);
-    if (group != 0x0002) break;
-    const std::string name = elementName(group, element);
-    const std::string at = " (at byte " + std::to_string(pos) + ")";
-    std::uint64_t header = 8;
-    std::uint32_t length = 0;
-    if (explicitVr) {
-      if (!readAt(pos + 4, b + 4, 2)) fail(name, "the file ends inside the element's header" + at);
-      const char vr[2] = {char(b[4]), char(b[5])};
-      if (!gdcm::VR::IsValid(vr)) {
-        char code[8];
-        std::snprintf(code, sizeof code, "%02X %02X", unsigned(b[4]), unsigned(b[5]));
-        fail(name, std::string("VR bytes ") + code + at +
-                       " are not a value representation; the group must be explicit VR little endian");
-      }
-      const gdcm::VR::VRType type = gdcm::VR::GetVRTypeFromFile(vr);
-      if (type == gdcm::VR::SQ) fail(name, "is a sequence (SQ)" + at + "; expected a plain value in the meta group");
-      if (type & gdcm::VR::VL32) header = 12;
-    }
-    if (!readAt(pos, b, std::size_t(header))) fail(name, "the file ends inside the element's header" + at);
-    length = !explicitVr ? u32(b + 4) : header == 12 ? u32(b + 8) : u16(b + 6);
-    if (length == 0xFFFFFFFFu) fail(name, "has an undefined length" + at + "; expected an explicit one");
-    const std::uint64_t value = pos + header;
-    if (length > size - value)
-      fail(name, "declares a value of " + std::to_string(length) + " bytes" + at + " but only " +
-                     std::to_string(size - value) + " remain in the file: the meta group is corrupt or truncated");
-    if (element == 0x0010 && !hasTransferSyntax) {
-      hasTransferSyntax = true;
-      if (length > 64) fail(name, std::to_string(length) + " bytes long; expected a UID of at most 64");
-      transferSyntax.resize(length);
-      readAt(value, reinterpret_cast<unsigned char*>(transferSyntax.data()), length);
-    }
-    pos = value + length;
-  }
-  const std::string tsName = elementName(0x0002, 0x0010);
-  if (!hasTransferSyntax) fail(tsName, "missing from the meta group (required: it states how the data set is encoded)");
-  // As GDCM compares it: up to the first NUL, without trailing spaces.
-  const std::string uid = transferSyntax.c_str();
-  if (gdcm::TransferSyntax::GetTSType(uid.c_str()) == gdcm::TransferSyntax::TS_END)
-    fail(tsName, "'" + uid + "' is not a transfer syntax UID GDCM knows (e.g. 1.2.840.10008.1.2.1)");
-}
 
 std::string tagName(const DicomTag& tag) {
   char buf[16];
@@ -175,10 +85,18 @@ bool looksLikeDicom(const fs::path& file) {
   unsigned group = unsigned(static_cast<unsigned char>(head[0])) | unsigned(static_cast<unsigned char>(head[1])) << 8;
   if (group != 0x0002 && group != 0x0008) return false;
   // A malformed meta group still marks a DICOM file: the loader then reports what is wrong.
+  DataSetLayout layout;
   try {
-    checkFileMeta(file);
+    layout = checkFileMeta(file);
   } catch (const VolumeError&) {
     return true;
+  }
+  // So does a malformed data set after one; without one (offset 0 here) GDCM would only have
+  // guessed its encoding, and a file the walk refuses is as likely no DICOM at all.
+  try {
+    checkDataSet(file, layout);
+  } catch (const VolumeError&) {
+    return layout.offset > 0;
   }
   silenceGdcm();
   gdcm::Reader reader;
@@ -283,11 +201,9 @@ std::vector<DicomAttributes> DicomAttributes::items(const DicomTag& sequence) co
 
 DicomObject DicomObject::open(const fs::path& file, bool withPixels) {
   silenceGdcm();
-  {
-    std::ifstream probe(file, std::ios::binary);
-    if (!probe) throw VolumeError(file, "", "cannot open the file");
-  }
-  checkFileMeta(file);  // before GDCM, which aborts the process on some malformed meta groups
+  // Before GDCM, which aborts the process on some malformed files and allocates whatever
+  // length others declare.
+  checkEncoding(file);
   auto readerFor = [&] {
     auto reader = std::make_unique<gdcm::Reader>();
     reader->SetFileName(file.string().c_str());

@@ -80,14 +80,6 @@ inline constexpr DicomTag kPixelData{0x7FE0, 0x0010, "PixelData"};
 // preamble, like the RTSTRUCT in the shared data) a group 0002 or 0008 element that GDCM parses.
 bool looksLikeDicom(const fs::path& file);
 
-// Walks the File Meta Information group (0002) as GDCM will read it and throws a VolumeError
-// on what GDCM would assert on (and so abort the process) instead of failing: an element whose
-// header or value runs past the end of the file, a sequence or an undefined length in the group,
-// a file that ends with the group; also on a VR that is not one (in an explicit group), a missing
-// or unknown TransferSyntaxUID, and a file starting with a command element (0000,xxxx). Files
-// without a meta group pass. DicomObject::open and looksLikeDicom call it before GDCM.
-void checkFileMeta(const fs::path& file);
-
 struct TransferSyntaxInfo {
   std::string uid;
   std::string name;  // for messages, e.g. "RLE Lossless"
