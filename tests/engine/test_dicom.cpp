@@ -535,7 +535,7 @@ TEST_CASE("an element, item or fragment longer than what holds it is refused nam
   }
 }
 
-TEST_CASE("sequences and items of defined and undefined length load as before", "[io][dicom]") {
+TEST_CASE("sequences and items of defined and undefined length, UN sequences and fragments load", "[io][dicom]") {
   for (const bool explicitVr : {true, false}) {
     INFO((explicitVr ? "explicit VR" : "implicit VR"));
     TempDir dir;
@@ -546,7 +546,8 @@ TEST_CASE("sequences and items of defined and undefined length load as before", 
     const std::string plain = readFile(dir / "plain.dcm");
     const std::size_t pixels = pixelDataOffset(plain, explicitVr);
     // Before PixelData, in tag order: a defined-length sequence of a defined-length item and an
-    // undefined-length one holding an undefined-length sequence, and an empty sequence.
+    // undefined-length one holding an undefined-length sequence, an empty defined-length
+    // sequence, and a private sequence (explicit VR: UN of undefined length, items implicit).
     RawElements inner{explicitVr, {}};
     inner.element(0x0040, 0x0009, "SH", 6, "STEP02");
     RawElements s{explicitVr, {}};
@@ -561,6 +562,12 @@ TEST_CASE("sequences and items of defined and undefined length load as before", 
     s.bytes += inner.bytes;
     s.itemEnd().sequenceEnd().itemEnd();
     s.element(0x0040, 0x0340, "SQ", 0);
+    s.element(0x0041, 0x0010, "LO", 6, "TILECA");
+    s.element(0x0041, 0x1010, explicitVr ? "UN" : "", kUndefined).item(kUndefined);
+    RawElements implicitInner{false, {}};
+    implicitInner.element(0x0041, 0x1011, "", 4, "abcd");
+    s.bytes += implicitInner.bytes;
+    s.itemEnd().sequenceEnd();
     const fs::path file = dir / "sequences.dcm";
     writeFile(file, plain.substr(0, pixels) + s.bytes + plain.substr(pixels));
     const Volume reference = loadVolume(dir / "plain.dcm");
@@ -584,4 +591,21 @@ TEST_CASE("a deflated data set is refused: its lengths cannot be checked before 
   const std::string message = errorOf([&] { loadVolume(dir / "deflated.dcm"); });
   CHECK_THAT(message, Contains("deflated.dcm") && Contains("TransferSyntaxUID (0002,0010)") &&
                           Contains("Deflated Explicit VR Little Endian") && Contains("not supported"));
+}
+
+// Old GE files encode the meta group in implicit VR: GDCM counts its length as explicit VR (4
+// bytes more for the OB version element), which once made such a file look 4 bytes truncated.
+TEST_CASE("a file whose File Meta group is implicit VR loads with all its pixels", "[io][dicom]") {
+  TempDir dir;
+  dicomtest::Slice slice;
+  slice.values = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  slice.write(dir / "explicit.dcm");
+  const std::string original = readFile(dir / "explicit.dcm");
+  const MetaLayout meta = metaLayout(original);
+  writeFile(dir / "implicit-meta.dcm", implicitMeta(original, meta) + original.substr(meta.end));
+  const Volume reference = loadVolume(dir / "explicit.dcm");
+  Volume v;
+  REQUIRE_NOTHROW(v = loadVolume(dir / "implicit-meta.dcm"));
+  REQUIRE(v.bytes().size() == reference.bytes().size());
+  CHECK(std::equal(v.bytes().begin(), v.bytes().end(), reference.bytes().begin()));
 }

@@ -3,8 +3,6 @@
 #include <gdcmDict.h>
 #include <gdcmDicts.h>
 #include <gdcmGlobal.h>
-#include <gdcmExplicitDataElement.h>
-#include <gdcmImplicitDataElement.h>
 #include <gdcmReader.h>
 #include <gdcmSequenceOfItems.h>
 #include <gdcmStringFilter.h>
@@ -53,21 +51,6 @@ std::vector<std::string> splitValues(const std::string& s) {
     start = end + 1;
   }
   return out;
-}
-
-// GDCM reads a file that ends inside its pixel data without failing (it only warns, and keeps
-// the declared length), so compare the encoded length of what it read with the file's size.
-void checkComplete(const fs::path& path, const gdcm::File& file) {
-  gdcm::TransferSyntax ts = file.GetHeader().GetDataSetTransferSyntax();
-  const gdcm::DataSet& ds = file.GetDataSet();
-  std::uint64_t meta = file.GetHeader().IsEmpty() ? 0 : std::uint64_t(std::uint32_t(file.GetHeader().GetFullLength()));
-  std::uint64_t data = std::uint32_t(ts.IsExplicit() ? ds.GetLength<gdcm::ExplicitDataElement>()
-                                                     : ds.GetLength<gdcm::ImplicitDataElement>());
-  std::uint64_t size = fileSize(path, path, "");
-  if (size < meta + data)
-    throw VolumeError(path, tagName(tags::kPixelData),
-                      "the file ends " + std::to_string(meta + data - size) +
-                          " bytes short of the data its header describes: truncated pixel data");
 }
 
 }  // namespace
@@ -201,8 +184,9 @@ std::vector<DicomAttributes> DicomAttributes::items(const DicomTag& sequence) co
 
 DicomObject DicomObject::open(const fs::path& file, bool withPixels) {
   silenceGdcm();
-  // Before GDCM, which aborts the process on some malformed files and allocates whatever
-  // length others declare.
+  // Before GDCM, which aborts the process on some malformed files and allocates what others
+  // declare; GDCM also reads a file that ends inside its pixel data without failing (it only
+  // warns, and keeps the declared length), which the walk refuses as well.
   checkEncoding(file);
   auto readerFor = [&] {
     auto reader = std::make_unique<gdcm::Reader>();
@@ -214,7 +198,6 @@ DicomObject DicomObject::open(const fs::path& file, bool withPixels) {
   obj.m_file = file;
   obj.m_reader = readerFor();
   if (withPixels ? obj.m_reader->Read() : obj.m_reader->ReadUpToTag(pixelData)) {
-    if (withPixels) checkComplete(file, obj.m_reader->GetFile());
     obj.m_attributes = std::make_unique<DicomAttributes>(obj.dataSet(), file);
     obj.m_attributes->m_gdcmFile = &obj.m_reader->GetFile();
     return obj;
