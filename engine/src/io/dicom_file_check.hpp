@@ -37,6 +37,9 @@ DataSetLayout checkFileMeta(const fs::path& file);
 // sequence delimiter where no sequence is open, a sequence as PixelData), on nesting deeper
 // than 32 sequences and on more than 2^24 elements. Not for deflated data sets, which
 // checkFileMeta refuses: their lengths could only be checked after inflating the whole data set.
+// Of GDCM's fallbacks for broken files it follows its two length corrections and the reading of
+// an element without a VR in an explicit data set as implicit VR; a file only GDCM's other
+// fallbacks read (16-bit lengths after a non-VR, Philips' byte-swapped sequences) may be refused.
 void checkDataSet(const fs::path& file, const DataSetLayout& layout);
 
 // Both, as DicomObject::open and looksLikeDicom call them before GDCM.
