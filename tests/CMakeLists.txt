@@ -59,9 +59,25 @@ function(tilecast_sanitizer_environment)
     set_tests_properties(${dir_tests} PROPERTIES ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
   endif()
 endfunction()
+# The same for the tests catch_discover_tests finds in TARGET once it is built. Its PROPERTIES
+# cannot carry the environment: Catch2's script flattens them into one list, so ENVIRONMENT would
+# keep only ASAN_OPTIONS and the suppression files would never be read. A script that CTest runs
+# after the discovered tests are added sets it instead (call this after catch_discover_tests).
+function(tilecast_sanitizer_environment_discovered target)
+  if(NOT TILECAST_TEST_ENVIRONMENT)
+    return()
+  endif()
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${target}_sanitizer_environment.cmake")
+  file(WRITE "${script}"
+    "if(${target}_TESTS)\n"
+    "  set_tests_properties(\${${target}_TESTS} PROPERTIES ENVIRONMENT [==[${TILECAST_TEST_ENVIRONMENT}]==])\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
 catch_discover_tests(tilecast_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-  PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT "${TILECAST_TEST_ENVIRONMENT}")
+  PROPERTIES SKIP_RETURN_CODE 4)
+tilecast_sanitizer_environment_discovered(tilecast_tests)
 
 # The viewer's model and link: no window needed.
 add_executable(tilecast_viewer_tests
@@ -78,6 +94,7 @@ target_link_libraries(tilecast_viewer_tests PRIVATE tilecast_viewer_net Catch2::
 catch_discover_tests(tilecast_viewer_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   PROPERTIES SKIP_RETURN_CODE 4)
+tilecast_sanitizer_environment_discovered(tilecast_viewer_tests)
 
 # The window itself, under xvfb-run with Mesa's software OpenGL (skipped without an X server).
 if(TILECAST_BUILD_VIEWER)
