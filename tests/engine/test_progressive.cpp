@@ -261,6 +261,23 @@ TEST_CASE("a sink may cancel its own frame from inside deliver()", "[engine][pro
   CHECK(sink->count < 5 + 2 * engine.concurrency());  // at most the ones already delivering
 }
 
+TEST_CASE("the engine lets go of a frame's sink once the frame is done", "[engine][progressive]") {
+  // A handle outlives its frame (a server keeps the last one), and a sink may hold its own
+  // frame's handle: neither may keep the sink alive after wait().
+  auto v = phantom();
+  Engine engine(Scene::single(v), EngineOptions{2});
+  FrameRequest r = requestFor(v, {40, 30}, Refinement::fromLevels(3));
+  auto first = std::make_shared<ImageAssembler>(r.size, r.refinement);
+  auto second = std::make_shared<ImageAssembler>(r.size, r.refinement);
+  std::weak_ptr<ImageAssembler> firstSink = first, secondSink = second;
+  RenderHandle a = engine.render(r, std::move(first));
+  RenderHandle b = engine.render(r, std::move(second));  // a is done, running or not yet started
+  a.wait();
+  b.wait();
+  CHECK(firstSink.expired());
+  CHECK(secondSink.expired());
+}
+
 TEST_CASE("an engine runs in a service's own arena", "[engine][progressive]") {
   tbb::task_arena arena(2);
   auto v = phantom();

@@ -54,7 +54,7 @@ class Engine {
 
   /// Starts a frame and returns at once. Throws std::invalid_argument for a bad request (see
   /// validateRequest), or one whose scene holds a field that is not the engine's (same name, same
-  /// volume). The sink is kept alive until the frame is done.
+  /// volume). The sink is kept alive until the frame is done, and let go of before wait() returns.
   RenderHandle render(const FrameRequest& request, std::shared_ptr<TileSink> sink);
   /// Cancels the frame in flight, if any.
   void cancel();

@@ -23,7 +23,6 @@ class FrameState {
   FrameState(FrameRequest request, std::shared_ptr<TileSink> sink);
 
   const FrameRequest request;
-  const std::shared_ptr<TileSink> sink;
   const Clock::time_point start = Clock::now();  // when the request arrived: response time starts here
   double msSinceStart() const { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
 
@@ -40,7 +39,9 @@ class FrameState {
   const std::int64_t totalPixels;
   std::atomic<std::uint64_t> sequence{0};
 
-  // Completion: `stats` is written by the frame's runner before `finished` is set.
+  // Completion: `stats` is written by the frame's runner before `finished` is set. finish() also
+  // lets go of the sink (no delivery runs by then), so that a sink holding its own frame's
+  // RenderHandle does not keep itself and the frame alive for ever.
   std::mutex doneMutex;
   std::condition_variable doneCv;
   bool finished = false;
@@ -48,6 +49,7 @@ class FrameState {
   void finish(FrameStats final);
 
  private:
+  std::shared_ptr<TileSink> m_sink;
   std::shared_mutex m_deliveryMutex;
   // Set while this thread is inside a sink's deliver(), so that a sink may cancel its own frame
   // without deadlocking on the delivery lock it already holds.
@@ -63,7 +65,7 @@ template <class Record> bool FrameState::deliver(TileLevel& tileLevel, Record&& 
     explicit Delivering(const FrameState* f) { t_delivering = f; }
     ~Delivering() { t_delivering = nullptr; }
   } delivering(this);
-  sink->deliver(tileLevel);
+  m_sink->deliver(tileLevel);
   return true;
 }
 
