@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "../error_text.hpp"
 #include "render_test_util.hpp"
 
 using namespace tilecast;
@@ -244,6 +245,9 @@ TEST_CASE("a camera 10^7 voxels away still samples where it should", "[stability
 
 TEST_CASE("very large dims are rejected clearly, not allocated", "[stability]") {
   Grid g;
-  g.dims = {1 << 20, 1 << 20, 1 << 20};
-  CHECK_THROWS(Volume(g, VoxelType::F32));
+  g.dims = {1 << 20, 1 << 20, 1 << 20};  // 4 EiB: the allocator must not be asked
+  CHECK_THAT(errorOf([&] { Volume(g, VoxelType::F32); }),
+             Catch::Contains("1048576×1048576×1048576 f32 voxels is larger than the 128 TiB address space"));
+  g.dims = {1 << 21, 1 << 21, 1 << 21};  // 2^63 voxels overflow int64; as f32 bytes they wrap to 0
+  CHECK_THROWS_AS(Volume(g, VoxelType::F32), std::invalid_argument);
 }

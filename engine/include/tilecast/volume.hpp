@@ -75,7 +75,7 @@ struct VolumeMetadata {
 class Volume {
  public:
   Volume() = default;
-  /// Zero-filled volume. Throws std::invalid_argument for non-positive dims or spacing.
+  /// Zero-filled volume. Throws std::invalid_argument for non-positive dims or spacing, or over 128 TiB.
   Volume(const Grid& grid, VoxelType type);
 
   const Grid& grid() const { return m_grid; }

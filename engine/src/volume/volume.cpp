@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -64,7 +65,18 @@ Volume::Volume(const Grid& grid, VoxelType type) : m_grid(grid), m_type(type) {
   }
   if (std::abs(grid.direction.determinant()) < 1e-6)
     throw std::invalid_argument("volume direction matrix is singular");
-  m_data.assign(std::size_t(grid.voxelCount()) * voxelBytes(type), std::byte{0});
+  // Checked before voxelCount(), which would overflow int64 (2^21 a side wraps to 0 bytes), and
+  // before the allocator is asked: it throws std::bad_alloc at best, AddressSanitizer aborts.
+  constexpr std::uint64_t kMaxBytes = std::uint64_t{1} << 47;  // x86-64's user address space, 128 TiB
+  std::uint64_t bytes = voxelBytes(type);
+  for (int a = 0; a < 3; ++a) {
+    if (std::uint64_t(grid.dims[a]) > kMaxBytes / bytes)
+      throw std::invalid_argument("volume of " + std::to_string(grid.dims[0]) + "×" + std::to_string(grid.dims[1]) +
+                                  "×" + std::to_string(grid.dims[2]) + " " + std::string(toString(type)) +
+                                  " voxels is larger than the 128 TiB address space");
+    bytes *= std::uint64_t(grid.dims[a]);
+  }
+  m_data.assign(std::size_t(bytes), std::byte{0});
 }
 
 void Volume::checkType(VoxelType t) const {
