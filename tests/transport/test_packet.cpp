@@ -105,6 +105,25 @@ TEST_CASE("tile messages round-trip for every codec and pixel format", "[transpo
     }
 }
 
+TEST_CASE("a tile-level with no new pixels round-trips as an empty record", "[transport][packet]") {
+  // In a 9 × 9 frame of 8-pixel tiles, tile (1, 1) is one pixel: levels 1..3 add none.
+  const Refinement ref = Refinement::fromLevels(4);
+  for (Codec codec : {Codec::None, Codec::Lz4, Codec::Zstd}) {
+    INFO("codec " << toString(codec));
+    MessageBuilder b({PixelFormat::Rgba8, codec, 3});
+    b.begin(headerFor(9, 9, ref));
+    for (int level = 0; level < 4; ++level) {
+      FakeTileLevel f(9, 9, ref, 1, 1, level, unsigned(level));
+      REQUIRE(f.t.pixelCount == (level == 0 ? 1 : 0));
+      b.add(1, 1, std::uint8_t(level), std::uint32_t(f.t.pixelCount), packPixels(f.t, PixelFormat::Rgba8));
+    }
+    Message m = decodeMessage(b.finish(kFlagFrameComplete));
+    REQUIRE(m.records.size() == 4);
+    CHECK(m.records[0].pixels.size() == 4);
+    for (int level = 1; level < 4; ++level) CHECK(m.records[std::size_t(level)].pixels.empty());
+  }
+}
+
 TEST_CASE("RGBA8 packing rounds and clamps like the PNG writer", "[transport][packet]") {
   TileLevel t;
   std::vector<float> rgba = {0.f, 1.f, 0.5f, 0.25f, -3.f, 7.f, NAN, 1.f / 255.f};

@@ -28,6 +28,12 @@ std::uint32_t getU32(const std::uint8_t* p) {
 }
 std::uint64_t getU64(const std::uint8_t* p) { return std::uint64_t(getU32(p)) | (std::uint64_t(getU32(p + 4)) << 32); }
 
+// A small edge tile's finer levels carry no new pixels, so a record's pixels may be empty, and an
+// empty vector's data() may be null, which memcpy must not be given even for 0 bytes.
+void copyBytes(std::uint8_t* to, const std::uint8_t* from, std::size_t n) {
+  if (n > 0) std::memcpy(to, from, n);
+}
+
 std::uint32_t crc(const std::uint8_t* data, std::size_t n, std::uint32_t start = 0) {
   uLong c = start;
   // zlib takes uInt lengths; tile payloads are far below 4 GiB but feed it in chunks regardless.
@@ -163,7 +169,7 @@ void MessageBuilder::appendRecord(std::uint16_t tileX, std::uint16_t tileY, std:
   putU32(p + 16, std::uint32_t(payload.size()));
   // Covers the record's own fields too, so a flipped tile coordinate cannot pass for another tile.
   putU32(p + 20, crc(checked.data(), checked.size(), crc(p, 20)));
-  std::memcpy(p + kRecordHeaderBytes, payload.data(), payload.size());
+  copyBytes(p + kRecordHeaderBytes, payload.data(), payload.size());
   ++m_records;
   m_rawBytes += rawSize;
 }
@@ -270,7 +276,7 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
     switch (rec.codec) {
       case Codec::None:
         if (payload != raw) fail(where + "uncompressed payload size " + std::to_string(payload) + " != raw size");
-        std::memcpy(rec.pixels.data(), src, raw);
+        copyBytes(rec.pixels.data(), src, raw);
         break;
       case Codec::Lz4: {
         if (payload > std::uint32_t(LZ4_compressBound(int(raw)))) fail(where + "lz4 payload larger than its bound");
@@ -291,7 +297,7 @@ Message decodeMessage(std::span<const std::uint8_t> bytes, const DecodeLimits& l
         if (payload != rec.pixels.size())
           fail(where + "fill payload size " + std::to_string(payload) + " is not one pixel (" +
                std::to_string(rec.pixels.size()) + " bytes)");
-        std::memcpy(rec.pixels.data(), src, payload);
+        copyBytes(rec.pixels.data(), src, payload);
         break;
     }
     if (crc(rec.pixels.data(), rec.pixels.size(), crc(p, 20)) != sum) fail(where + "record checksum mismatch");
