@@ -50,6 +50,11 @@ endforeach()
 add_library(tilecast_imgui_backends STATIC ${backend_sources})
 target_include_directories(tilecast_imgui_backends SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
 target_link_libraries(tilecast_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
+# Under -DTILECAST_SANITIZE their out-of-bounds reports do not abort, so that a known bug of Debian's
+# Dear ImGui 1.86 can be suppressed (tests/sanitizers/ubsan.supp says which); the rest still abort.
+if(TILECAST_SANITIZE)
+  target_compile_options(tilecast_imgui_backends PRIVATE -fsanitize-recover=bounds)
+endif()
 
 add_library(tilecast_viewer_ui STATIC
   ui/app_files.cpp

@@ -23,6 +23,17 @@ command -v xvfb-run >/dev/null || { echo "skipped: xvfb-run is not installed (De
 # machine can pick the same one: start each search at a random number.
 xvfb() { xvfb-run -a -n $((100 + RANDOM % 20000)) -s "-screen 0 1400x900x24" "$@"; }
 xvfb true 2>xvfb.err || { echo "skipped: no X server could be started: $(cat xvfb.err)"; exit 4; }
+# Under -DTILECAST_SANITIZE (ASAN_OPTIONS set): Mesa dlcloses its DRI driver at exit, so the blocks
+# the driver's globals still point to become unreachable and LeakSanitizer reports them (2 × 56
+# bytes a window) from an unloaded module, which no suppression can name. The window runs with the
+# driver preloaded (after the ASan runtime, which must come first), so it stays mapped; a leak of
+# our own still shows.
+window_env=()
+if [ -n "${ASAN_OPTIONS:-}" ] && asan=$(ldd "$tc" | awk '/libasan/ {print $3}') && [ -n "$asan" ]; then
+  for dri in /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so /usr/lib/dri/swrast_dri.so; do
+    [ -e "$dri" ] && window_env=(env "LD_PRELOAD=$asan $dri") && break
+  done
+fi
 
 "$tc" serve phantom:shepp-logan --bind tcp://127.0.0.1:0 --size 256x256 -q >serve.json 2>serve.err &
 server=$!
@@ -51,7 +62,7 @@ save-frame dragged.png
 session-save dragged.json
 quit
 SCRIPT
-xvfb timeout 120 "$tc" view "$endpoint" --script drive.txt --window 1400x900 >drive.out 2>&1 ||
+xvfb "${window_env[@]}" timeout 120 "$tc" view "$endpoint" --script drive.txt --window 1400x900 >drive.out 2>&1 ||
   fail "the scripted viewer failed: $(cat drive.out)"
 
 "$tc" render phantom:shepp-logan --size 256x256 --azimuth 30 --elevation 10 --zoom 1.2 -q -o render.png
@@ -87,20 +98,20 @@ identical dragged-render.png dragged.png || fail "the still frame after a drag d
 identical dragged.png panned.png && fail "the drag did not turn the view"
 
 printf 'wait-complete\nsave-frame followed.png\nquit\n' >follow.txt
-xvfb timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
+xvfb "${window_env[@]}" timeout 120 "$tc" view "$endpoint" --follow --script follow.txt >follow.out 2>&1 ||
   fail "the following viewer failed: $(cat follow.out)"
 identical followed.png dragged.png || fail "the follower does not show the driver's frame"
 
 # A session loaded into a viewer sets the server's quality target too, as render --session does.
 py "import json; s = json.load(open('dragged.json')); s['render']['quality'] = 30; json.dump(s, open('q30.json', 'w'))"
 printf 'session-load q30.json\nwait-complete\nsave-frame q30.png\nquit\n' >load.txt
-xvfb timeout 120 "$tc" view "$endpoint" --script load.txt >load.out 2>&1 || fail "the session-loading viewer failed: $(cat load.out)"
+xvfb "${window_env[@]}" timeout 120 "$tc" view "$endpoint" --script load.txt >load.out 2>&1 || fail "the session-loading viewer failed: $(cat load.out)"
 "$tc" render phantom:shepp-logan --session q30.json -q -o q30-render.png
 identical q30.png q30-render.png || fail "a loaded session's frame differs from render --session: $("$tc" diff q30.png q30-render.png)"
 
 # The README's main command with a display: the demo opens the window (not the headless viewer)
 # and --frames ends it.
-xvfb timeout 120 "$tc" demo --frames 2 --bind tcp://127.0.0.1:0 --size 64x64 --window 640x480 >demo.out 2>&1 ||
+xvfb "${window_env[@]}" timeout 120 "$tc" demo --frames 2 --bind tcp://127.0.0.1:0 --size 64x64 --window 640x480 >demo.out 2>&1 ||
   fail "tilecast demo --frames 2 did not end by itself with a display: $(cat demo.out)"
 grep -q "no window" demo.out && fail "tilecast demo ran headless although a display was there: $(cat demo.out)"
 [ -e demo-frames ] && fail "tilecast demo saved PNGs although a display was there"
