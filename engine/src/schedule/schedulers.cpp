@@ -38,7 +38,7 @@ void runFlowGraph(std::span<const int> tileLevels, int levels, int threads, cons
                   tbb::task_group_context& context) {
   // One node per level, without node priorities: a prioritised node's bodies go through one
   // graph-wide priority queue that every thread takes from, and those takes are serialised (the
-  // simulator puts that at 82 % of linear on 63 processors). Instead each thread keeps its own
+  // simulator put that at 54–82 % of linear on 63 processors). Instead each thread keeps its own
   // heap of ready tile-levels (ReadyHeaps: coarsest level first, then the most expensive) and
   // runs a chain: render, put the tile's next level into its own heap, put its best item into that
   // level's node, which spawns the body into the thread's own task deque. An idle thread steals
