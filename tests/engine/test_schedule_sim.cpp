@@ -309,6 +309,9 @@ TEST_CASE("the simulator is deterministic and rejects bad input", "[engine][sim]
   CHECK(a.stealAttempts == b.stealAttempts);
   CHECK(a.doneMs == b.doneMs);
   CHECK_THROWS_AS(simulateSchedule(w, Scheduler::Queues, 0), std::invalid_argument);
+  SimWorkload shortSamples = w;
+  shortSamples.samples.assign(3, 1);  // the flow graph's ranking would read past them
+  CHECK_THROWS_WITH(simulateSchedule(shortSamples, Scheduler::FlowGraph, 2), Catch::Contains("sample counts"));
   w.costMs[3] = -1;
   CHECK_THROWS_AS(simulateSchedule(w, Scheduler::Queues, 2), std::invalid_argument);
 }

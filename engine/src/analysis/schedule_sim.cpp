@@ -126,8 +126,9 @@ void SimWorkload::validate() const {
   if (tilesX < 1 || tilesY < 1 || levels < 1)
     throw std::invalid_argument("simulator: the workload needs at least one tile and one level");
   const std::size_t n = std::size_t(tiles()) * std::size_t(levels);
-  if (costMs.size() != n || pixels.size() != n)
-    throw std::invalid_argument("simulator: the workload needs " + std::to_string(n) + " costs and pixel counts");
+  if (costMs.size() != n || pixels.size() != n || (!samples.empty() && samples.size() != n))
+    throw std::invalid_argument("simulator: the workload needs " + std::to_string(n) +
+                                " costs and pixel counts (and sample counts, if any)");
   if (tileLevels.size() != std::size_t(tiles()))
     throw std::invalid_argument("simulator: the workload needs a level count per tile");
   for (int l : tileLevels)
