@@ -141,20 +141,42 @@ TEST_CASE("a camera change mid-frame leaves every viewer with the new frame and 
 }
 
 TEST_CASE("dropped messages are detected and repaired by snapshots", "[transport][server][drops]") {
-  ServerOptions o = smallFrames({128, 128});
+  ServerOptions o = smallFrames({256, 256});
   o.publisher.maxBatchBytes = 0;      // one message per tile-level or fill: up to 1024 for this frame
   o.publisher.sendHighWaterMark = 4;  // PUB drops as soon as a subscriber lags
+  o.publisher.sendBufferBytes = 4096;
   RunningServer rs(o);
+  // What lies between the server and a stalled viewer: 4 + 4 messages queued by ZeroMQ, the two
+  // kernel buffers (Linux doubles what is asked for) and ZeroMQ's 8 KB batches at either end.
+  const std::uint64_t inFlight = 2 * 4096 * 2 + 2 * 8192 + 8 * 1024;
+  Subscriber fast(viewer(rs.endpoint()));
   SubscriberOptions so = viewer(rs.endpoint());
   so.receiveHighWaterMark = 4;
+  so.receiveBufferBytes = 4096;
+  // The slow viewer stalls on the new frame's first stream message until the fast viewer has the
+  // whole frame, so the server has sent all of it while this viewer read nothing: it must drop.
+  const std::uint64_t before = rs.server->stats().epoch;
+  std::promise<void> fastDone;
+  std::shared_future<void> released = fastDone.get_future().share();
+  auto stalled = std::make_shared<std::atomic<bool>>(false);
+  so.onMessage = [=](const Message& m, bool fromSnapshot, std::size_t) {
+    if (!fromSnapshot && m.header.epoch > before && !stalled->exchange(true))
+      released.wait_for(std::chrono::seconds(30));
+  };
   Subscriber slow(so);
-  // A deliberately slow viewer (this pause only makes it lag; nothing waits on it).
-  slow.onUpdate([](const ProgressiveImage&) { std::this_thread::sleep_for(std::chrono::microseconds(300)); });
-  const std::uint64_t epoch = slow.setCamera(45, 30, 1.1);
+  const std::uint64_t epoch = fast.setCamera(45, 30, 1.1);
+  REQUIRE(fast.waitForComplete(epoch, 30000));
+  // The frame is far larger than what can be in flight, so losing part of it is certain.
+  INFO("frame bytes " << fast.stats().frame.bytes);
+  REQUIRE(fast.stats().frame.bytes > 4 * inFlight);
+  fastDone.set_value();
   REQUIRE(slow.waitForComplete(epoch, 30000));
+  CHECK(stalled->load());
   CHECK(slow.stats().gaps > 0);
-  CHECK(slow.stats().snapshots > 1);
-  CHECK(slow.image().rgba8() == reference(phantom(), o, 45, 30, 1.1));
+  CHECK(slow.stats().snapshots >= 1);
+  const auto expected = reference(phantom(), o, 45, 30, 1.1);
+  CHECK(slow.image().rgba8() == expected);
+  CHECK(fast.image().rgba8() == expected);
 }
 
 TEST_CASE("malformed control messages get error replies and the server goes on", "[transport][server][malformed]") {

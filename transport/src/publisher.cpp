@@ -76,6 +76,7 @@ struct Publisher::Impl {
       : options(std::move(o)), socket(zmqContext(), zmq::socket_type::pub), builder(options.encode) {
     socket.set(zmq::sockopt::linger, 0);
     socket.set(zmq::sockopt::sndhwm, options.sendHighWaterMark);
+    if (options.sendBufferBytes > 0) socket.set(zmq::sockopt::sndbuf, options.sendBufferBytes);
     if (!options.curveSecretKey.empty()) {
       socket.set(zmq::sockopt::curve_server, true);
       socket.set(zmq::sockopt::curve_secretkey, options.curveSecretKey);

@@ -110,6 +110,7 @@ struct Subscriber::Impl {
       }
     }
     sub.set(zmq::sockopt::rcvhwm, options.receiveHighWaterMark);
+    if (options.receiveBufferBytes > 0) sub.set(zmq::sockopt::rcvbuf, options.receiveBufferBytes);
     sub.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes));
     dealer.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes) * 4);
     dealer.connect(options.controlEndpoint);

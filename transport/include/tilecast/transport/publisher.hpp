@@ -30,6 +30,9 @@ struct PublisherOptions {
   std::size_t maxBatchBytes = 64 * 1024;
   double maxBatchDelayMs = 2.0;
   int sendHighWaterMark = 1000;  ///< messages queued per subscriber before PUB drops
+  /// The kernel's send buffer per subscriber connection (SO_SNDBUF, bytes); 0 keeps the OS's.
+  /// Small values make a lagging subscriber's queue fill, and PUB drop, after little data.
+  int sendBufferBytes = 0;
   LinkEmulation link;
   /// The baseline without overlapped output: hold every tile-level until the frame is complete,
   /// then send the whole frame as one message.

@@ -20,6 +20,7 @@ struct SubscriberOptions {
   std::string controlEndpoint;       ///< the server's ROUTER, e.g. tcp://127.0.0.1:5555
   std::string clientName = "tilecast";
   int receiveHighWaterMark = 1000;   ///< messages; tiny values force drops (for tests)
+  int receiveBufferBytes = 0;        ///< the kernel's receive buffer (SO_RCVBUF, bytes); 0 keeps the OS's
   double connectTimeoutMs = 5000;
   /// With an incomplete frame and no tile message for this long, ask for a snapshot: a message
   /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
