@@ -40,6 +40,8 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 add_library(tilecast_flags INTERFACE)
 target_compile_options(tilecast_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  # No fused multiply-add: the SIMD kernels and the scalar code must round alike on every target.
+  -ffp-contract=off
   $<$<CONFIG:Release>:-O3>
   $<$<BOOL:${TILECAST_NATIVE}>:-march=native>)
 
@@ -48,6 +50,8 @@ find_package(TBB REQUIRED)
 find_package(PkgConfig REQUIRED)
 # Debian's OpenImageIO CMake config points at /usr/include/opencv4; pkg-config avoids that.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# Google Highway: the sample loop's SIMD, one build for every x86-64 with run-time dispatch.
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -11,6 +11,13 @@ else()
   message(STATUS "tilecast: Google Benchmark not found (Debian: libbenchmark-dev); tilecast_bench_render is not built")
 endif()
 
+# What the machine could do at best per sample (BENCHMARKS §9): bandwidth, gathers, a minimal loop.
+add_executable(tilecast_bench_limit sample_limit.cpp)
+target_include_directories(tilecast_bench_limit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tilecast_bench_limit PRIVATE PkgConfig::HWY tilecast_flags)
+target_compile_definitions(tilecast_bench_limit PRIVATE
+  TILECAST_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
 # Sweeps of the progressive engine (granularity, layout, cancel); a plain program, not Google Benchmark.
 add_executable(tilecast_bench_progressive progressive_bench.cpp)
 target_link_libraries(tilecast_bench_progressive PRIVATE tilecast::engine tilecast_flags)

@@ -38,6 +38,7 @@ add_library(tilecast_engine SHARED
   src/setup/empty_tiles.cpp
   src/render/reference_render.cpp
   src/render/quality.cpp
+  src/render/simd.cpp
   src/sink/tile_sink.cpp
   src/sink/image_assembler.cpp
   src/schedule/ready_heaps.cpp
@@ -78,6 +79,7 @@ target_link_libraries(tilecast_engine
     $<BUILD_INTERFACE:tilecast_flags>
     TBB::tbb
     PkgConfig::OIIO
+    PkgConfig::HWY
     ZLIB::ZLIB
     nlohmann_json::nlohmann_json
     gdcmMSFF

@@ -8,6 +8,7 @@ add_executable(tilecast_tests
   engine/test_volume_io.cpp
   engine/test_sampler.cpp
   engine/test_cell_walk.cpp
+  engine/test_simd.cpp
   engine/test_ready_heaps.cpp
   engine/test_transfer_function.cpp
   engine/test_render_analytic.cpp
@@ -79,6 +80,15 @@ catch_discover_tests(tilecast_tests
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   PROPERTIES SKIP_RETURN_CODE 4)
 tilecast_sanitizer_environment_discovered(tilecast_tests)
+# The invariants and analytic checks once more on the other instruction sets: the scalar code, and
+# AVX2 (the default run takes the best target the CPU has; a TILECAST_SIMD target the CPU lacks
+# falls back to the best with a warning).
+foreach(simd scalar avx2)
+  add_test(NAME simd.${simd}.invariants
+    COMMAND tilecast_tests "[invariance],[stability],[skip],[progressive],[analytic],[sampler],[reference]"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(simd.${simd}.invariants PROPERTIES ENVIRONMENT "TILECAST_SIMD=${simd};${TILECAST_TEST_ENVIRONMENT}")
+endforeach()
 
 # The viewer's model and link: no window needed.
 add_executable(tilecast_viewer_tests

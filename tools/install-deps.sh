@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config ninja-build
-  libtbb-dev
+  libtbb-dev libhwy-dev
   libopenimageio-dev openimageio-tools
   libzmq3-dev cppzmq-dev
   liblz4-dev libzstd-dev zlib1g-dev

@@ -38,6 +38,31 @@ std::vector<std::uint8_t> randomEmptiness(const CellGrid& g, std::mt19937& rng, 
   return empty;
 }
 
+// A ray from a random point of a 12 × 9 × 10 grid of `size`-voxel cells in a random direction
+// (axis-aligned and diagonal ones included, where face crossings tie), with 400 samples a random
+// step apart.
+struct TestRay {
+  static constexpr std::int64_t kSamples = 400;
+  Vec3f o, d;
+  float step;
+  std::int64_t firstAtOrAfter(float t) const {
+    const float k = std::ceil(t / step);
+    return k <= 0.f ? std::int64_t(0) : k >= float(kSamples) ? kSamples : std::int64_t(k);
+  }
+};
+TestRay randomRay(std::mt19937& rng, int trial, int size) {
+  std::uniform_real_distribution<float> u(0, 1), dir(-1, 1);
+  const float ext[3] = {float(12 * size), float(9 * size), float(10 * size)};
+  TestRay r;
+  r.o = {u(rng) * ext[0] - 0.5f, u(rng) * ext[1] - 0.5f, u(rng) * ext[2] - 0.5f};
+  r.d = {dir(rng), dir(rng), dir(rng)};
+  if (trial % 7 == 0) r.d = {1, 0, 0};
+  if (trial % 7 == 1) r.d = {0.5f, -0.5f, 0.5f};
+  if (trial % 7 == 2) r.d = {0, 1, 0};
+  r.step = 0.3f + u(rng);
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", "[engine][skip]") {
@@ -60,31 +85,84 @@ TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", 
   }
 }
 
+TEST_CASE("the leap reach is the distance to the nearest cell of the other kind", "[engine][skip]") {
+  std::mt19937 rng(13);
+  for (int trial = 0; trial < 20; ++trial) {
+    const CellGrid g = gridOf(7 + trial % 5, 5 + trial % 3, 6, 8);
+    const auto empty = randomEmptiness(g, rng, trial % 2 ? 0.01 : 0.0);
+    const auto reach = leapReach(g, empty);
+    for (std::int64_t k = 0; k < g.n[2]; ++k)
+      for (std::int64_t j = 0; j < g.n[1]; ++j)
+        for (std::int64_t i = 0; i < g.n[0]; ++i) {
+          const std::size_t at = std::size_t(i + g.n[0] * (j + g.n[1] * k));
+          std::int64_t best = EmptyCells::kMaxReach;
+          for (std::int64_t c = 0; c < g.count(); ++c) {
+            if (bool(empty[std::size_t(c)]) == bool(empty[at])) continue;
+            const std::int64_t ci = c % g.n[0], cj = c / g.n[0] % g.n[1], ck = c / (g.n[0] * g.n[1]);
+            best = std::min(best, std::max({std::abs(ci - i), std::abs(cj - j), std::abs(ck - k)}));
+          }
+          REQUIRE(int(reach[at]) == best);
+        }
+  }
+}
+
+TEST_CASE("leaping through both kinds of cell takes the same samples in cells that are not empty", "[engine][skip]") {
+  // As below, with the reach of both kinds: the runs in non-empty cells may now span several
+  // cells, but the samples they cover, in order, are those the cell-by-cell walk gives them.
+  std::mt19937 rng(14);
+  int spanned = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int size = trial % 3 == 0 ? 4 : 8;
+    const CellGrid g = gridOf(12, 9, 10, size);
+    auto empty = randomEmptiness(g, rng, trial % 4 == 0 ? 0.02 : 0.0);
+    if (trial % 2)  // mostly non-empty, with empty blobs and scattered empty cells
+      for (auto& e : empty) e = !e;
+    const auto reach = leapReach(g, empty);
+    const TestRay ray = randomRay(rng, trial, size);
+    const Vec3f o = ray.o, d = ray.d;
+    const std::int64_t n = TestRay::kSamples;
+    auto firstAtOrAfter = [&](float t) { return ray.firstAtOrAfter(t); };
+    auto taken = [&](const std::uint8_t* r, int& runs) {
+      std::vector<std::int64_t> samples;
+      std::int64_t covered = 0;
+      runs = 0;
+      forEachCellRun(&g, o, d, 0.f, n, firstAtOrAfter, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+        REQUIRE(b == covered);
+        covered = e;
+        if (e > b && !empty[std::size_t(cell)]) {
+          ++runs;
+          for (std::int64_t k = b; k < e; ++k) samples.push_back(k);
+        }
+        return true;
+      }, r);
+      REQUIRE(covered == n);
+      return samples;
+    };
+    int plainRuns = 0, leapingRuns = 0;
+    const auto plain = taken(nullptr, plainRuns), leaping = taken(reach.data(), leapingRuns);
+    INFO("trial " << trial);
+    REQUIRE(plain == leaping);
+    spanned += leapingRuns < plainRuns;
+  }
+  CHECK(spanned > 1000);  // most rays take several non-empty cells in one run
+}
+
 TEST_CASE("space leaping visits the same runs in cells that are not empty", "[engine][skip]") {
   // Rays from random points in random directions (axis-aligned and diagonal ones included, where
   // face crossings tie), through grids with blobs and scattered cells: the runs in non-empty
   // cells, samples and cells, are those of the walk that visits every cell; every sample is in
   // one run.
   std::mt19937 rng(12);
-  std::uniform_real_distribution<float> u(0, 1), dir(-1, 1);
   int leapt = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     const int size = trial % 3 == 0 ? 4 : 8;
     const CellGrid g = gridOf(12, 9, 10, size);
     const auto empty = randomEmptiness(g, rng, trial % 4 == 0 ? 0.02 : 0.0);
     const auto reach = chessboardReach(g, empty);
-    const float ext[3] = {float(12 * size), float(9 * size), float(10 * size)};
-    Vec3f o{u(rng) * ext[0] - 0.5f, u(rng) * ext[1] - 0.5f, u(rng) * ext[2] - 0.5f};
-    Vec3f d{dir(rng), dir(rng), dir(rng)};
-    if (trial % 7 == 0) d = {1, 0, 0};
-    if (trial % 7 == 1) d = {0.5f, -0.5f, 0.5f};
-    if (trial % 7 == 2) d = {0, 1, 0};
-    const float step = 0.3f + u(rng);
-    const std::int64_t n = 400;
-    auto firstAtOrAfter = [&](float t) {
-      const float k = std::ceil(t / step);
-      return k <= 0.f ? std::int64_t(0) : k >= float(n) ? n : std::int64_t(k);
-    };
+    const TestRay ray = randomRay(rng, trial, size);
+    const Vec3f o = ray.o, d = ray.d;
+    const std::int64_t n = TestRay::kSamples;
+    auto firstAtOrAfter = [&](float t) { return ray.firstAtOrAfter(t); };
     using Run = std::tuple<std::int64_t, std::int64_t, std::int64_t>;
     auto walk = [&](const std::uint8_t* r) {
       std::vector<Run> full;

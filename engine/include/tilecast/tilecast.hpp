@@ -26,6 +26,7 @@
 #include "tilecast/rt_struct.hpp"
 #include "tilecast/scene.hpp"
 #include "tilecast/schedule_sim.hpp"
+#include "tilecast/simd.hpp"
 #include "tilecast/tile_sink.hpp"
 #include "tilecast/trace.hpp"
 #include "tilecast/transfer_function.hpp"

@@ -103,10 +103,10 @@ class CellWalk {
 // Splits the n points of a ray (sample positions increasing in t, firstAtOrAfter(t) giving the
 // index of the first at or after t) into runs, one per cell crossed, and calls visit(begin, end,
 // cell) for each in order; cell is −1 for "no grid: one run of everything". Stops early when
-// visit returns false. With `reach` (EmptyCells::reach(), for a visitor that skips empty cells'
-// samples one by one, never across a face) a run in an empty cell takes in the whole empty cube
-// around it: visit(begin, end, cell) then covers every sample up to where the ray leaves the
-// cube, all of them in empty cells.
+// visit returns false. With `reach` (EmptyCells::reach(), for a visitor that only asks whether a
+// run's cell is empty, never looks across a face) a run takes in the whole cube around its cell
+// whose cells are all empty or all not: visit(begin, end, cell) then covers every sample up to
+// where the ray leaves the cube, all of them in cells as empty as `cell`.
 template <class FirstAtOrAfter, class Visit>
 void forEachCellRun(const CellGrid* grid, Vec3f o, Vec3f d, float tStart, std::int64_t n,
                     FirstAtOrAfter firstAtOrAfter, Visit visit, const std::uint8_t* reach = nullptr) {

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "render/ray_march.hpp"
+#include "render/simd.hpp"
 #include "setup/tf_table.hpp"
 
 namespace tilecast::detail {
@@ -34,6 +35,10 @@ struct Accumulator {
   }
 };
 
+// Samples are computed this many at a time: a vector of AVX-512, two of AVX2. An opaque ray ends
+// within a few runs, so few values are computed in vain.
+inline constexpr int kRunLength = 16;
+
 // One sample per segment, at its midpoint. A cell the transfer function makes transparent holds
 // only samples of opacity 0: skipping them changes nothing.
 template <bool Shade> struct CompositeIntegrator {
@@ -43,20 +48,72 @@ template <bool Shade> struct CompositeIntegrator {
     const double ert = double(f.ertTransmission);
     Accumulator acc;
     std::uint32_t taken = 0;
-    auto bySample = [&](float t) { return ray.firstSampleFrom(t); };
-    forEachCellRun(ray.grid, ray.o, ray.d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
-      if (cell >= 0 && f.empty.empty(cell)) return true;
-      for (std::int64_t k = b; k < e; ++k) {
+    // Samples [k, k + n), n ≤ kSampleRunMax: their values a vector at a time, then classified
+    // and composited in order. False once the ray is opaque.
+    float values[kSampleRunCapacity];
+    auto composite = [&](std::int64_t k, int n) {
+      ray.valuesAt(k, n, values);
+      if constexpr (Shade) {
+        // Classified first, then the gradients of the visible samples a vector at a time.
+        TfEntry te[kSampleRunMax];
+        int visible[kSampleRunMax], m = 0;
+        for (int i = 0; i < n; ++i) {
+          te[i] = f.table.lookup(values[i]);
+          if (k + i + 1 == seg.count) te[i].alpha = rescaleAlpha(te[i].alpha, seg.lastLen / seg.step);
+          if (te[i].alpha > 0.f) visible[m++] = i;
+        }
+        float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
+        for (int j = 0; j < m; ++j) r[j] = te[visible[j]].r, g[j] = te[visible[j]].g, bl[j] = te[visible[j]].b;
+        if (m > 0) ray.shadeAll(k, visible, m, r, g, bl);
+        for (int j = 0; j < m; ++j) {
+          const int i = visible[j];
+          if (!acc.add(te[i].alpha, {r[j], g[j], bl[j]}, ert)) {
+            taken += std::uint32_t(i + 1);  // the samples up to the one that ended the ray
+            return false;
+          }
+        }
+        taken += std::uint32_t(n);
+        return true;
+      }
+      for (int i = 0; i < n; ++i, ++k) {
         ++taken;
-        const float t = seg.tAt(k);
-        const TfEntry te = f.table.lookup(ray.valueAt(t));
+        const TfEntry te = f.table.lookup(values[i]);
         float a = te.alpha;
         if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
         if (a <= 0.f) continue;
-        if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, t), ert)) return false;
+        if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, seg.tAt(k)), ert)) return false;
       }
       return true;
+    };
+    // The samples of consecutive non-empty cells are one run [pending, end) (forEachCellRun's
+    // runs follow each other): whole vectors of it are composited as they fill, the rest when an
+    // empty cell or the ray's end closes it.
+    std::int64_t pending = 0, end = 0;
+    auto drain = [&](std::int64_t upTo) {
+      for (; upTo - pending >= kRunLength; pending += kRunLength)
+        if (!composite(pending, kRunLength)) return false;
+      return true;
+    };
+    auto flush = [&] {
+      if (!drain(end)) return false;
+      if (end > pending && !composite(pending, int(end - pending))) return false;
+      pending = end;
+      return true;
+    };
+    auto bySample = [&](float t) { return ray.firstSampleFrom(t); };
+    bool open = true;
+    forEachCellRun(ray.grid, ray.o, ray.d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+      if (cell >= 0 && f.empty.empty(cell)) {
+        TILECAST_DCHECK(b == end);
+        open = flush();
+        pending = end = e;
+        return open;
+      }
+      TILECAST_DCHECK(b == end);  // runs follow each other
+      end = e;
+      return open = drain(end);
     }, f.empty.enabled() ? f.empty.reach() : nullptr);
+    if (open) flush();
     return acc.result(taken);
   }
 };

@@ -8,6 +8,7 @@
 #include "core/float_math.hpp"
 #include "render/cell_walk.hpp"
 #include "render/shading.hpp"
+#include "render/simd.hpp"
 #include "setup/frame_setup.hpp"
 
 namespace tilecast::detail {
@@ -76,6 +77,39 @@ template <class S> struct RayMarch {
   TILECAST_HOT float valueAt(float t) const {
     const Vec3f p = at(t);
     return sampler.sample(p.x, p.y, p.z);
+  }
+  // out[i] = valueAt(seg.tAt(k + i)) for i < n ≤ kSampleRunMax (out: kSampleRunCapacity floats).
+  TILECAST_HOT void valuesAt(std::int64_t k, int n, float* out) const {
+    const int regular = int(std::clamp<std::int64_t>(seg.count - 1 - k, 0, n));  // before the last sample
+    if (regular > 0) sampler.run(o, d, seg.t0, seg.step, k, regular, out);
+    for (int i = regular; i < n; ++i) out[i] = valueAt(seg.tAt(k + i));
+  }
+  // Colours (r, g, b)[j] of samples k + at[j], j < m ≤ kSampleRunMax, shaded in place (arrays of
+  // kSampleRunCapacity floats): the gradients, then Blinn–Phong, a vector at a time where the CPU
+  // has the instructions, bit for bit what shaded<true> gives one at a time.
+  TILECAST_HOT void shadeAll(std::int64_t k, const int* at, int m, float* r, float* g, float* b) const {
+    float xs[kSampleRunCapacity], ys[kSampleRunCapacity], zs[kSampleRunCapacity];
+    for (int j = 0; j < m; ++j) {
+      const Vec3f p = this->at(seg.tAt(k + at[j]));
+      xs[j] = p.x, ys[j] = p.y, zs[j] = p.z;
+    }
+    float gx[kSampleRunCapacity], gy[kSampleRunCapacity], gz[kSampleRunCapacity];
+    sampler.gradients(xs, ys, zs, m, gx, gy, gz);
+    const ShadeRunFn kernel = sampler.shadeKernel();
+    if (kernel && f.shininessPower >= 0) {
+      ShadeParams p;
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c) p.m[a][c] = f.worldGradientFromVoxel.m[a][c];
+      p.light[0] = light.x, p.light[1] = light.y, p.light[2] = light.z;
+      p.ka = float(f.lighting.ambient), p.kd = float(f.lighting.diffuse), p.ks = float(f.lighting.specular);
+      p.power = f.shininessPower;
+      kernel(p, gx, gy, gz, m, r, g, b);
+      return;
+    }
+    for (int j = 0; j < m; ++j) {
+      const Vec3f c = shadeColour(f, {r[j], g[j], b[j]}, {gx[j], gy[j], gz[j]}, light);
+      r[j] = c.x, g[j] = c.y, b[j] = c.z;
+    }
   }
   template <bool Shade> TILECAST_HOT Vec3f shaded(Vec3f rgb, float t) const {
     if constexpr (Shade) {

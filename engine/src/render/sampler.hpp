@@ -9,6 +9,7 @@
 
 #include "core/check.hpp"
 #include "core/float_math.hpp"
+#include "render/simd.hpp"
 #include "tilecast/volume.hpp"
 #include "volume/blocked_voxels.hpp"
 
@@ -83,6 +84,25 @@ class CellLocator {
   std::int64_t m_last[3] = {0, 0, 0};
 };
 
+// A run of samples one at a time: what every sampler's run() computes.
+template <class S>
+TILECAST_HOT void runScalar(const S& s, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out) {
+  for (int i = 0; i < n; ++i) {
+    const float t = t0 + (float(k0 + i) + 0.5f) * step;
+    out[i] = s.sample(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z);
+  }
+}
+
+// Gradients one at a time.
+template <class S>
+TILECAST_HOT void gradientsScalar(const S& s, const float* xs, const float* ys, const float* zs, int n, float* gx,
+                                  float* gy, float* gz) {
+  for (int i = 0; i < n; ++i) {
+    const Vec3f g = s.gradient(xs[i], ys[i], zs[i]);
+    gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+  }
+}
+
 // Samples in voxel index space: integer coordinates are voxel centres. Outside [0, n−1] the
 // edge value is repeated (clamp to edge), so the half voxel at each face of the volume's cell
 // box is well defined. An axis of size 1 is constant along that axis.
@@ -97,6 +117,19 @@ template <class T> class Sampler {
     m_dx = m_nx > 1 ? 1 : 0;
     m_dy = m_ny > 1 ? m_sy : 0;
     m_dz = m_nz > 1 ? m_sz : 0;
+    const RunKernels kernels = runKernels(volume);
+    m_run = kernels.sample;
+    m_gradientRun = kernels.gradient;
+    m_shadeRun = kernels.shade;
+    if (m_run) {
+      m_view.data = volume.bytes().data();
+      m_view.sy = std::int32_t(m_sy), m_view.sz = std::int32_t(m_sz);
+      m_view.dy = std::int32_t(m_dy), m_view.dz = std::int32_t(m_dz);
+      for (int a = 0; a < 3; ++a) {
+        m_view.max[a] = float(volume.grid().dims[a] - 1);
+        m_view.last[a] = std::int32_t(std::max<std::int64_t>(volume.grid().dims[a] - 2, 0));
+      }
+    }
   }
 
   TILECAST_HOT float sample(float x, float y, float z) const {
@@ -105,6 +138,37 @@ template <class T> class Sampler {
     return trilinear(float(p[0]), float(p[m_dx]), float(p[m_dy]), float(p[m_dx + m_dy]), float(p[m_dz]),
                      float(p[m_dx + m_dz]), float(p[m_dy + m_dz]), float(p[m_dx + m_dy + m_dz]), c.fx, c.fy, c.fz);
   }
+
+  // out[i] = the sample at o + t·d, t = t0 + (float(k0 + i) + 0.5)·step, for i < n ≤
+  // kSampleRunMax; out holds kSampleRunCapacity floats. With SIMD where the CPU has it, the same
+  // values bit for bit.
+  TILECAST_HOT void run(Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out) const {
+    if (m_run) {
+      const float ov[3] = {o.x, o.y, o.z}, dv[3] = {d.x, d.y, d.z};
+      m_run(m_view, ov, dv, t0, step, std::int32_t(k0), n, out);
+      return;
+    }
+    runScalar(*this, o, d, t0, step, k0, n, out);
+  }
+
+  // (gx, gy, gz)[i] = gradient(xs[i], ys[i], zs[i]) for i < n ≤ kSampleRunMax; every array holds
+  // kSampleRunCapacity floats (the tail of xs, ys and zs is overwritten). With SIMD where the CPU
+  // has it.
+  TILECAST_HOT void gradients(float* xs, float* ys, float* zs, int n, float* gx, float* gy, float* gz) const {
+    if (!m_gradientRun) {
+      gradientsScalar(*this, xs, ys, zs, n, gx, gy, gz);
+      return;
+    }
+    for (int i = n; i < n + 16; ++i) xs[i] = ys[i] = zs[i] = 0.f;  // lanes past the run read defined values
+    m_gradientRun(m_view, xs, ys, zs, n, gx, gy, gz);
+    for (int i = 0; i < n; ++i)
+      if (!m_cells.interior(xs[i], ys[i], zs[i])) {
+        const Vec3f g = centralGradient(*this, xs[i], ys[i], zs[i]);
+        gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+      }
+  }
+  // The shading kernel of the chosen instruction set, or nullptr.
+  ShadeRunFn shadeKernel() const { return m_shadeRun; }
 
   TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
     if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
@@ -120,6 +184,10 @@ template <class T> class Sampler {
   std::int64_t m_nx = 0, m_ny = 0, m_nz = 0;
   std::int64_t m_sy = 0, m_sz = 0;
   std::int64_t m_dx = 0, m_dy = 0, m_dz = 0;
+  SampleRunFn m_run = nullptr;
+  GradientRunFn m_gradientRun = nullptr;
+  ShadeRunFn m_shadeRun = nullptr;
+  LinearVolumeView m_view;
 };
 
 // The same reconstruction as Sampler<T>, bit for bit, over the blocked layout.
@@ -139,6 +207,14 @@ template <class T> class BlockedSampler {
                      float(p[x1 + y1 + z0]), float(p[x0 + y0 + z1]), float(p[x1 + y0 + z1]),
                      float(p[x0 + y1 + z1]), float(p[x1 + y1 + z1]), c.fx, c.fy, c.fz);
   }
+
+  TILECAST_HOT void run(Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out) const {
+    runScalar(*this, o, d, t0, step, k0, n, out);
+  }
+  TILECAST_HOT void gradients(float* xs, float* ys, float* zs, int n, float* gx, float* gy, float* gz) const {
+    gradientsScalar(*this, xs, ys, zs, n, gx, gy, gz);
+  }
+  ShadeRunFn shadeKernel() const { return nullptr; }
 
   TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
     if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);

@@ -52,6 +52,16 @@ std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<s
   return out;
 }
 
+std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& empty) {
+  std::vector<std::uint8_t> full(empty.size());
+  for (std::size_t c = 0; c < empty.size(); ++c) full[c] = !empty[c];
+  std::vector<std::uint8_t> reach = chessboardReach(g, empty);
+  const std::vector<std::uint8_t> toEmpty = chessboardReach(g, full);
+  for (std::size_t c = 0; c < empty.size(); ++c)
+    if (!empty[c]) reach[c] = toEmpty[c];
+  return reach;
+}
+
 EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated) : m_grid(cells.grid()) {
   m_prefix = table.opaquePrefix();
   m_empty.assign(std::size_t(cells.cellCount()), 0);
@@ -66,7 +76,7 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     m_empty[std::size_t(c)] = m_prefix[std::size_t(read.last) + 1] - m_prefix[std::size_t(read.first)] == 0;
   }
   // Pre-integrated segments cross faces between transparent cells: they cannot leap.
-  if (!preIntegrated) m_reach = chessboardReach(m_grid, m_empty);
+  if (!preIntegrated) m_reach = leapReach(m_grid, m_empty);
 }
 
 }  // namespace tilecast::detail

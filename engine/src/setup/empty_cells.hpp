@@ -15,6 +15,11 @@ namespace tilecast::detail {
 // at EmptyCells::kMaxReach (outside the grid counts as empty).
 std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<std::uint8_t>& empty);
 
+// Per cell of g, how far it may leap: for an empty cell its chessboardReach, for any other the
+// chessboard distance to the nearest empty cell (also capped; outside the grid counts as neither).
+// Every cell less than that many cells from c on every axis is then empty exactly when c is.
+std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& empty);
+
 // Per frame: which cells the transfer function makes fully transparent, read off the very table
 // the composite loop uses, so a skipped sample is one that would have had opacity exactly 0.
 class EmptyCells {
@@ -28,10 +33,10 @@ class EmptyCells {
   const CellGrid& grid() const { return m_grid; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
   bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }
-  // Per cell, its chessboard distance in cells to the nearest cell that is not empty (0 for those,
-  // at most kMaxReach; outside the grid counts as empty): every cell less than reach(c) cells
-  // from c on every axis is empty, so a ray may leap across that cube at once (space leaping).
-  // Point-sampled classification only (empty for pre-integration).
+  // Per cell, leapReach(): every cell less than reach(c) cells from c on every axis is empty
+  // exactly when c is, so a ray may cross that cube at once, skipping an empty one (space
+  // leaping) or taking a non-empty one's samples as one run. Point-sampled classification only
+  // (empty for pre-integration).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between

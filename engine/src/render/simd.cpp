@@ -1,0 +1,373 @@
+// The sample-run kernel, compiled once per instruction set by Highway's foreach_target and chosen
+// at run time. It mirrors Sampler<T>::sample operation by operation: positions, clamping, cell
+// indices and the trilinear interpolation in the same order, so every target gives the scalar
+// values bit for bit. The file is compiled with -ffp-contract=off: a fused multiply-add would round
+// differently.
+//
+// Reads: each of a cell's four x-edges is one 32-bit gather holding the edge's two voxels (two
+// adjacent 16-bit voxels; for 8-bit voxels the word that ends with them, or the volume's first
+// word). The edge's first voxel is at most the second-to-last of its row, so no gather reads past
+// the volume.
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "render/simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include "render/simd.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace tilecast::detail::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU = hn::RebindToUnsigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+
+// The two voxels of the x-edges starting at voxel index `at`, as floats.
+template <class T> HWY_INLINE void edge(const LinearVolumeView& v, VI at, VF& first, VF& second) {
+  const DF df;
+  const DI di;
+  const DU du;
+  if constexpr (std::is_same_v<T, float>) {
+    const float* base = reinterpret_cast<const float*>(v.data);
+    first = hn::GatherIndex(df, base, at);
+    second = hn::GatherIndex(df, base, hn::Add(at, hn::Set(di, 1)));
+  } else if constexpr (std::is_same_v<T, std::int16_t>) {
+    const VI w = hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(v.data), hn::ShiftLeft<1>(at));
+    first = hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(w)));
+    second = hn::ConvertTo(df, hn::ShiftRight<16>(w));
+  } else if constexpr (std::is_same_v<T, std::uint16_t>) {
+    const VI w = hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(v.data), hn::ShiftLeft<1>(at));
+    const VI low = hn::Set(di, 0xFFFF);
+    first = hn::ConvertTo(df, hn::And(w, low));
+    second = hn::ConvertTo(df, hn::And(hn::ShiftRight<16>(w), low));
+  } else {
+    static_assert(std::is_same_v<T, std::uint8_t>);
+    // The word [at − 2, at + 2), or the first word for at < 2, shifted so that voxel `at` is its low byte.
+    const VI from = hn::Max(hn::Sub(at, hn::Set(di, 2)), hn::Zero(di));
+    const auto w = hn::BitCast(du, hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(v.data), from));
+    const auto shifted = hn::Shr(w, hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(at, from))));
+    const auto byte = hn::Set(du, 0xFF);
+    first = hn::ConvertTo(df, hn::BitCast(di, hn::And(shifted, byte)));
+    second = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(shifted), byte)));
+  }
+}
+
+// One coordinate: clamped to [0, max] (NaN to 0), its cell index and fraction, as CellLocator::locate.
+HWY_INLINE void locate(VF x, float max, std::int32_t last, VI& cell, VF& frac) {
+  const DF df;
+  const DI di;
+  const VF zero = hn::Zero(df), hi = hn::Set(df, max);
+  x = hn::IfThenElse(hn::Gt(x, zero), x, zero);
+  x = hn::IfThenElse(hn::Lt(x, hi), x, hi);
+  cell = hn::Min(hn::ConvertTo(di, x), hn::Set(di, last));
+  frac = hn::Sub(x, hn::ConvertTo(df, cell));
+}
+
+HWY_INLINE VF lerp(VF a, VF b, VF f) { return hn::Add(a, hn::Mul(f, hn::Sub(b, a))); }
+
+template <class T>
+void SampleRunT(const LinearVolumeView& v, const float* o, const float* d, float t0, float step, std::int32_t k0,
+                std::int32_t n, float* HWY_RESTRICT out) {
+  const DF df;
+  const DI di;
+  const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  const VF vt0 = hn::Set(df, t0), vstep = hn::Set(df, step), half = hn::Set(df, 0.5f);
+  const VI dy = hn::Set(di, v.dy), dz = hn::Set(di, v.dz);
+  for (std::int32_t i = 0; i < n; i += lanes) {
+    const VF t = hn::Add(vt0, hn::Mul(hn::Add(hn::ConvertTo(df, hn::Iota(di, k0 + i)), half), vstep));
+    VI ci, cj, ck;
+    VF fx, fy, fz;
+    locate(hn::Add(hn::Set(df, o[0]), hn::Mul(t, hn::Set(df, d[0]))), v.max[0], v.last[0], ci, fx);
+    locate(hn::Add(hn::Set(df, o[1]), hn::Mul(t, hn::Set(df, d[1]))), v.max[1], v.last[1], cj, fy);
+    locate(hn::Add(hn::Set(df, o[2]), hn::Mul(t, hn::Set(df, d[2]))), v.max[2], v.last[2], ck, fz);
+    // The volume is smaller than 2^30 voxels, so these indices fit in 32 bits.
+    const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, hn::Set(di, v.sy)), hn::Mul(ck, hn::Set(di, v.sz))));
+    VF c000, c100, c010, c110, c001, c101, c011, c111;
+    edge<T>(v, at, c000, c100);
+    edge<T>(v, hn::Add(at, dy), c010, c110);
+    edge<T>(v, hn::Add(at, dz), c001, c101);
+    edge<T>(v, hn::Add(at, hn::Add(dy, dz)), c011, c111);
+    const VF c00 = lerp(c000, c100, fx), c10 = lerp(c010, c110, fx);
+    const VF c01 = lerp(c001, c101, fx), c11 = lerp(c011, c111, fx);
+    const VF c0 = lerp(c00, c10, fy), c1 = lerp(c01, c11, fy);
+    hn::StoreU(lerp(c0, c1, fz), df, out + i);
+  }
+}
+
+// Central-difference gradients at given points, as cellGradient: the difference of the voxels
+// one apart along each axis, interpolated trilinearly. Lanes whose point is not interior (where
+// the scalar code clamps) read a clamped cell's voxels; the caller recomputes them.
+template <class T>
+void GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const float* HWY_RESTRICT ys,
+                  const float* HWY_RESTRICT zs, std::int32_t n, float* HWY_RESTRICT gx, float* HWY_RESTRICT gy,
+                  float* HWY_RESTRICT gz) {
+  const DF df;
+  const DI di;
+  const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  const VI one = hn::Set(di, 1), sy = hn::Set(di, v.sy), sz = hn::Set(di, v.sz);
+  const VF halfF = hn::Set(df, 0.5f);
+  // A coordinate's cell, kept 1 … dims − 3 so that every voxel read is in the volume.
+  auto cellOf = [&](VF x, std::int32_t inner) HWY_ATTR {
+    const VI c = hn::Min(hn::Max(hn::ConvertTo(di, hn::Max(x, hn::Zero(df))), one), hn::Set(di, inner));
+    return std::pair<VI, VF>(c, hn::Sub(x, hn::ConvertTo(df, c)));
+  };
+  for (std::int32_t i = 0; i < n; i += lanes) {
+    const auto [ci, fx] = cellOf(hn::LoadU(df, xs + i), v.last[0] - 1);
+    const auto [cj, fy] = cellOf(hn::LoadU(df, ys + i), v.last[1] - 1);
+    const auto [ck, fz] = cellOf(hn::LoadU(df, zs + i), v.last[2] - 1);
+    const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, sy), hn::Mul(ck, sz)));
+    // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2).
+    auto row = [&](std::int32_t b, std::int32_t c, VF& m1, VF& p0, VF& p1, VF& p2) HWY_ATTR {
+      const VI r = hn::Add(at, hn::Set(di, b * v.sy + c * v.sz));
+      edge<T>(v, hn::Sub(r, one), m1, p0);
+      edge<T>(v, hn::Add(r, one), p1, p2);
+    };
+    auto pair = [&](std::int32_t b, std::int32_t c, VF& p0, VF& p1) HWY_ATTR {
+      edge<T>(v, hn::Add(at, hn::Set(di, b * v.sy + c * v.sz)), p0, p1);
+    };
+    // v(a, b, c) for a, b, c in 0 … 1, with the x neighbours −1 and 2 of those rows.
+    VF m[2][2], x0[2][2], x1[2][2], x2[2][2];
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c) row(b, c, m[b][c], x0[b][c], x1[b][c], x2[b][c]);
+    // The y neighbours −1 and 2 and the z neighbours −1 and 2 of the cell's voxels.
+    VF ym[2][2], yp[2][2], zm[2][2], zp[2][2];  // [c][a] for y, [b][a] for z
+    for (int c = 0; c < 2; ++c) {
+      pair(-1, c, ym[c][0], ym[c][1]);
+      pair(2, c, yp[c][0], yp[c][1]);
+    }
+    for (int b = 0; b < 2; ++b) {
+      pair(b, -1, zm[b][0], zm[b][1]);
+      pair(b, 2, zp[b][0], zp[b][1]);
+    }
+    auto vox = [&](int a, int b, int c) HWY_ATTR { return a == 0 ? x0[b][c] : x1[b][c]; };
+    auto dx = [&](int a, int b, int c) HWY_ATTR {
+      return hn::Mul(halfF, hn::Sub(a == 0 ? x1[b][c] : x2[b][c], a == 0 ? m[b][c] : x0[b][c]));
+    };
+    auto dy = [&](int a, int b, int c) HWY_ATTR {
+      return hn::Mul(halfF, hn::Sub(b == 0 ? vox(a, 1, c) : yp[c][a], b == 0 ? ym[c][a] : vox(a, 0, c)));
+    };
+    auto dz = [&](int a, int b, int c) HWY_ATTR {
+      return hn::Mul(halfF, hn::Sub(c == 0 ? vox(a, b, 1) : zp[b][a], c == 0 ? zm[b][a] : vox(a, b, 0)));
+    };
+    auto tri = [&](auto&& f) HWY_ATTR {
+      const VF c00 = lerp(f(0, 0, 0), f(1, 0, 0), fx), c10 = lerp(f(0, 1, 0), f(1, 1, 0), fx);
+      const VF c01 = lerp(f(0, 0, 1), f(1, 0, 1), fx), c11 = lerp(f(0, 1, 1), f(1, 1, 1), fx);
+      return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+    };
+    hn::StoreU(tri(dx), df, gx + i);
+    hn::StoreU(tri(dy), df, gy + i);
+    hn::StoreU(tri(dz), df, gz + i);
+  }
+}
+
+// Blinn–Phong with a headlight, as shadeColour for a whole-number shininess: colours r, g, b
+// shaded in place by the gradients gx, gy, gz (index space).
+void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* HWY_RESTRICT gy,
+              const float* HWY_RESTRICT gz, std::int32_t n, float* HWY_RESTRICT r, float* HWY_RESTRICT g,
+              float* HWY_RESTRICT b) {
+  const DF df;
+  const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  auto s = [&](float x) HWY_ATTR { return hn::Set(df, x); };
+  const VF one = s(1.f), zero = hn::Zero(df);
+  auto minOf = [](VF x, VF y) HWY_ATTR { return hn::IfThenElse(hn::Lt(x, y), x, y); };
+  for (std::int32_t i = 0; i < n; i += lanes) {
+    const VF vx = hn::LoadU(df, gx + i), vy = hn::LoadU(df, gy + i), vz = hn::LoadU(df, gz + i);
+    auto row = [&](int k) HWY_ATTR {
+      return hn::Add(hn::Add(hn::Mul(s(p.m[k][0]), vx), hn::Mul(s(p.m[k][1]), vy)), hn::Mul(s(p.m[k][2]), vz));
+    };
+    const VF wx = row(0), wy = row(1), wz = row(2);
+    const VF len2 = hn::Add(hn::Add(hn::Mul(wx, wx), hn::Mul(wy, wy)), hn::Mul(wz, wz));
+    const auto lit = hn::Gt(len2, s(1e-20f));
+    const VF inv = hn::Div(one, hn::Sqrt(len2));
+    const VF dot = hn::Add(hn::Add(hn::Mul(wx, s(p.light[0])), hn::Mul(wy, s(p.light[1]))), hn::Mul(wz, s(p.light[2])));
+    const VF ndl = hn::IfThenElse(lit, minOf(hn::Abs(hn::Mul(dot, inv)), one), one);
+    VF power = one, x = ndl;
+    for (int e = p.power; e > 0; e >>= 1) {
+      if (e & 1) power = hn::Mul(power, x);
+      x = hn::Mul(x, x);
+    }
+    const VF spec = hn::IfThenElse(lit, hn::Mul(s(p.ks), power), zero);
+    const VF diff = hn::Add(s(p.ka), hn::Mul(s(p.kd), ndl));
+    hn::StoreU(minOf(hn::Add(hn::Mul(hn::LoadU(df, r + i), diff), spec), one), df, r + i);
+    hn::StoreU(minOf(hn::Add(hn::Mul(hn::LoadU(df, g + i), diff), spec), one), df, g + i);
+    hn::StoreU(minOf(hn::Add(hn::Mul(hn::LoadU(df, b + i), diff), spec), one), df, b + i);
+  }
+}
+
+#define TILECAST_RUN_KERNELS(NAME, T)                                                                                  \
+  void SampleRun##NAME(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,             \
+                       std::int32_t k0, std::int32_t n, float* out) {                                               \
+    SampleRunT<T>(v, o, d, t0, step, k0, n, out);                                                                    \
+  }                                                                                                                  \
+  void GradientRun##NAME(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs, std::int32_t n, \
+                         float* gx, float* gy, float* gz) {                                                         \
+    GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                                   \
+  }
+TILECAST_RUN_KERNELS(U8, std::uint8_t)
+TILECAST_RUN_KERNELS(I16, std::int16_t)
+TILECAST_RUN_KERNELS(U16, std::uint16_t)
+TILECAST_RUN_KERNELS(F32, float)
+#undef TILECAST_RUN_KERNELS
+
+}  // namespace tilecast::detail::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
+
+#include "tilecast/simd.hpp"
+
+namespace tilecast::detail {
+
+HWY_EXPORT(SampleRunU8);
+HWY_EXPORT(SampleRunI16);
+HWY_EXPORT(SampleRunU16);
+HWY_EXPORT(SampleRunF32);
+HWY_EXPORT(GradientRunU8);
+HWY_EXPORT(GradientRunI16);
+HWY_EXPORT(GradientRunU16);
+HWY_EXPORT(GradientRunF32);
+HWY_EXPORT(ShadeRun);
+
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+struct TargetChoice {
+  std::mutex mutex;
+  bool scalar = false;
+  std::int64_t target = 0;  // 0: the best supported
+};
+
+TargetChoice& choice();
+
+// The compiled targets the CPU supports, best first (Highway's lower bits are the better targets),
+// whatever is chosen now (called with the mutex held).
+std::vector<std::int64_t> supportedTargets(const TargetChoice& c) {
+  hwy::SetSupportedTargetsForTest(0);
+  std::vector<std::int64_t> all = hwy::SupportedAndGeneratedTargets();
+  hwy::SetSupportedTargetsForTest(c.target);
+  return all;
+}
+
+// Applies a choice to Highway's dispatch (called with the mutex held).
+void apply(TargetChoice& c, const std::string& name) {
+  const std::string n = lower(name) == "avx512" ? "avx3" : lower(name);
+  if (n == "scalar") {
+    c.scalar = true;
+    return;
+  }
+  if (n == "best") {
+    c.scalar = false;
+    c.target = 0;
+  } else {
+    std::int64_t found = 0;
+    std::string known;
+    for (std::int64_t t : supportedTargets(c)) {
+      if (lower(hwy::TargetName(t)) == n) found = t;
+      known += lower(hwy::TargetName(t)) + ", ";
+    }
+    if (!found) {
+      throw std::invalid_argument("SIMD target '" + name + "': not in this build or not supported by this CPU (" +
+                                  known + "scalar; avx512 for avx3, or best)");
+    }
+    c.scalar = false;
+    c.target = found;
+  }
+  hwy::SetSupportedTargetsForTest(c.target);
+  hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+}
+
+TargetChoice& choice() {
+  static TargetChoice c;
+  static std::once_flag fromEnvironment;
+  std::call_once(fromEnvironment, [] {
+    std::lock_guard lock(c.mutex);
+    hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+    // A target this CPU lacks is a warning, not an error: a test or benchmark run that asks for
+    // one then runs on the best target there is.
+    if (const char* env = std::getenv("TILECAST_SIMD"); env && *env) {
+      try {
+        apply(c, env);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "TILECAST_SIMD: %s; using the best target\n", e.what());
+      }
+    }
+  });
+  return c;
+}
+
+}  // namespace
+
+RunKernels runKernels(const Volume& volume) {
+  const auto& dims = volume.grid().dims;
+  const std::int64_t count = dims[0] * dims[1] * dims[2];
+  if (dims[0] < 2 || count < 4 || count >= (std::int64_t(1) << 30)) return {};
+  TargetChoice& c = choice();
+  std::lock_guard lock(c.mutex);
+  if (c.scalar) return {};
+  const std::size_t index = hwy::GetChosenTarget().GetIndex();
+  RunKernels k;
+  switch (volume.type()) {
+    case VoxelType::U8:
+      k = {HWY_DISPATCH_TABLE(SampleRunU8)[index], HWY_DISPATCH_TABLE(GradientRunU8)[index]};
+      break;
+    case VoxelType::I16:
+      k = {HWY_DISPATCH_TABLE(SampleRunI16)[index], HWY_DISPATCH_TABLE(GradientRunI16)[index]};
+      break;
+    case VoxelType::U16:
+      k = {HWY_DISPATCH_TABLE(SampleRunU16)[index], HWY_DISPATCH_TABLE(GradientRunU16)[index]};
+      break;
+    case VoxelType::F32:
+      k = {HWY_DISPATCH_TABLE(SampleRunF32)[index], HWY_DISPATCH_TABLE(GradientRunF32)[index]};
+      break;
+  }
+  // Gradients read a voxel beyond the cell on every side: only a volume of 4 or more a side has
+  // interior points at all.
+  if (dims[0] < 4 || dims[1] < 4 || dims[2] < 4) k.gradient = nullptr;
+  k.shade = HWY_DISPATCH_TABLE(ShadeRun)[index];
+  return k;
+}
+
+}  // namespace tilecast::detail
+
+namespace tilecast {
+
+std::vector<std::string> simdTargets() {
+  detail::TargetChoice& c = detail::choice();
+  std::lock_guard lock(c.mutex);
+  std::vector<std::string> out;
+  for (std::int64_t t : detail::supportedTargets(c)) out.push_back(detail::lower(hwy::TargetName(t)));
+  out.push_back("scalar");
+  return out;
+}
+
+std::string simdTarget() {
+  detail::TargetChoice& c = detail::choice();
+  std::lock_guard lock(c.mutex);
+  if (c.scalar) return "scalar";
+  if (c.target) return detail::lower(hwy::TargetName(c.target));
+  const auto all = detail::supportedTargets(c);
+  return detail::lower(hwy::TargetName(all.empty() ? std::int64_t(HWY_STATIC_TARGET) : all.front()));
+}
+
+void setSimdTarget(const std::string& name) {
+  detail::TargetChoice& c = detail::choice();
+  std::lock_guard lock(c.mutex);
+  detail::apply(c, name);
+}
+
+}  // namespace tilecast
+#endif  // HWY_ONCE
