@@ -43,8 +43,10 @@ def psnr(test, ref, mask=None):
 
 
 def psnr_pair(test, ref):
-    """(whole image, pixels where either image has alpha > 0)."""
-    covered = (alpha_or_colour(test) > 0) | (ref[..., 3] > 0)
+    """(whole image, pixels where either image has alpha > 0). `tilecast render` writes colour
+    over the background without alpha, the reference too: there a pixel counts where any colour
+    channel is lit over black."""
+    covered = (alpha_or_colour(test) > 0) | (alpha_or_colour(ref) > 0)
     return psnr(test, ref), psnr(test, ref, covered)
 
 

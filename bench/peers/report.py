@@ -47,8 +47,9 @@ def write_markdown(rows, header, fairness, path):
     text = "\n".join([
         "Medians of interleaved runs (Tilecast, VTK-FP, VTK-Smart, Tilecast, ...), ms per frame after",
         "warm-up; × = VTK's time ÷ Tilecast's (above 1: Tilecast is faster); PSNR in dB against Tilecast's",
-        "reference image, over the whole image / over the pixels where either image has alpha > 0; IoU:",
-        "silhouette overlap of each VTK image with Tilecast's image.", "", table(rows), "", "Machine and run:", "",
+        "reference image, over the whole image / over the pixels where either image covers the volume",
+        "(alpha > 0, or for an image without alpha a lit colour over black); IoU: silhouette overlap of",
+        "each VTK image with Tilecast's image.", "", table(rows), "", "Machine and run:", "",
         *[f"- {k}: {v}" for k, v in header.items()], "", "Matched:", "",
         *[f"- {line}" for line in fairness[0]], "", "Not matched (VTK's design):", "",
         *[f"- {line}" for line in fairness[1]], ""])
