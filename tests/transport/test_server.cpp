@@ -87,6 +87,32 @@ TEST_CASE("four viewers and a late joiner end with the image tilecast render mak
   CHECK(late.stats().snapshots >= 1);
 }
 
+TEST_CASE("a viewer that changes the camera at once is sent nothing of the old frame", "[transport][server]") {
+  ServerOptions o = smallFrames();
+  RunningServer rs(o);
+  {
+    Subscriber first(viewer(rs.endpoint()));  // the server's first frame, complete before the others join
+    REQUIRE(first.waitForComplete(rs.server->stats().epoch, 20000));
+  }
+  const std::uint64_t old = rs.server->stats().epoch;
+  for (bool onJoin : {true, false}) {
+    SubscriberOptions so = viewer(rs.endpoint());
+    so.snapshotOnJoin = onJoin;
+    auto oldParts = std::make_shared<std::atomic<int>>(0);
+    so.onMessage = [=](const Message& m, bool fromSnapshot, std::size_t) {
+      if (fromSnapshot && m.header.epoch <= old) ++*oldParts;
+    };
+    Subscriber v(so);
+    if (onJoin) REQUIRE(v.waitForComplete(old, 20000));  // the late joiner's picture comes by snapshot
+    const std::uint64_t epoch = v.setCamera(onJoin ? 10 : 20, 5, 1.1);
+    REQUIRE(v.waitForComplete(epoch, 20000));
+    CHECK(v.image().rgba8() == reference(phantom(), o, onJoin ? 10 : 20, 5, 1.1));
+    INFO("snapshotOnJoin " << onJoin);
+    if (onJoin) CHECK(oldParts->load() > 0);
+    else CHECK(oldParts->load() == 0);
+  }
+}
+
 TEST_CASE("a zoomed-out frame's empty tiles arrive as fills, in the stream and in snapshots",
           "[transport][server][fill]") {
   ServerOptions o = smallFrames();

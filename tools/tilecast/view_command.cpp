@@ -115,6 +115,8 @@ void run(const ViewOptions& o) {
   so.clientName = "tilecast view";
   so.receiveHighWaterMark = o.hwm;
   so.curve = curveOptions(o);
+  const bool setsCamera = !std::isnan(o.azimuth) || !std::isnan(o.elevation) || !std::isnan(o.zoom);
+  so.snapshotOnJoin = !setsCamera;  // the frame on the server now is not the one we will show
   if (!o.record.empty()) std::filesystem::create_directories(o.record);
   std::unique_ptr<transport::Subscriber> connected;
   try {
@@ -147,7 +149,7 @@ void run(const ViewOptions& o) {
       }
     });
   }
-  if (!std::isnan(o.azimuth) || !std::isnan(o.elevation) || !std::isnan(o.zoom)) {
+  if (setsCamera) {
     nlohmann::json req = {{"type", "set_camera"}};
     if (!std::isnan(o.azimuth)) req["azimuth"] = o.azimuth;
     if (!std::isnan(o.elevation)) req["elevation"] = o.elevation;

@@ -361,7 +361,8 @@ struct Subscriber::Impl {
   }
 
   void run() {
-    askSnapshot();
+    if (options.snapshotOnJoin) askSnapshot();
+    else lastTiles = Clock::now();  // the idle repair waits as after a tile message
     for (;;) {
       {
         std::lock_guard lock(mutex);

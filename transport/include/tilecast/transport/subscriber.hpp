@@ -25,6 +25,10 @@ struct SubscriberOptions {
   /// With an incomplete frame and no tile message for this long, ask for a snapshot: a message
   /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
   double idleRepairMs = 150;
+  /// Ask for a snapshot of the server's current frame as soon as connected (a late joiner's
+  /// picture). False for a viewer that changes the camera at once: the old frame's snapshot would
+  /// travel on the control connection ahead of the camera's reply, on a slow link for seconds.
+  bool snapshotOnJoin = true;
   /// Stream messages held while a snapshot is on its way, at most (by count and by decoded
   /// bytes); beyond, they are all dropped and a new snapshot is asked for once this one is in.
   std::size_t maxBufferedMessages = 256;
