@@ -229,10 +229,11 @@ int main(int argc, char** argv) {
       small[std::size_t(i)] = std::int32_t(rng() % 8192);
     }
     volatile std::int64_t sink = 0;
-    for (auto [name, idx] : {std::pair{"L1-resident", &small}, std::pair{"lanes 2 KB apart, 57 MB", &coherent},
-                             std::pair{"random, 57 MB", &scattered}}) {
-      const double s = medianSeconds(reps, [&] { sink = sink + HWY_DYNAMIC_DISPATCH(limit::GatherSum)(base.data(), idx->data(), n); });
-      std::printf("32-bit gathers, %s: %.2f ns per lane\n", name, s / double(n) * 1e9);
+    for (const auto& pattern : {std::pair{"L1-resident", &small}, std::pair{"lanes 2 KB apart, 57 MB", &coherent},
+                                std::pair{"random, 57 MB", &scattered}}) {
+      const std::int32_t* idx = pattern.second->data();
+      const double s = medianSeconds(reps, [&] { sink = sink + HWY_DYNAMIC_DISPATCH(limit::GatherSum)(base.data(), idx, n); });
+      std::printf("32-bit gathers, %s: %.2f ns per lane\n", pattern.first, s / double(n) * 1e9);
     }
   }
   // The smallest useful sample loop.

@@ -111,14 +111,16 @@ void GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const
   const VI one = hn::Set(di, 1), sy = hn::Set(di, v.sy), sz = hn::Set(di, v.sz);
   const VF halfF = hn::Set(df, 0.5f);
   // A coordinate's cell, kept 1 … dims − 3 so that every voxel read is in the volume.
-  auto cellOf = [&](VF x, std::int32_t inner) HWY_ATTR {
-    const VI c = hn::Min(hn::Max(hn::ConvertTo(di, hn::Max(x, hn::Zero(df))), one), hn::Set(di, inner));
-    return std::pair<VI, VF>(c, hn::Sub(x, hn::ConvertTo(df, c)));
+  auto cellOf = [&](VF x, std::int32_t inner, VI& c, VF& frac) HWY_ATTR {
+    c = hn::Min(hn::Max(hn::ConvertTo(di, hn::Max(x, hn::Zero(df))), one), hn::Set(di, inner));
+    frac = hn::Sub(x, hn::ConvertTo(df, c));
   };
   for (std::int32_t i = 0; i < n; i += lanes) {
-    const auto [ci, fx] = cellOf(hn::LoadU(df, xs + i), v.last[0] - 1);
-    const auto [cj, fy] = cellOf(hn::LoadU(df, ys + i), v.last[1] - 1);
-    const auto [ck, fz] = cellOf(hn::LoadU(df, zs + i), v.last[2] - 1);
+    VI ci, cj, ck;
+    VF fx, fy, fz;
+    cellOf(hn::LoadU(df, xs + i), v.last[0] - 1, ci, fx);
+    cellOf(hn::LoadU(df, ys + i), v.last[1] - 1, cj, fy);
+    cellOf(hn::LoadU(df, zs + i), v.last[2] - 1, ck, fz);
     const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, sy), hn::Mul(ck, sz)));
     // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2).
     auto row = [&](std::int32_t b, std::int32_t c, VF& m1, VF& p0, VF& p1, VF& p2) HWY_ATTR {
