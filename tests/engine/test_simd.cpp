@@ -3,6 +3,7 @@
 // mode, shading and lighting, including the volume's faces and shapes the kernels do not take.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -100,6 +101,7 @@ TEST_CASE("the SIMD targets are listed best first and end with scalar", "[simd]"
   const auto targets = simdTargets();
   REQUIRE(!targets.empty());
   CHECK(targets.back() == "scalar");
+  CHECK(std::count(targets.begin(), targets.end(), "scalar") == 1);
   CHECK(simdTarget() == targets.front());
   for (const std::string& t : targets) {
     setSimdTarget(t);

@@ -10,7 +10,8 @@
 namespace tilecast {
 
 /// The targets this build can run on this CPU, best first, then "scalar" (no vector code),
-/// e.g. {"avx3", "avx2", "sse4", "ssse3", "emu128", "scalar"}. "avx3" is AVX-512.
+/// e.g. {"avx3", "avx2", "sse4", "ssse3", "scalar"} (Highway's names, lower case). "avx3" is
+/// AVX-512.
 std::vector<std::string> simdTargets();
 
 /// The target frames started from now on use.

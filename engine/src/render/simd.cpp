@@ -1,10 +1,11 @@
-// The sample-run kernel, compiled once per instruction set by Highway's foreach_target and chosen
-// at run time. It mirrors Sampler<T>::sample operation by operation: positions, clamping, cell
-// indices and the trilinear interpolation in the same order, so every target gives the scalar
-// values bit for bit. The file is compiled with -ffp-contract=off: a fused multiply-add would round
+// The sample loop's vector kernels, compiled once per instruction set by Highway's foreach_target
+// and chosen at run time: SampleRun (trilinear values along a ray), GradientRun (central
+// differences) and ShadeRun (Blinn–Phong). Each mirrors the scalar code (Sampler<T>::sample,
+// cellGradient, shadeColour) operation by operation, in the same order, so every target gives the
+// scalar values bit for bit. The build uses -ffp-contract=off: a fused multiply-add would round
 // differently.
 //
-// Reads: each of a cell's four x-edges is one 32-bit gather holding the edge's two voxels (two
+// Reads: each of a cell's x-edges is one 32-bit gather holding the edge's two voxels (two
 // adjacent 16-bit voxels; for 8-bit voxels the word that ends with them, or the volume's first
 // word). The edge's first voxel is at most the second-to-last of its row, so no gather reads past
 // the volume.
@@ -255,11 +256,14 @@ struct TargetChoice {
 
 TargetChoice& choice();
 
-// The compiled targets the CPU supports, best first (Highway's lower bits are the better targets),
-// whatever is chosen now (called with the mutex held).
+// The compiled vector targets the CPU supports, best first (Highway's lower bits are the better
+// targets), whatever is chosen now (called with the mutex held). Highway's own SCALAR target is
+// left out: "scalar" is the plain code, which needs no kernel.
 std::vector<std::int64_t> supportedTargets(const TargetChoice& c) {
   hwy::SetSupportedTargetsForTest(0);
-  std::vector<std::int64_t> all = hwy::SupportedAndGeneratedTargets();
+  std::vector<std::int64_t> all;
+  for (std::int64_t t : hwy::SupportedAndGeneratedTargets())
+    if (t != HWY_SCALAR) all.push_back(t);
   hwy::SetSupportedTargetsForTest(c.target);
   return all;
 }
