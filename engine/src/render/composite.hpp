@@ -35,9 +35,9 @@ struct Accumulator {
   }
 };
 
-// Samples are computed this many at a time: a vector of AVX-512, two of AVX2. An opaque ray ends
-// within a few runs, so few values are computed in vain.
-inline constexpr int kRunLength = 16;
+// Samples are computed this many at a time: two vectors of AVX-512, four of AVX2. An opaque ray
+// ends within a few runs, so few values are computed in vain (8 and 16 were slower: BENCHMARKS §9).
+inline constexpr int kRunLength = 32;
 
 // One sample per segment, at its midpoint. A cell the transfer function makes transparent holds
 // only samples of opacity 0: skipping them changes nothing.
