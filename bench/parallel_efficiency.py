@@ -12,18 +12,14 @@ tile, set-up included) and contributes their median. With --baseline, that build
 measured in the same rounds, interleaved with this one's.
 """
 import argparse
-import json
 import os
 import statistics
-import subprocess
 
-from bench_common import DEFAULT_DATA, ct_head_or_phantom, machine_line
+from bench_common import DEFAULT_DATA, ct_head_or_phantom, frame_ms, machine_line, render_stats
 
 
 def render_ms(binary, args, repeat):
-    out = subprocess.run([binary, "render", *args, "--repeat", str(repeat), "--stats", "-q", "-o",
-                          "/tmp/efficiency.png"], check=True, capture_output=True, text=True).stdout
-    return statistics.median(json.loads(out.strip().splitlines()[-1])["render_ms_runs"])
+    return frame_ms(render_stats(binary, args, repeat))
 
 
 def main():

@@ -10,10 +10,8 @@ markdown table (BENCHMARKS §9).
 Each run renders a warm-up frame and --repeat timed ones and contributes their median.
 """
 import argparse
-import json
 import os
 import statistics
-import subprocess
 
 import bench_common
 
@@ -34,12 +32,9 @@ def cases(data):
 
 
 def run(binary, target, args, threads, repeat):
-    env = dict(os.environ, TILECAST_SIMD=target)
-    cmd = [binary, "render", *args, "--size", "512x512", "--threads", str(threads), "--repeat", str(repeat),
-           "--stats", "-q", "-o", "/tmp/simd_targets.png"]
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
-    stats = json.loads(out.strip().splitlines()[-1])
-    return statistics.median(stats["render_ms_runs"]), stats["samples"]
+    stats = bench_common.render_stats(binary, [*args, "--size", "512x512", "--threads", str(threads)], repeat,
+                                      env=dict(os.environ, TILECAST_SIMD=target))
+    return bench_common.frame_ms(stats), stats["samples"]
 
 
 def main():

@@ -75,9 +75,7 @@ def namespaces_allowed():
 
 
 def render_ms(tilecast, volume, common, azimuth):
-    out = sh(tilecast, "render", volume, *common, "--azimuth", str(azimuth), "--repeat", "5", "--stats", "-q",
-             "-o", "/tmp/shaped_link.png").stdout
-    return statistics.median(json.loads(out.strip().splitlines()[-1])["render_ms_runs"])
+    return bench_common.frame_ms(bench_common.render_stats(tilecast, [volume, *common, "--azimuth", str(azimuth)], 5))
 
 
 def one_rate(tilecast, volume, common, rate, runs, timeout_s):

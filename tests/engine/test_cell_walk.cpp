@@ -63,6 +63,19 @@ TestRay randomRay(std::mt19937& rng, int trial, int size) {
   return r;
 }
 
+// The chessboard distance from cell (i, j, k) to the nearest cell c with wanted(c), capped at
+// EmptyCells::kMaxReach: what the reach transforms compute, by brute force.
+template <class Wanted>
+std::int64_t nearestBruteForce(const CellGrid& g, std::int64_t i, std::int64_t j, std::int64_t k, Wanted wanted) {
+  std::int64_t best = EmptyCells::kMaxReach;
+  for (std::int64_t c = 0; c < g.count(); ++c) {
+    if (!wanted(c)) continue;
+    const std::int64_t ci = c % g.n[0], cj = c / g.n[0] % g.n[1], ck = c / (g.n[0] * g.n[1]);
+    best = std::min(best, std::max({std::abs(ci - i), std::abs(cj - j), std::abs(ck - k)}));
+  }
+  return best;
+}
+
 }  // namespace
 
 TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", "[engine][skip]") {
@@ -74,13 +87,8 @@ TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", 
     for (std::int64_t k = 0; k < g.n[2]; ++k)
       for (std::int64_t j = 0; j < g.n[1]; ++j)
         for (std::int64_t i = 0; i < g.n[0]; ++i) {
-          std::int64_t best = EmptyCells::kMaxReach;
-          for (std::int64_t c = 0; c < g.count(); ++c) {
-            if (empty[std::size_t(c)]) continue;
-            const std::int64_t ci = c % g.n[0], cj = c / g.n[0] % g.n[1], ck = c / (g.n[0] * g.n[1]);
-            best = std::min(best, std::max({std::abs(ci - i), std::abs(cj - j), std::abs(ck - k)}));
-          }
-          REQUIRE(int(reach[std::size_t(i + g.n[0] * (j + g.n[1] * k))]) == best);
+          const auto nonEmpty = [&](std::int64_t c) { return !empty[std::size_t(c)]; };
+          REQUIRE(int(reach[std::size_t(i + g.n[0] * (j + g.n[1] * k))]) == nearestBruteForce(g, i, j, k, nonEmpty));
         }
   }
 }
@@ -95,13 +103,8 @@ TEST_CASE("the leap reach is the distance to the nearest cell of the other kind"
       for (std::int64_t j = 0; j < g.n[1]; ++j)
         for (std::int64_t i = 0; i < g.n[0]; ++i) {
           const std::size_t at = std::size_t(i + g.n[0] * (j + g.n[1] * k));
-          std::int64_t best = EmptyCells::kMaxReach;
-          for (std::int64_t c = 0; c < g.count(); ++c) {
-            if (bool(empty[std::size_t(c)]) == bool(empty[at])) continue;
-            const std::int64_t ci = c % g.n[0], cj = c / g.n[0] % g.n[1], ck = c / (g.n[0] * g.n[1]);
-            best = std::min(best, std::max({std::abs(ci - i), std::abs(cj - j), std::abs(ck - k)}));
-          }
-          REQUIRE(int(reach[at]) == best);
+          const auto otherKind = [&](std::int64_t c) { return bool(empty[std::size_t(c)]) != bool(empty[at]); };
+          REQUIRE(int(reach[at]) == nearestBruteForce(g, i, j, k, otherKind));
         }
   }
 }

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -89,20 +90,22 @@ bool sameBits(const Image& a, const Image& b) {
   return a.rgba.size() == b.rgba.size() && std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
 }
 
-// Restores the best target whatever a test does.
-struct BestTargetAfter {
-  ~BestTargetAfter() { setSimdTarget("best"); }
+// Restores the target chosen before the test (TILECAST_SIMD's, when the suite runs on another
+// target), whatever the test does.
+struct RestoreTarget {
+  std::string before = simdTarget();
+  ~RestoreTarget() { setSimdTarget(before); }
 };
 
 }  // namespace
 
 TEST_CASE("the SIMD targets are listed best first and end with scalar", "[simd]") {
-  BestTargetAfter restore;
+  RestoreTarget restore;
   const auto targets = simdTargets();
   REQUIRE(!targets.empty());
   CHECK(targets.back() == "scalar");
   CHECK(std::count(targets.begin(), targets.end(), "scalar") == 1);
-  CHECK(simdTarget() == targets.front());
+  if (!std::getenv("TILECAST_SIMD")) CHECK(simdTarget() == targets.front());  // the best, unless asked otherwise
   for (const std::string& t : targets) {
     setSimdTarget(t);
     CHECK(simdTarget() == t);
@@ -112,7 +115,7 @@ TEST_CASE("the SIMD targets are listed best first and end with scalar", "[simd]"
 }
 
 TEST_CASE("an unknown SIMD target is refused, naming the ones there are", "[simd]") {
-  BestTargetAfter restore;
+  RestoreTarget restore;
   const std::string before = simdTarget();
   try {
     setSimdTarget("neon9000");
@@ -124,7 +127,7 @@ TEST_CASE("an unknown SIMD target is refused, naming the ones there are", "[simd
 }
 
 TEST_CASE("every SIMD target renders every scene bit for bit as the scalar code does", "[simd][invariance]") {
-  BestTargetAfter restore;
+  RestoreTarget restore;
   const auto targets = simdTargets();
   INFO("targets: " << targets.size());
   int compared = 0;
@@ -153,5 +156,5 @@ TEST_CASE("every SIMD target renders every scene bit for bit as the scalar code 
       }
     }
   }
-  if (targets.size() == 1) WARN("this CPU or build has no SIMD target: only the scalar code ran");
+  if (compared == 0) WARN("this CPU or build has no SIMD target: only the scalar code ran");
 }
