@@ -62,6 +62,16 @@ template <bool Shade> struct CompositeIntegrator {
           if (k + i + 1 == seg.count) te[i].alpha = rescaleAlpha(te[i].alpha, seg.lastLen / seg.step);
           if (te[i].alpha > 0.f) visible[m++] = i;
         }
+        // Transmission depends on opacity alone: the samples after the one that ends the ray need
+        // no gradient (an opaque ray ends within a few of a run's visible samples).
+        double tr = acc.tr;
+        for (int j = 0; j < m; ++j) {
+          tr *= 1.0 - double(te[visible[j]].alpha);
+          if (!(tr > ert)) {
+            m = j + 1;
+            break;
+          }
+        }
         float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
         for (int j = 0; j < m; ++j) r[j] = te[visible[j]].r, g[j] = te[visible[j]].g, bl[j] = te[visible[j]].b;
         if (m > 0) ray.shadeAll(k, visible, m, r, g, bl);
