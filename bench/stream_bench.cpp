@@ -1,6 +1,7 @@
 // Response time of the render server as its viewers see it: overlapped progressive output versus
-// "render everything, then send one packet", over emulated links, with 1, 4 and 16 viewers; and the
-// bytes and messages a frame costs for each codec and batching setting.
+// "render everything, then send one packet", on loopback, with 1, 4 and 16 viewers; and the bytes
+// and messages a frame costs for each codec and batching setting. Slow links are measured through
+// the real server and viewer over a link the kernel shapes: bench/link/shaped_link.py.
 //
 // Usage (run on a quiet machine; the data folder defaults to the one beside the repo):
 //   tilecast_bench_stream [--reps N] [--csv PREFIX] [--quick] [--curve]
@@ -10,9 +11,8 @@
 //
 // Every case runs an in-process server on loopback ephemeral ports and in-process viewers
 // (transport::Subscriber). Time starts when viewer 0 sends set_camera and is read on each viewer's
-// network thread as its image changes. The emulated link (token bucket in the publisher's sender)
-// shapes what the server sends; a PUB sends each message to every viewer, so each viewer sees that
-// bandwidth. Medians over the repetitions; the camera azimuth changes every repetition.
+// network thread as its image changes. Medians over the repetitions; the camera azimuth changes
+// every repetition.
 
 #include <algorithm>
 #include <atomic>
@@ -97,8 +97,8 @@ CaseResult runCase(const ServerOptions& base, int viewers, double azimuth,
     for (int i = 0; i < viewers; ++i) {
       SubscriberOptions so;
       so.controlEndpoint = server.controlEndpoint();
-      // Settled viewers on loopback lose nothing, and a repair snapshot would bypass the emulated
-      // link (it goes over the control socket), so the idle repair is off here.
+      // Settled viewers on loopback lose nothing: the idle repair is off, so that no snapshot
+      // adds to what is measured.
       so.idleRepairMs = 1e9;
       so.curve = gClientCurve;
       subs.push_back(std::make_unique<Subscriber>(so));
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
     gClientCurve = CurveClientOptions{viewerKey, serverKey.publicKey};
   }
   base.publisher.encode.codec = Codec::Lz4;
-  base.publisher.maxBatchBytes = 16 * 1024;  // small enough to keep a 100 KB/s link busy with fresh tiles
+  base.publisher.maxBatchBytes = 16 * 1024;
 
   std::printf("tilecast_bench_stream: %s, %dx%d, 5 levels (16-pixel tiles), ct-bone, LZ4, batches of 16 KiB / 2 ms, %s\n",
               scene.c_str(), size.width, size.height, curve ? "CURVE" : "no encryption");
@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
   const double renderMs = renderOnlyMs(volume, makeFrameRequest(base.initial, gScene), reps);
   std::printf("render only (engine, no network): %.1f ms per frame (median)\n\n", renderMs);
 
-  const std::vector<Link> links = {{"loopback", 0}, {"100Mbit/s", 12.5e6}, {"1MB/s", 1e6}, {"100KB/s", 1e5}};
+  const std::vector<Link> links = {{"loopback", 0}};
   const std::vector<int> viewerCounts = quick ? std::vector<int>{1, 4} : std::vector<int>{1, 4, 16};
   std::ofstream response(prefix + "-response.csv"), curves(prefix + "-curves.csv"), bytesCsv(prefix + "-bytes.csv");
   response << "link,bytes_per_s,mode,viewers,first_ms,p30_ms,complete_ms,complete_over_render,messages,bytes\n";
@@ -204,12 +204,8 @@ int main(int argc, char** argv) {
   for (const Link& link : links) {
     for (bool overlap : {true, false}) {
       for (int viewers : viewerCounts) {
-        // Slow links take seconds a frame: fewer viewers and repetitions there.
-        const bool slow = link.bytesPerSecond > 0 && link.bytesPerSecond < 2e6;
-        if (slow && viewers > 4) continue;
-        const int caseReps = slow ? 1 : reps;
+        const int caseReps = reps;
         ServerOptions o = base;
-        o.publisher.link.bytesPerSecond = link.bytesPerSecond;
         o.publisher.holdUntilComplete = !overlap;
         std::vector<double> first, p30, complete;
         CaseResult last;

@@ -34,6 +34,7 @@ add_executable(tilecast_tests
   transport/test_progressive_image.cpp
   transport/test_publisher.cpp
   transport/test_server.cpp
+  transport/test_fetch.cpp
   transport/test_viewer_requests.cpp
   engine/test_histogram.cpp
   transport/test_server_hostile.cpp

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""A Python client for the Tilecast wire protocol, version 3 (docs/PROTOCOL.md).
+"""A Python client for the Tilecast wire protocol, version 4 (docs/PROTOCOL.md).
 
 Library:  decode_message(), lattice_positions(), check_parameters(), Frame, Client.
 CLI:      tilecast_client.py tcp://127.0.0.1:5555 [--azimuth A] [--elevation E] [--zoom Z]
@@ -35,9 +35,9 @@ try:
 except ImportError:
     _zstd = None
 
-MAGIC, VERSION = 0x54534354, 3
+MAGIC, VERSION = 0x54534354, 4
 HEADER, RECORD = struct.Struct("<IHBBQQHHBBHII"), struct.Struct("<HHBBBBIIII")
-TILES, SNAPSHOT = 1, 2
+TILES, SNAPSHOT, FETCHED = 1, 2, 3
 FLAG_FRAME_COMPLETE, FLAG_SNAPSHOT_END = 1, 2
 RGBA8, RGBA32F = 1, 2
 CODEC_NONE, CODEC_LZ4, CODEC_ZSTD, CODEC_FILL = 0, 1, 2, 3
@@ -209,7 +209,7 @@ def decode_message(data: bytes):
     _check(magic == MAGIC, f"magic: 0x{magic:08x} is not 0x{MAGIC:08x} ('TCST')")
     _check(version == VERSION, f"version: {version} is not supported (this client reads version {VERSION})")
     _check(hcrc == zlib.crc32(data[:36]), "headerCrc: mismatch")
-    _check(mtype in (TILES, SNAPSHOT), f"type: {mtype} is not 1 (tiles) or 2 (snapshot)")
+    _check(mtype in (TILES, SNAPSHOT, FETCHED), f"type: {mtype} is not 1 (tiles), 2 (snapshot) or 3 (fetched)")
     _check(not flags & ~(FLAG_FRAME_COMPLETE | FLAG_SNAPSHOT_END), f"flags: unknown bits in 0x{flags:02x}")
     _check(1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE,
            f"width/height: {width}x{height} is outside 1..{MAX_SIDE}")
@@ -452,7 +452,9 @@ class Client:
             s.curve_publickey, s.curve_secretkey, s.curve_serverkey = self._curve
         return s
 
-    def connect(self, control_endpoint: str) -> dict:
+    def connect(self, control_endpoint: str, fetch: bool = False) -> dict:
+        """Says hello. With fetch, the tile stream is not subscribed to (nothing of it takes this
+        client's link) and no snapshot is asked for: take frames with fetch_complete()."""
         zmq = self._zmq
         if not control_endpoint.startswith(("tcp://", "ipc://")):
             raise ValueError(f"endpoint '{control_endpoint}': expected tcp://HOST:PORT")
@@ -471,11 +473,13 @@ class Client:
             if pub.startswith(wildcard + ":"):
                 pub = host + pub[len(wildcard):]
         self.sub = self._socket(zmq.SUB)
-        self.sub.setsockopt(zmq.SUBSCRIBE, b"")
+        if not fetch:
+            self.sub.setsockopt(zmq.SUBSCRIBE, b"")
         self.sub.connect(pub)
         self.welcome, self.pub_endpoint = w, pub
         self.target_epoch = self.epoch = max(self.epoch, int(w.get("epoch", 0)))
-        self.snapshot()
+        if not fetch:
+            self.snapshot()
         return w
 
     def close(self) -> None:
@@ -586,6 +590,45 @@ class Client:
                 replaced.add(key)
         self.frame.sequence = seq
 
+    def fetch(self, credit: int = 64 * 1024, wait_ms: float = 0, restart: bool = False) -> dict:
+        """The per-viewer path: asks for up to `credit` bytes of the tile-levels of the server's
+        newest frame that this connection has not been sent, coarse first; the server may hold
+        the reply up to wait_ms for new tiles. Applies them and returns the reply ('epoch',
+        'complete', 'bytes', 'parts', 'waitedMs')."""
+        check = dict(type="fetch", credit=int(credit), waitMs=wait_ms, **({"restart": True} if restart else {}))
+        saved, self.timeout_s = self.timeout_s, self.timeout_s + wait_ms / 1000
+        try:
+            reply, parts = self.request(check, expect="tiles", multipart=True)
+        finally:
+            self.timeout_s = saved
+        _check(len(parts) == int(reply.get("parts", -1)), f"fetch: {len(parts)} tile messages, 'parts' says {reply.get('parts')}")
+        epoch = int(reply["epoch"])
+        for i, part in enumerate(parts):
+            h, recs = decode_message(part)
+            _check(h["type"] == FETCHED and h["epoch"] == epoch,
+                   f"fetch part {i}: type {h['type']} epoch {h['epoch']}, expected 3 / {epoch}")
+            self.stats["bytes"] += len(part)
+            if epoch < self.epoch and (self.frame is None or epoch < self.frame.epoch):
+                continue  # of a frame older than one we have: never applied
+            if self.frame is None or epoch > self.frame.epoch:
+                self.frame = Frame.from_header(h)
+            _check(self.frame.matches(h), f"fetch part {i}: another frame geometry than its frame's")
+            self.epoch = max(self.epoch, epoch)
+            for r in recs:
+                self._apply(r)  # levels of a tile come in order; repeats change nothing
+        self.stats["fetches"] = self.stats.get("fetches", 0) + 1
+        return reply
+
+    def fetch_complete(self, timeout_s: float = 30.0, credit: int = 64 * 1024) -> Frame | None:
+        """Fetches until the newest requested frame is complete; returns it, or None on timeout."""
+        deadline = time.monotonic() + timeout_s
+        while not self._done():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            self.fetch(credit, wait_ms=min(1000.0, left * 1000))
+        return self.frame
+
     def _apply(self, record: dict, replace_tile: bool = False) -> None:
         self.frame.apply(record, replace_tile)
         self.stats["fills"] += record["codec"] == CODEC_FILL  # fill records applied, snapshots included
@@ -672,6 +715,7 @@ def main(argv=None) -> int:
     ap.add_argument("--elevation", type=float)
     ap.add_argument("--zoom", type=float)
     ap.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for the frame")
+    ap.add_argument("--fetch", action="store_true", help="take the tiles by fetch requests (coarse first) instead of the stream")
     ap.add_argument("--out", help="write the frame as .ppm (P6) or .png (RGB; alpha dropped)")
     ap.add_argument("--raw", help="write the frame as raw RGBA8 bytes")
     ap.add_argument("--key", help="CURVE: this client's secret certificate (NAME.key from tilecast keygen)")
@@ -679,10 +723,10 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         with Client(timeout_s=min(5.0, a.timeout), key=a.key, server_key=a.server_key) as c:
-            c.connect(a.endpoint)
+            c.connect(a.endpoint, fetch=a.fetch)
             if a.azimuth is not None or a.elevation is not None or a.zoom is not None:
                 c.set_camera(azimuth=a.azimuth, elevation=a.elevation, zoom=a.zoom)
-            frame = c.wait_complete(a.timeout)
+            frame = c.fetch_complete(a.timeout) if a.fetch else c.wait_complete(a.timeout)
             f = frame or c.frame
             if f is not None and a.out:
                 (f.write_png if a.out.lower().endswith(".png") else f.write_ppm)(a.out)

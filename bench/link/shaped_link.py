@@ -10,12 +10,15 @@ complete frame. The namespace is removed afterwards whatever happens. Needs root
 CAP_NET_ADMIN); without it, says so and exits 0.
 
   sudo bench/link/shaped_link.py build/tools/tilecast/tilecast [--rates 100000,1000000,10000000]
-      [--runs 5] [--size 512x512] [--tf ct-bone] [--data ../shared/data]
+      [--delivery auto,stream,fetch] [--runs 5] [--size 512x512] [--tf ct-bone] [--data ../shared/data]
+
+--delivery lists the viewer's ways of taking tiles to measure (`view --delivery`), each at every rate.
 
 Rates are bytes per second. R, the render time of the same views with no viewer (`render --stats`,
 median of 5 frames), is printed beside them.
 """
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -66,6 +69,163 @@ class ShapedNamespace:
         return sh(*self.command(*cmd), **kw)
 
 
+class VethPair:
+    """Two namespaces joined by a veth pair: the server's side at 10.77.0.1, the slow viewer's at
+    10.77.0.2, both ends MTU 1500 and shaped by tbf to `rate` bytes/s. Inside the server's
+    namespace, connections to 10.77.0.1 go over its own loopback, unshaped: the fast viewers.
+    Both namespaces are removed on exit whatever happens."""
+
+    def __init__(self, rate):
+        self.server, self.slow = f"tilecast-srv-{os.getpid()}", f"tilecast-slow-{os.getpid()}"
+        self.rate = rate
+
+    def __enter__(self):
+        sh("ip", "netns", "add", self.server)
+        sh("ip", "netns", "add", self.slow)
+        try:
+            a, b = f"tca{os.getpid() % 100000}", f"tcb{os.getpid() % 100000}"
+            sh("ip", "link", "add", a, "netns", self.server, "type", "veth", "peer", "name", b, "netns", self.slow)
+            burst = max(3000, self.rate // 100)
+            for ns, dev, addr in ((self.server, a, "10.77.0.1/24"), (self.slow, b, "10.77.0.2/24")):
+                ex = lambda *c: sh("ip", "netns", "exec", ns, *c)  # noqa: E731
+                ex("ip", "link", "set", "lo", "up")
+                ex("ip", "link", "set", dev, "mtu", "1500")
+                ex("ip", "addr", "add", addr, "dev", dev)
+                ex("ip", "link", "set", dev, "up")
+                ex("tc", "qdisc", "add", "dev", dev, "root", "tbf", "rate", f"{self.rate * 8}bit", "burst", str(burst),
+                   "latency", "2s")
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        for ns in (self.server, self.slow):
+            sh("ip", "netns", "del", ns, check=False)
+
+    def command(self, ns, *cmd):
+        return ["ip", "netns", "exec", ns, *cmd]
+
+
+# R measured in the server itself: set_camera with no viewer following, then the server's own
+# renderMs of that frame (frame_stats), the median of n. Run inside the server's namespace.
+SERVER_RENDER = r"""
+import json, statistics, sys, time
+import zmq
+endpoint, azimuth, n = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+s = zmq.Context().socket(zmq.DEALER)
+s.setsockopt(zmq.LINGER, 0)
+s.connect(endpoint)
+def ask(o):
+    s.send(json.dumps(o).encode())
+    if not s.poll(10000):
+        raise SystemExit("no reply from the server")
+    return json.loads(s.recv_multipart()[0])
+ask({"type": "hello"})
+ms = []
+for _ in range(n):
+    epoch = ask({"type": "set_camera", "azimuth": azimuth})["epoch"]
+    for _ in range(3000):  # bounded: 30 s
+        st = ask({"type": "frame_stats"})
+        if st["epoch"] == epoch and st["done"]:
+            ms.append(st["renderMs"])
+            break
+        time.sleep(0.01)
+print(statistics.median(ms))
+"""
+
+
+def server_render_ms(command, endpoint, azimuth, n=5):
+    """R: the server's render time of this camera with no viewer, median of n frames."""
+    out = sh(*command("/usr/bin/python3", "-c", SERVER_RENDER, endpoint, str(azimuth), str(n)))
+    return float(out.stdout.strip())
+
+
+def last_json(text):
+    for line in (text or "").strip().splitlines()[::-1]:
+        if line.startswith("{"):
+            return json.loads(line)
+    return None
+
+
+# A controller, not a viewer: reads azimuths on stdin, sends set_camera for each and prints the
+# new epoch and the moment it asked (ms since 1970). Run inside the server's namespace.
+CONTROLLER = r"""
+import json, sys, time
+import zmq
+s = zmq.Context().socket(zmq.DEALER)
+s.setsockopt(zmq.LINGER, 0)
+s.connect(sys.argv[1])
+def ask(o):
+    s.send(json.dumps(o).encode())
+    if not s.poll(10000):
+        raise SystemExit("no reply from the server")
+    return json.loads(s.recv_multipart()[0])
+ask({"type": "hello"})
+for line in sys.stdin:
+    t0 = time.time() * 1000
+    reply = ask({"type": "set_camera", "azimuth": float(line)})
+    print(json.dumps({"epoch": reply["epoch"], "t0": t0}), flush=True)
+"""
+
+
+def read_line(proc, timeout_s):
+    """The next line of proc's stdout, or None after timeout_s."""
+    box = []
+    t = threading.Thread(target=lambda: box.append(proc.stdout.readline()), daemon=True)
+    t.start()
+    t.join(timeout_s)
+    return box[0] if box else None
+
+
+def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery):
+    """Three viewers on the server's loopback and one behind `rate`. R of every camera is measured
+    in the server first, with no viewer. Then the viewers join (view --headless --next --frames:
+    long-lived, as real viewers are) and a controller turns the camera once to warm them up and
+    then `runs` times, waiting each time until every viewer has the frame. Returns per run R, the
+    fast viewers' times from the request to complete, and the slow viewer's."""
+    endpoint = "tcp://10.77.0.1:5555"
+    azimuths = [30 + 10 * k for k in range(runs)]
+    out = []
+    with VethPair(rate) as net, serving(net.command(net.server, tilecast, "serve", volume, *common, "--bind", endpoint,
+                                                    "--insecure")) as server:  # a private namespace: no one else reaches it
+        r_each = {az: server_render_ms(lambda *c: net.command(net.server, *c), endpoint, az) for az in azimuths}
+        places = [(net.server, "auto")] * 3 + ([] if slow_delivery == "none" else [(net.slow, slow_delivery)])
+        viewers = [subprocess.Popen(net.command(ns, tilecast, "view", "--headless", endpoint, "--next", "--frames",
+                                                str(runs + 1), "--delivery", d, "--timeout", str(timeout_s)),
+                                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+                   for ns, d in places]
+        controller = subprocess.Popen(net.command(net.server, "/usr/bin/python3", "-c", CONTROLLER, endpoint),
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        try:
+            for v in viewers:  # each says when it is in
+                joined = read_line(v, 30)
+                if not joined or not joined.startswith('{"joined"'):
+                    raise SystemExit(f"a viewer did not join: {joined!r}")
+            for k, az in enumerate([20] + azimuths):  # the first turn warms the viewers up
+                controller.stdin.write(f"{az}\n")
+                controller.stdin.flush()
+                asked = json.loads(read_line(controller, 30))
+                lines = [read_line(v, timeout_s + 10) for v in viewers]
+                stats = [json.loads(x) if x and x.startswith("{") else None for x in lines]
+                if k == 0:
+                    continue
+                if any(not st or not st.get("complete") or st.get("epoch") != asked["epoch"] for st in stats):
+                    out.append({"azimuth": az, "r_ms": r_each[az], "fast_ms": None, "slow_ms": None,
+                                "error": f"asked {asked}, viewers {stats}"})
+                    continue
+                times = [st["complete_unix_ms"] - asked["t0"] for st in stats]
+                time.sleep(0.05)  # the server prints a frame's line once it is complete: let it come (reporting only)
+                out.append({"azimuth": az, "r_ms": r_each[az], "fast_ms": max(times[:3]), "fast_each": times[:3],
+                            "served_ms": server.frames.get(asked["epoch"]),
+                            "slow_ms": times[3] if len(times) > 3 else None, "error": ""})
+        finally:
+            for p in viewers + [controller]:
+                p.kill()
+                p.wait()
+    return out
+
+
 def namespaces_allowed():
     probe = f"tilecast-probe-{os.getpid()}"
     ok = subprocess.run(["ip", "netns", "add", probe], capture_output=True).returncode == 0
@@ -78,39 +238,48 @@ def render_ms(tilecast, volume, common, azimuth):
     return bench_common.frame_ms(bench_common.render_stats(tilecast, [volume, *common, "--azimuth", str(azimuth)], 5))
 
 
-def one_rate(tilecast, volume, common, rate, runs, timeout_s):
-    rows = []
-    with ShapedNamespace(rate) as ns:
-        server = subprocess.Popen(ns.command(tilecast, "serve", volume, *common, "--bind", f"tcp://127.0.0.1:{PORT}"),
-                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+@contextlib.contextmanager
+def serving(command):
+    """`tilecast serve` running until the block ends; yields once its first frame is out (the
+    viewers join after it, as a user's would)."""
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            line = server.stdout.readline()
+            if not line:
+                raise SystemExit(f"tilecast serve ended: rc {server.poll()}")
+            if line.startswith("frame 1:"):
+                break
+        # Keep reading its output, so that a full pipe never blocks it; its per-frame lines
+        # ("frame E: WxH, R ms render, ...") are kept by epoch.
+        server.frames = {}
+
+        def drain():
+            for line in server.stdout:
+                if line.startswith("frame ") and " ms render" in line:
+                    head, rest = line.split(":", 1)
+                    server.frames[int(head.split()[1])] = float(rest.split(",")[1].split()[0])
+        threading.Thread(target=drain, daemon=True).start()
+        yield server
+    finally:
+        server.terminate()
         try:
-            # Wait for the server's first frame: the viewers join after it, as a user would.
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline:
-                line = server.stdout.readline()
-                if not line:
-                    raise SystemExit(f"tilecast serve ended: rc {server.poll()}")
-                if line.startswith("frame 1:"):
-                    break
-            # Keep reading its output, so that a full pipe never blocks it.
-            threading.Thread(target=lambda: [None for _ in server.stdout], daemon=True).start()
-            for run in range(runs):
-                azimuth = 30 + 10 * run  # a new camera each run, so a new frame
-                v = ns.run(tilecast, "view", "--headless", f"tcp://127.0.0.1:{PORT}", "--azimuth", str(azimuth),
-                           "--timeout", str(timeout_s), check=False, timeout=timeout_s + 30)
-                stats = None
-                for line in v.stdout.strip().splitlines()[::-1]:
-                    if line.startswith("{"):
-                        stats = json.loads(line)
-                        break
-                rows.append({"azimuth": azimuth, "rc": v.returncode, "stats": stats,
-                             "error": (v.stderr.strip().splitlines() or [""])[-1] if v.returncode else ""})
-        finally:
-            server.terminate()
-            try:
-                server.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                server.kill()
+            server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+
+
+def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery):
+    rows = []
+    with ShapedNamespace(rate) as ns, serving(ns.command(tilecast, "serve", volume, *common, "--bind",
+                                                          f"tcp://127.0.0.1:{PORT}")):
+        for run in range(runs):
+            azimuth = 30 + 10 * run  # a new camera each run, so a new frame
+            v = ns.run(tilecast, "view", "--headless", f"tcp://127.0.0.1:{PORT}", "--azimuth", str(azimuth),
+                       "--timeout", str(timeout_s), "--delivery", delivery, check=False, timeout=timeout_s + 30)
+            rows.append({"azimuth": azimuth, "rc": v.returncode, "stats": last_json(v.stdout),
+                         "error": (v.stderr.strip().splitlines() or [""])[-1] if v.returncode else ""})
     return rows
 
 
@@ -127,6 +296,12 @@ def main():
     p.add_argument("--size", default="512x512")
     p.add_argument("--tf", default="ct-bone")
     p.add_argument("--timeout", type=float, default=60)
+    p.add_argument("--delivery", default="auto")
+    p.add_argument("--mixed", type=int, default=0, metavar="RATE",
+                   help="instead: three fast viewers and one behind RATE bytes/s (two namespaces, a veth pair), "
+                        "the slow one with each --delivery (none: without it, the control)")
+    p.add_argument("--csv", help="write every viewer's times here")
+    p.add_argument("--plot", help="draw first pixel, 30 %% and complete against the link rate into this PNG")
     p.add_argument("--data", default=bench_common.DEFAULT_DATA)
     a = p.parse_args()
     if not namespaces_allowed():
@@ -138,12 +313,49 @@ def main():
     print(bench_common.machine_line())
     print(f"volume {volume}, {a.size}, {a.tf}; {a.runs} viewers per rate, each joining after the first frame "
           "and turning the camera (azimuth 30, 40, ...)")
-    r_ms = statistics.median(render_ms(tilecast, volume, common, 30 + 10 * k) for k in range(a.runs))
-    print(f"R (render time of these views with no viewer, median): {r_ms:.1f} ms\n")
-    print("| link | first pixel ms | 30 % of pixels ms | complete ms | viewers complete | bytes (median) | failures |")
-    print("|---|---|---|---|---|---|---|")
-    for rate in [int(r) for r in a.rates.split(",")]:
-        rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout)
+    r_each = [render_ms(tilecast, volume, common, 30 + 10 * k) for k in range(a.runs)]
+    r_ms = statistics.median(r_each)
+    print(f"R (render time of these views with no viewer, median): {r_ms:.1f} ms "
+          f"({', '.join(f'{r:.1f}' for r in r_each)})")
+    if a.mixed:
+        label = f"{a.mixed / 1e6:g} MB/s" if a.mixed >= 1e6 else f"{a.mixed / 1e3:g} KB/s"
+        print("R here: the server's own render time of each camera with no viewer (frame_stats, median of 5), "
+              "measured in the same server just before the viewers join")
+        print(f"\n| slow viewer ({label}) | fast viewers complete ms (median of the slowest of 3) | R ms (median) | "
+              "÷ R (median of the runs) | slow viewer complete ms | runs complete | failures |")
+        print("|---|---|---|---|---|---|---|")
+        for delivery in a.delivery.split(","):
+            rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery)
+            ok = [r for r in rows if r["fast_ms"] is not None]
+            fast = statistics.median(r["fast_ms"] for r in ok) if ok else None
+            slow = statistics.median(r["slow_ms"] for r in ok) if ok and delivery != "none" else None
+            fails = "; ".join(sorted({r["error"][:200] for r in rows if r["error"]})) or "none"
+            fmt = lambda v: "—" if v is None else f"{v:.0f}"  # noqa: E731
+            ratio = statistics.median(r["fast_ms"] / r["r_ms"] for r in ok) if ok else None
+            r_med = statistics.median(r["r_ms"] for r in rows)
+            print(f"| {delivery} | {fmt(fast)} | {fmt(r_med)} | {'—' if ratio is None else f'{ratio:.2f}'} | "
+                  f"{fmt(slow)} | {len(ok)} of {len(rows)} | {fails} |", flush=True)
+            for r in rows:
+                each = ", ".join(f"{x:.0f}" for x in r.get("fast_each") or [])
+                print(f"  run azimuth {r['azimuth']}: R {r['r_ms']:.0f}, the server's render of this frame "
+                      f"{fmt(r.get('served_ms'))}, fast [{each}], slow {fmt(r['slow_ms'])}", flush=True)
+        return
+    # B per view: the frame as the stream publishes it once (every tile-level once, the default
+    # codec), taken from a stream viewer of the same camera on an unshaped link.
+    base = one_rate(tilecast, volume, common, 10**9, a.runs, a.timeout, "stream")
+    b_each = [r["stats"]["bytes"] if r["stats"] else None for r in base]
+    print(f"B (each view's bytes on the stream, unshaped): {b_each}\n")
+    print("| link | delivery | first pixel ms | 30 % of pixels ms | complete ms | viewers complete | bytes (median) | "
+          "bound 1.1·B/rate + R ms (median) | runs within the bound | failures |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    table = []  # (rate, delivery, first pixel, 30 %, complete, bound) medians
+    every = []  # one row per viewer
+    for rate, delivery in [(int(r), d) for r in a.rates.split(",") for d in a.delivery.split(",")]:
+        rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout, delivery)
+        for row in rows:
+            st = row["stats"] or {}
+            every.append([rate, delivery, row["azimuth"], st.get("first_pixel_ms"), st.get("pixels30_ms"),
+                          st.get("complete_ms"), st.get("bytes"), row["rc"]])
         fp, _ = med(rows, "first_pixel_ms")
         p30, _ = med(rows, "pixels30_ms")
         done, n = med(rows, "complete_ms")
@@ -151,8 +363,49 @@ def main():
         fails = "; ".join(sorted({r["error"] for r in rows if r["rc"]})) or "none"
         fmt = lambda v: "—" if v is None else f"{v:.0f}"  # noqa: E731
         label = f"{rate / 1e6:g} MB/s" if rate >= 1e6 else f"{rate / 1e3:g} KB/s"
-        print(f"| {label} | {fmt(fp)} | {fmt(p30)} | {fmt(done)} | {n} of {len(rows)} | {fmt(nbytes)} | {fails} |",
-              flush=True)
+        bounds = [1.1 * b / rate * 1000 + r if b else None for b, r in zip(b_each, r_each)]
+        within = sum(1 for row, bd in zip(rows, bounds)
+                     if bd and row["stats"] and 0 <= row["stats"].get("complete_ms", -1) <= bd)
+        bound = statistics.median(b for b in bounds if b) if any(bounds) else None
+        print(f"| {label} | {delivery} | {fmt(fp)} | {fmt(p30)} | {fmt(done)} | {n} of {len(rows)} | {fmt(nbytes)} | "
+              f"{fmt(bound)} | {within} of {len(rows)} | {fails} |", flush=True)
+        table.append((rate, delivery, fp, p30, done, bound))
+    if a.csv:
+        with open(a.csv, "w") as f:
+            f.write("rate_bytes_per_s,delivery,azimuth,first_pixel_ms,pixels30_ms,complete_ms,bytes,rc\n")
+            for r in every:
+                f.write(",".join("" if v is None else str(v) for v in r) + "\n")
+    if a.plot:
+        plot(table, a.plot)
+
+
+def plot(table, path):
+    """Response time against the link's rate: one panel per measure, a line per delivery."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
+    targets = {"first pixel": {100000: 250, 1000000: 100}, "30 % of pixels": {100000: 2000}}
+    for ax, (k, name) in zip(axes, [(2, "first pixel"), (3, "30 % of pixels"), (4, "complete")]):
+        for delivery in dict.fromkeys(t[1] for t in table):
+            pts = [(t[0], t[k]) for t in table if t[1] == delivery and t[k] is not None]
+            if pts:
+                ax.plot(*zip(*pts), marker="o", label=delivery)
+        if k == 4:
+            bounds = sorted({(t[0], t[5]) for t in table if t[5]})
+            ax.plot(*zip(*bounds), "k--", label="bound 1.1·B/rate + R")
+        for rate, ms in targets.get(name, {}).items():
+            ax.plot([rate], [ms], "rv", markersize=9, label="target" if rate == 100000 else None)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("link, bytes per second")
+        ax.set_title(name)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("ms after the camera request (median)")
+    fig.suptitle("tilecast serve → view --headless through a tbf-shaped network namespace (CT head, 512², ct-bone)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 if __name__ == "__main__":

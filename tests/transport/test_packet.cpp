@@ -226,8 +226,11 @@ TEST_CASE("header fields are checked and named", "[transport][packet][malformed]
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 0, {'N', 'O', 'P', 'E'})), Catch::Contains("magic"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {1, 0})), Catch::Contains("version"));  // no fills yet
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {2, 0})), Catch::Contains("version"));  // the older table
-  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {4, 0})), Catch::Contains("version"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {3, 0})), Catch::Contains("version"));  // no fetch
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 4, {5, 0})), Catch::Contains("version"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 6, {9})), Catch::Contains("type"));
+  CHECK_THROWS_WITH(decodeMessage(withHeader(good, 6, {4})), Catch::Contains("type"));
+  CHECK(decodeMessage(withHeader(good, 6, {3})).header.type == MessageType::Fetched);
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 7, {0x80})), Catch::Contains("flags"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 24, {0, 0})), Catch::Contains("width"));
   CHECK_THROWS_WITH(decodeMessage(withHeader(good, 28, {9})), Catch::Contains("levels"));

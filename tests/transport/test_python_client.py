@@ -100,7 +100,7 @@ def record(tx, ty, level, pixels, codec=0, fmt=1, npix=None, raw=None, payload=N
 
 
 def message(records, w, h, levels, ts, mtype=1, flags=0, epoch=1, seq=1, magic=0x54534354,
-            version=3, count=None, reserved=0):
+            version=4, count=None, reserved=0):
     head = struct.pack("<IHBBQQHHBBHI", magic, version, mtype, flags, epoch, seq, w, h, levels, reserved, ts,
                        len(records) if count is None else count)
     return head + struct.pack("<I", zlib.crc32(head)) + b"".join(records)
@@ -272,9 +272,10 @@ class DecodeTest(unittest.TestCase):
             "magic": hdr(magic=0x54534355),
             "version: 1": hdr(version=1),  # no fills yet
             "version: 2": hdr(version=2),  # the older parameter table
-            "version: 4": hdr(version=4),
+            "version: 3": hdr(version=3),  # no fetch
+            "version: 5": hdr(version=5),
             "headerCrc": good[:36] + bytes([good[36] ^ 1]) + good[37:],
-            "type": hdr(mtype=3),
+            "type": hdr(mtype=4),
             "flags": hdr(flags=4),
             "width": hdr(w=0),
             "levels": hdr(levels=9),
@@ -459,7 +460,7 @@ class FakeServer(threading.Thread):
                     ident, body = self.router.recv_multipart()
                     req = json.loads(body)
                     if req["type"] == "hello":
-                        reply = [json.dumps(dict(type="welcome", version=3, pub=self.pub, epoch=5, width=W,
+                        reply = [json.dumps(dict(type="welcome", version=tc.VERSION, pub=self.pub, epoch=5, width=W,
                                                  height=H, levels=L, tileSize=T, format="rgba8",
                                                  codec="lz4", id=req.get("id"))).encode()]
                     elif req["type"] == "snapshot":
@@ -675,7 +676,8 @@ class ServerTest(unittest.TestCase):
         self.assertIsNotNone(rc, "tilecast serve did not exit within 5 s of SIGTERM (killed)")
         self.assertIn(rc, (0, -signal.SIGTERM, 128 + signal.SIGTERM),
                       f"tilecast serve exited with {rc} on SIGTERM; stderr: {stderr()!r}")
-        self.compare_with_render(frame)
+        for f in frame:
+            self.compare_with_render(f)
 
     def follow(self, proc, cmd, stderr):
         line = read_line(proc, 10)
@@ -698,7 +700,16 @@ class ServerTest(unittest.TestCase):
             self.assertEqual(c.stats["rejected"], 0)
             self.assertGreater(c.stats["fills"], 0, "no empty tile arrived as a fill")
             self.assertEqual(c.request({"type": "bye"}, expect="bye")["type"], "bye")
-        return frame
+        # The same view again through the per-viewer path: coarse first, by fetch requests.
+        with tc.Client(timeout_s=5) as c:
+            c.connect(control, fetch=True)
+            epoch = c.set_camera(azimuth=self.AZ, elevation=self.EL, zoom=self.ZOOM)
+            fetched = c.fetch_complete(12, credit=2048)
+            self.assertIsNotNone(fetched, f"fetched frame {epoch} not complete within 12 s; stats {c.stats}")
+            self.assertEqual(fetched.epoch, epoch)
+            self.assertEqual(c.stats["messages"], 0, "a fetching client took messages of the stream")
+            self.assertGreater(c.stats["fetches"], 1)
+        return [frame, fetched]
 
     @staticmethod
     def stop(proc):

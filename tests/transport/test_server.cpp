@@ -181,15 +181,25 @@ TEST_CASE("dropped messages are detected and repaired by snapshots", "[transport
   so.receiveBufferBytes = 4096;
   // The slow viewer stalls on the new frame's first stream message until the fast viewer has the
   // whole frame, so the server has sent all of it while this viewer read nothing: it must drop.
-  const std::uint64_t before = rs.server->stats().epoch;
+  // Epochs after `before` stall; none until the slow viewer is known to be subscribed.
+  auto before = std::make_shared<std::atomic<std::uint64_t>>(UINT64_MAX);
   std::promise<void> fastDone;
   std::shared_future<void> released = fastDone.get_future().share();
   auto stalled = std::make_shared<std::atomic<bool>>(false);
   so.onMessage = [=](const Message& m, bool fromSnapshot, std::size_t) {
-    if (!fromSnapshot && m.header.epoch > before && !stalled->exchange(true))
+    if (!fromSnapshot && m.header.epoch > before->load() && !stalled->exchange(true))
       released.wait_for(std::chrono::seconds(30));
   };
   Subscriber slow(so);
+  // A subscription takes effect some time after the connection: frames until a stream message
+  // has reached the slow viewer (bounded), so that the measured frame's messages are sent to it.
+  for (int warm = 0; slow.stats().messages == 0; ++warm) {
+    REQUIRE(warm < 20);
+    const std::uint64_t e = fast.setCamera(10 + warm, 0, 1.1);
+    REQUIRE(fast.waitForComplete(e, 30000));
+    REQUIRE(slow.waitForComplete(e, 30000));
+  }
+  before->store(rs.server->stats().epoch);
   const std::uint64_t epoch = fast.setCamera(45, 30, 1.1);
   REQUIRE(fast.waitForComplete(epoch, 30000));
   // The frame is far larger than what can be in flight, so losing part of it is certain.

@@ -25,7 +25,6 @@ struct ServeOptions {
   std::size_t batchBytes = 64 * 1024;
   double batchMs = 2;
   int hwm = 1000;
-  double linkBytesPerSecond = 0, linkLatencyMs = 0;
   bool noOverlap = false;
   int threads = 0;
   bool quiet = false;
@@ -90,7 +89,6 @@ void run(const ServeOptions& o) {
   s.publisher.maxBatchBytes = o.batchBytes;
   s.publisher.maxBatchDelayMs = o.batchMs;
   s.publisher.sendHighWaterMark = o.hwm;
-  s.publisher.link = {o.linkBytesPerSecond, o.linkLatencyMs};
   s.publisher.holdUntilComplete = o.noOverlap;
   if (!o.quiet) {
     s.onFrame = printFrame;
@@ -169,9 +167,6 @@ void addServeCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 10000.0))
       ->capture_default_str();
   wire->add_option("--hwm", o->hwm, "PUB high-water mark in messages")->check(CLI::Range(1, 1000000))->capture_default_str();
-  wire->add_option("--link-bps", o->linkBytesPerSecond, "Emulate a link of this many bytes/s (0: off)")
-      ->check(CLI::Range(0.0, 1e12));
-  wire->add_option("--link-latency-ms", o->linkLatencyMs, "Emulated delay per message")->check(CLI::Range(0.0, 10000.0));
   wire->add_flag("--no-overlap", o->noOverlap, "Baseline: send each frame as one message once it is rendered");
   cmd->add_option("--threads", o->threads, "Render threads (0: all cores)")->check(CLI::Range(0, 4096))->capture_default_str();
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, per-frame or closing messages");

@@ -28,11 +28,13 @@ struct ViewOptions {
   double timeoutS = 30;
   std::string fill = "replicate";
   int hwm = 1000;
+  std::string delivery = "auto";
   // The window's.
   std::string script, session, window = "1400x900";
   bool follow = false, noStats = false;
   int frames = 0;
   bool atGiven = false;
+  bool next = false;  // headless: follow the next frame any viewer asks for
   std::string key, serverKey;  // CURVE: this viewer's secret certificate, the server's public one
 };
 
@@ -60,6 +62,8 @@ Image toImage(const transport::ProgressiveImage& p, transport::Fill fill) {
   return img;
 }
 
+bool setsCamera(const ViewOptions& o) { return !std::isnan(o.azimuth) || !std::isnan(o.elevation) || !std::isnan(o.zoom); }
+
 std::vector<double> parsePercents(const std::string& text) {
   std::vector<double> out;
   std::stringstream ss(text);
@@ -86,6 +90,7 @@ void runWindow(const ViewOptions& o) {
   w.follow = o.follow;
   w.fill = o.fill;
   w.receiveHighWaterMark = o.hwm;
+  w.delivery = transport::parseDelivery(o.delivery);
   w.statistics = !o.noStats;
   w.quitAfterFrames = o.frames;
   w.scriptTimeoutS = o.timeoutS;
@@ -105,18 +110,23 @@ void runWindow(const ViewOptions& o) {
 #endif
 }
 
+void printFrameStats(const transport::Subscriber& sub, bool complete);
+
 void run(const ViewOptions& o) {
   if (!o.headless) return runWindow(o);
   const transport::Fill fill = o.fill == "bilinear" ? transport::Fill::Bilinear : transport::Fill::Replicate;
   std::vector<double> percents = parsePercents(o.at);
   if (o.atGiven && o.record.empty()) throw UsageError("--at: has no meaning without --record DIR");
+  if (o.next && setsCamera(o)) throw UsageError("--next: follows a frame another viewer asks for; it conflicts with "
+                                                "--azimuth, --elevation and --zoom");
   transport::SubscriberOptions so;
   so.controlEndpoint = o.endpoint;
   so.clientName = "tilecast view";
   so.receiveHighWaterMark = o.hwm;
+  so.delivery = transport::parseDelivery(o.delivery);
   so.curve = curveOptions(o);
-  const bool setsCamera = !std::isnan(o.azimuth) || !std::isnan(o.elevation) || !std::isnan(o.zoom);
-  so.snapshotOnJoin = !setsCamera;  // the frame on the server now is not the one we will show
+  // Neither the camera's frame nor --next's is the one on the server now.
+  so.snapshotOnJoin = !setsCamera(o) && !o.next;
   if (!o.record.empty()) std::filesystem::create_directories(o.record);
   std::unique_ptr<transport::Subscriber> connected;
   try {
@@ -149,19 +159,45 @@ void run(const ViewOptions& o) {
       }
     });
   }
-  if (setsCamera) {
+  if (o.next) {
+    // Waiting for a newer frame than the welcome's: say when we are in, for scripts that then
+    // change the camera elsewhere.
+    ++epoch;
+    printJson({{"joined", epoch - 1}});
+  }
+  if (setsCamera(o)) {
     nlohmann::json req = {{"type", "set_camera"}};
     if (!std::isnan(o.azimuth)) req["azimuth"] = o.azimuth;
     if (!std::isnan(o.elevation)) req["elevation"] = o.elevation;
     if (!std::isnan(o.zoom)) req["zoom"] = o.zoom;
     target->store(UINT64_MAX);  // record nothing until we know the new frame's epoch
-    nlohmann::json reply = nlohmann::json::parse(sub.request(req.dump()), nullptr, false);
+    // On a slow link the reply may wait behind tiles in flight: say so, and wait on (bounded by
+    // --timeout) rather than give up.
+    auto waiting = [&](double ms) {
+      const double rate = sub.stats().linkBytesPerSecond;
+      std::fprintf(stderr, "tilecast view: no reply to set_camera after %.0f s; still waiting%s\n", ms / 1000,
+                   rate > 0 ? (" (the link measured " + std::to_string(long(rate / 1000)) + " KB/s)").c_str() : "");
+    };
+    nlohmann::json reply =
+        nlohmann::json::parse(sub.request(req.dump(), o.timeoutS * 1000, [&](double ms) {
+          if (ms >= 2999 && long(ms / 1000) % 3 == 0) waiting(ms);  // every 3 s
+        }), nullptr, false);
     if (!reply.is_object() || reply.value("type", "") != "ok")
       throw std::runtime_error("the server refused the camera: " + reply.dump());
     epoch = reply["epoch"].get<std::uint64_t>();
     target->store(epoch);
   }
-  const bool complete = sub.waitForComplete(epoch, o.timeoutS * 1000);
+  // One frame, or with --next --frames N the next N new frames, a statistics line each.
+  const int frames = o.next ? std::max(1, o.frames) : 1;
+  for (int n = 0; n < frames; ++n) {
+    const bool complete = sub.waitForComplete(epoch, o.timeoutS * 1000);
+    printFrameStats(sub, complete);
+    if (!complete) throw std::runtime_error("the frame did not complete within " + std::to_string(o.timeoutS) + " s");
+    epoch = sub.image().epoch() + 1;
+  }
+}
+
+void printFrameStats(const transport::Subscriber& sub, bool complete) {
   transport::SubscriberStats st = sub.stats();
   transport::ProgressiveImage img = sub.image();
   printJson({{"epoch", img.epoch()},
@@ -170,14 +206,18 @@ void run(const ViewOptions& o) {
              {"first_pixel_ms", st.frame.firstPixelMs},
              {"pixels30_ms", st.frame.pixels30Ms},
              {"complete_ms", st.frame.completeMs},
+             {"requested_unix_ms", st.frame.requestedUnixMs},
+             {"complete_unix_ms", st.frame.completeUnixMs},
              {"messages", st.frame.messages},
              {"bytes", st.frame.bytes},
              {"raw_bytes", st.frame.rawBytes},
              {"compression_ratio", st.frame.compressionRatio()},
+             {"delivery", st.fetching ? "fetch" : "stream"},
+             {"fetches", st.fetches},
+             {"link_bytes_per_s", st.linkBytesPerSecond},
              {"gaps", st.gaps},
              {"snapshots", st.snapshots},
              {"malformed", st.malformed}});
-  if (!complete) throw std::runtime_error("the frame did not complete within " + std::to_string(o.timeoutS) + " s");
 }
 
 }  // namespace
@@ -191,6 +231,8 @@ void addViewCommand(CLI::App& app) {
   cmd->add_option("--elevation", o->elevation, "Set the camera elevation first");
   cmd->add_option("--zoom", o->zoom, "Set the zoom first");
   cmd->add_option("--record", o->record, "Save PNGs of the frame into this folder");
+  cmd->add_flag("--next", o->next,
+                "Headless: follow the next new frame (one another viewer asks for); prints {\"joined\": EPOCH} once in");
   cmd->add_option("--at", o->at, "... when these percentages of its pixels have arrived")
       ->capture_default_str()
       ->each([o](const std::string&) { o->atGiven = true; });
@@ -203,6 +245,11 @@ void addViewCommand(CLI::App& app) {
                   "Seconds to wait for the complete frame (a script's wait-complete, and for a server before its first command)")
       ->capture_default_str();
   cmd->add_option("--hwm", o->hwm, "SUB high-water mark in messages")->capture_default_str();
+  cmd->add_option("--delivery", o->delivery,
+                  "How tiles come: stream (the server's PUB stream), fetch (asked for at this viewer's link rate, "
+                  "coarse first) or auto (fetch, then the stream once a frame came fast)")
+      ->check(CLI::IsMember({"stream", "fetch", "auto"}))
+      ->capture_default_str();
   cmd->add_option("--script", o->script,
                   "Window: run these commands (camera, orbit, zoom, pan, drag, tf, mode, overlay, wait, wait-complete, "
                   "save-frame, screenshot, stats, session-save, session-load, quit), one a line");
@@ -210,7 +257,9 @@ void addViewCommand(CLI::App& app) {
   cmd->add_flag("--follow", o->follow, "Window: follow the frames that arrive; never send the camera");
   cmd->add_option("--window", o->window, "Window size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_flag("--no-stats", o->noStats, "Window: start with the statistics overlay hidden");
-  cmd->add_option("--frames", o->frames, "Window: close after this many complete frames were shown");
+  cmd->add_option("--frames", o->frames,
+                  "Window: close after this many complete frames were shown; headless with --next: follow this many "
+                  "new frames, a statistics line each");
   cmd->callback([o] { run(*o); });
 }
 

@@ -199,8 +199,9 @@ MessageHeader decodeHeader(std::span<const std::uint8_t> bytes, const DecodeLimi
          std::to_string(kVersion) + ")");
   if (getU32(p + 36) != crc(p, 36)) fail("header checksum: mismatch");
   MessageHeader h;
-  if (p[6] != std::uint8_t(MessageType::Tiles) && p[6] != std::uint8_t(MessageType::Snapshot))
-    fail("type: " + std::to_string(p[6]) + " is not 1 (tiles) or 2 (snapshot)");
+  if (p[6] != std::uint8_t(MessageType::Tiles) && p[6] != std::uint8_t(MessageType::Snapshot) &&
+      p[6] != std::uint8_t(MessageType::Fetched))
+    fail("type: " + std::to_string(p[6]) + " is not 1 (tiles), 2 (snapshot) or 3 (fetched)");
   h.type = MessageType(p[6]);
   h.flags = p[7];
   if (h.flags & ~(kFlagFrameComplete | kFlagSnapshotEnd)) fail("flags: unknown bits set");

@@ -1,5 +1,6 @@
 #include "tilecast/transport/publisher.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -54,12 +55,18 @@ struct Publisher::Impl {
   std::mutex mutex;
   std::condition_variable wake;
   std::deque<QueuedTile> queue;
+  std::size_t queuedBytes = 0;           // of the pixels in queue
+  std::int64_t queuedTileLevels = 0;     // of the newest frame, queued since beginFrame (a fill: all its tile's)
+  bool senderIdle = false;               // the sender waits with no message open: wake it for any tile
   std::deque<std::shared_ptr<SnapshotRequest>> snapshotRequests;
   FrameInfo frame;  // the newest announced frame (guarded by mutex)
   bool stop = false;
   PublisherStats stats;  // guarded by mutex
 
-  // Sender-thread state.
+  // Sender-thread state. `sending` and `store` change on the sender thread only, under
+  // storeMutex, so that fetch() may read them on any thread.
+  mutable std::mutex storeMutex;
+  std::atomic<std::uint64_t> version{0};  // +1 per publication and frame announced
   FrameInfo sending;
   std::int64_t sentTileLevels = 0;  // a fill counts as all of its tile's levels
   std::uint64_t sequence = 0;
@@ -68,8 +75,6 @@ struct Publisher::Impl {
   std::vector<QueuedTile> unpublished;  // in the message being built
   MessageBuilder builder;
   Clock::time_point batchStart;
-  double linkTokens = 0;
-  Clock::time_point linkRefill = Clock::now();
   std::thread thread;
 
   explicit Impl(PublisherOptions o)
@@ -112,37 +117,24 @@ struct Publisher::Impl {
     batchStart = Clock::now();
   }
 
-  // Holds the sender back to the emulated link's rate (the renderer is unaffected: it only queues).
-  void throttle(std::size_t bytes) {
-    const LinkEmulation& link = options.link;
-    if (link.latencyMs > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(link.latencyMs));
-    if (link.bytesPerSecond <= 0) return;
-    auto now = Clock::now();
-    linkTokens = std::min(linkTokens + std::chrono::duration<double>(now - linkRefill).count() * link.bytesPerSecond,
-                          link.bytesPerSecond * 0.05);  // bursts of at most 50 ms worth
-    linkRefill = now;
-    linkTokens -= double(bytes);
-    if (linkTokens < 0) {
-      std::this_thread::sleep_for(std::chrono::duration<double>(-linkTokens / link.bytesPerSecond));
-      linkRefill = Clock::now();
-      linkTokens = 0;
-    }
-  }
-
   void flush() {
     if (builder.records() == 0) return;
     const bool complete = sentTileLevels == sending.tileLevels;
     const std::size_t raw = builder.rawPixelBytes();
     const std::uint32_t records = builder.records();
     std::vector<std::uint8_t> bytes = builder.finish(complete ? kFlagFrameComplete : 0);
-    throttle(bytes.size());
     // PUB never blocks: at the high-water mark it drops for that subscriber, who sees the gap.
     socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
     ++sequence;
     // The snapshot store holds exactly what has been published, up to `sequence`.
     const TileGrid tiles = sending.tiles();
-    for (QueuedTile& t : unpublished) store[std::size_t(tiles.indexOf(t.tileX, t.tileY))].push_back(std::move(t));
+    {
+      std::lock_guard lock(storeMutex);
+      for (QueuedTile& t : unpublished) store[std::size_t(tiles.indexOf(t.tileX, t.tileY))].push_back(std::move(t));
+    }
     unpublished.clear();
+    ++version;
+    if (options.onPublished) options.onPublished();
     std::lock_guard lock(mutex);
     ++stats.messages;
     stats.records += records;
@@ -203,11 +195,24 @@ struct Publisher::Impl {
         std::unique_lock lock(mutex);
         auto deadline = batchStart + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double, std::milli>(options.maxBatchDelayMs));
+        // With a message open, wait for its deadline, for enough bytes to fill it, or for the
+        // frame's last tile-level: not for every tile-level (a wake per tile-level would take
+        // the render threads' cores thousands of times a frame).
+        auto due = [&] {
+          return stop || !snapshotRequests.empty() || builder.bytes() + queuedBytes >= options.maxBatchBytes ||
+                 (queuedTileLevels == frame.tileLevels && !queue.empty());
+        };
         auto ready = [&] { return stop || !queue.empty() || !snapshotRequests.empty(); };
-        if (builder.records() > 0 && !options.holdUntilComplete) wake.wait_until(lock, deadline, ready);
-        else wake.wait(lock, ready);
+        if (builder.records() > 0 && !options.holdUntilComplete) {
+          wake.wait_until(lock, deadline, due);
+        } else {
+          senderIdle = true;
+          wake.wait(lock, ready);
+          senderIdle = false;
+        }
         if (stop) return;
         batch.swap(queue);
+        queuedBytes = 0;
         requests.swap(snapshotRequests);
         newest = frame;
       }
@@ -220,6 +225,7 @@ struct Publisher::Impl {
           }
           // The first tile-level of a new frame: finish the old frame's message, start over.
           flush();
+          std::lock_guard lock(storeMutex);
           sending = newest;
           sentTileLevels = 0;
           store.assign(std::size_t(sending.tiles().count()), {});
@@ -256,20 +262,30 @@ void Publisher::beginFrame(std::uint64_t epoch, int width, int height, Refinemen
   std::size_t before = m_impl->queue.size();
   std::erase_if(m_impl->queue, [&](const QueuedTile& t) { return t.epoch < epoch; });
   m_impl->stats.droppedStale += before - m_impl->queue.size();
+  m_impl->queuedBytes = 0;
+  for (const QueuedTile& t : m_impl->queue) m_impl->queuedBytes += t.pixels.size();
+  m_impl->queuedTileLevels = 0;
   m_impl->frame = f;
+  ++m_impl->version;
 }
 
 void Publisher::deliver(const TileLevel& t) {
   const std::uint32_t pixelCount = std::uint32_t(t.fill ? t.width * t.height : t.pixelCount);
   QueuedTile q{t.epoch, std::uint16_t(t.tileX), std::uint16_t(t.tileY), std::uint8_t(t.level), t.fill,
                pixelCount, packPixels(t, m_impl->options.encode.format)};
+  bool wake;
   {
-    std::lock_guard lock(m_impl->mutex);
+    Impl& m = *m_impl;
+    std::lock_guard lock(m.mutex);
     // Superseded already, or of no frame announced with beginFrame().
-    if (t.epoch < m_impl->frame.epoch || m_impl->frame.width == 0) return;
-    m_impl->queue.push_back(std::move(q));
+    if (t.epoch < m.frame.epoch || m.frame.width == 0) return;
+    m.queuedBytes += q.pixels.size();
+    if (t.epoch == m.frame.epoch) m.queuedTileLevels += t.fill ? m.frame.refinement.levels : 1;
+    m.queue.push_back(std::move(q));
+    // The sender waits for the first tile of a message, then for the message to be due.
+    wake = m.senderIdle || m.queuedBytes >= m.options.maxBatchBytes || m.queuedTileLevels == m.frame.tileLevels;
   }
-  m_impl->wake.notify_one();
+  if (wake) m_impl->wake.notify_one();
 }
 
 Publisher::Snapshot Publisher::snapshot() {
@@ -282,6 +298,72 @@ Publisher::Snapshot Publisher::snapshot() {
   m_impl->wake.notify_one();
   return future.get();
 }
+
+Publisher::Fetched Publisher::fetch(FetchCursor& cursor, std::size_t credit) {
+  Impl& m = *m_impl;
+  FrameInfo newest;
+  {
+    std::lock_guard lock(m.mutex);
+    newest = m.frame;
+  }
+  Fetched out;
+  out.epoch = newest.epoch;
+  if (cursor.epoch != newest.epoch || cursor.levels.size() != std::size_t(newest.tiles().count())) {
+    cursor.epoch = newest.epoch;
+    cursor.levels.assign(newest.width > 0 ? std::size_t(newest.tiles().count()) : 0, 0);
+    cursor.tileLevels = 0;
+  }
+  std::lock_guard lock(m.storeMutex);
+  // Nothing of the newest frame published yet (or a newer one announced since): nothing to send.
+  if (newest.width == 0 || m.sending.epoch != newest.epoch) return out;
+  const int levels = newest.refinement.levels;
+  MessageBuilder b(m.options.encode);
+  auto start = [&] {
+    MessageHeader h;
+    h.type = MessageType::Fetched;
+    h.epoch = newest.epoch;
+    h.sequence = 0;  // not of the stream
+    h.width = std::uint16_t(newest.width);
+    h.height = std::uint16_t(newest.height);
+    h.refinement = newest.refinement;
+    b.begin(h);
+  };
+  auto finish = [&](bool last) {
+    const bool complete = last && cursor.tileLevels == newest.tileLevels;
+    out.messages.push_back(b.finish(complete ? kFlagFrameComplete : 0));
+    out.bytes += out.messages.back().size();
+  };
+  start();
+  std::size_t sentBefore = 0;  // bytes of the messages finished already
+  bool full = false;
+  for (int k = 0; k < levels && !full; ++k)
+    for (std::size_t t = 0; t < m.store.size(); ++t) {
+      const std::vector<QueuedTile>& have = m.store[t];
+      std::uint8_t& sent = cursor.levels[t];
+      // The tile's next level for this viewer, if it is level k and published; a fill is the
+      // tile's only record and stands for every level.
+      if (sent != k || have.size() <= std::size_t(k)) continue;
+      const QueuedTile& q = have[std::size_t(k)];
+      addRecord(b, q);
+      const int n = q.fill ? levels : 1;
+      sent = std::uint8_t(sent + n);
+      cursor.tileLevels += n;
+      if (sentBefore + b.bytes() >= credit) {
+        full = true;
+        break;
+      }
+      if (b.bytes() >= 256 * 1024) {
+        sentBefore += b.bytes();
+        finish(false);
+        start();
+      }
+    }
+  if (b.records() > 0) finish(true);
+  out.complete = cursor.tileLevels == newest.tileLevels;
+  return out;
+}
+
+std::uint64_t Publisher::version() const { return m_impl->version.load(); }
 
 PublisherStats Publisher::stats() const {
   std::lock_guard lock(m_impl->mutex);

@@ -5,7 +5,12 @@
 #include <charconv>
 #include <chrono>
 #include <cstring>
+#include <deque>
+#include <map>
 #include <mutex>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
@@ -20,6 +25,7 @@ namespace tilecast::transport {
 namespace {
 
 using nlohmann::json;
+using Clock = std::chrono::steady_clock;
 
 // A control request that cannot be served; its message goes back as an error reply.
 class RequestError : public std::runtime_error {
@@ -78,6 +84,38 @@ struct Server::Impl {
   std::size_t allowedKeys = 0;  // first: checkedOptions() sets it
   ServerOptions options;
   std::string advertisedPub;
+  // Written by the publisher's thread after each publication, read by the serving loop's poll:
+  // a parked fetch is answered as soon as its tiles exist. Made before the publisher starts.
+  struct WakePipe {
+    int fd[2] = {-1, -1};
+    WakePipe() {
+      if (::pipe2(fd, O_NONBLOCK | O_CLOEXEC) != 0) throw std::runtime_error(std::string("server: pipe: ") + std::strerror(errno));
+    }
+    ~WakePipe() {
+      ::close(fd[0]);
+      ::close(fd[1]);
+    }
+    void wake() const {
+      const char b = 1;
+      [[maybe_unused]] const auto n = ::write(fd[1], &b, 1);  // full (EAGAIN): a wake is pending anyway
+    }
+    void drain() const {
+      char buf[256];
+      while (::read(fd[0], buf, sizeof buf) > 0) {
+      }
+    }
+  };
+  std::shared_ptr<WakePipe> wakePipe = std::make_shared<WakePipe>();
+
+  static PublisherOptions withWake(PublisherOptions p, std::shared_ptr<WakePipe> pipe) {
+    auto previous = std::move(p.onPublished);
+    p.onPublished = [pipe = std::move(pipe), previous] {
+      pipe->wake();
+      if (previous) previous();
+    };
+    return p;
+  }
+
   std::shared_ptr<Publisher> publisher;
   Engine engine;
   zmq::socket_t control, monitor;
@@ -95,9 +133,31 @@ struct Server::Impl {
   mutable std::mutex statsMutex;
   ServerStats stats;
 
+  // The per-viewer path: per control connection (its ROUTER identity), what fetch has sent it of
+  // the newest frame, and its fetch requests waiting for tiles (waitMs), oldest first.
+  struct ParkedFetch {
+    zmq::message_t identity;
+    bool withDelimiter = false;
+    json id;
+    std::size_t credit = 0;
+    Clock::time_point since, deadline;
+  };
+  struct Fetcher {
+    Publisher::FetchCursor cursor;
+    std::deque<ParkedFetch> parked;
+    std::uint64_t lastUse = 0;
+    std::uint64_t version = 0;  // the publisher's when the oldest parked request last looked
+  };
+  std::map<std::string, Fetcher> fetchers;
+  std::uint64_t fetchUses = 0;
+  // Connections remembered (least recently used go): 1024, fewer for frames of very many tiles,
+  // so that the cursors (a byte per tile each) stay within 256 MiB.
+  static constexpr std::size_t kMaxFetchers = 1024, kFetchCursorBudget = 256u << 20;
+  static constexpr std::size_t kMaxParkedPerViewer = 4;
+
   Impl(Scene scene, ServerOptions o)
       : options(checkedOptions(std::move(o), allowedKeys)),
-        publisher(std::make_shared<Publisher>(options.publisher)),
+        publisher(std::make_shared<Publisher>(withWake(options.publisher, wakePipe))),
         engine(std::move(scene), EngineOptions{options.threads}),
         control(zmqContext(), zmq::socket_type::router),
         monitor(zmqContext(), zmq::socket_type::pair),
@@ -231,7 +291,10 @@ struct Server::Impl {
 
   // Serves one request; returns the reply frames and whether the frame must be re-rendered.
   // `id` is the request's "id", echoed in the reply so clients can match replies to requests.
-  std::vector<zmq::message_t> handle(const std::string& body, bool& changed, json& id) {
+  // A fetch that finds nothing to send and may wait is parked instead: `parked` is set, the
+  // reply empty, and serveParked() answers it.
+  std::vector<zmq::message_t> handle(const std::string& body, bool& changed, json& id, std::vector<zmq::message_t>& route,
+                                     bool& parked) {
     std::vector<zmq::message_t> reply;
     try {
       checkJsonNesting(body);
@@ -281,6 +344,42 @@ struct Server::Impl {
       Publisher::Snapshot snap = publisher->snapshot();
       jsonReply({{"type", "snapshot"}, {"epoch", snap.epoch}, {"sequence", snap.sequence}, {"parts", snap.messages.size()}});
       for (auto& m : snap.messages) reply.emplace_back(m.data(), m.size());
+    } else if (type == "fetch") {
+      onlyFields(req, {"credit", "waitMs", "restart"}, type);
+      auto number = [&](const char* field, double lo, double hi, double fallback, bool integer) {
+        if (!req.contains(field)) return fallback;
+        const json& v = req[field];
+        if (!(integer ? v.is_number_integer() : v.is_number()) || !(v.get<double>() >= lo && v.get<double>() <= hi))
+          throw RequestError(std::string(field) + ": expected " + (integer ? "an integer" : "a number") + " in " +
+                             json(lo).dump() + " … " + json(hi).dump() + ", got " + v.dump().substr(0, 40));
+        return v.get<double>();
+      };
+      const auto credit =
+          std::size_t(number("credit", double(kMinFetchCredit), double(kMaxFetchCredit), 64 * 1024, true));
+      const double waitMs = number("waitMs", 0, kMaxFetchWaitMs, 0, false);
+      if (req.contains("restart") && !req["restart"].is_boolean()) throw RequestError("restart: expected true or false");
+      Fetcher& f = fetcher(route[0].to_string());
+      if (req.value("restart", false)) f.cursor = {};
+      if (!f.parked.empty()) {
+        // Behind requests already waiting: answered after them, in order.
+        park(f, route, id, credit, waitMs);
+        parked = true;
+        return reply;
+      }
+      f.version = publisher->version();
+      Publisher::Fetched got = publisher->fetch(f.cursor, credit);
+      if (got.messages.empty() && waitMs > 0) {  // nothing new yet (perhaps all of the frame sent)
+        park(f, route, id, credit, waitMs);
+        parked = true;
+        return reply;
+      }
+      reply = fetchReply(got, id, 0);
+    } else if (type == "probe") {
+      onlyFields(req, {"bytes"}, type);
+      const json& b = req.value("bytes", json(0));
+      if (!b.is_number_unsigned() || b.get<std::uint64_t>() > kMaxProbeBytes)
+        throw RequestError("bytes: expected an integer in 0 … " + std::to_string(kMaxProbeBytes) + ", got " + b.dump().substr(0, 40));
+      jsonReply({{"type", "probe"}, {"padding", std::string(b.get<std::size_t>(), '.')}});
     } else if (type == "histogram") {
       onlyFields(req, {"bins"}, type);
       try {
@@ -298,6 +397,86 @@ struct Server::Impl {
       throw RequestError("type: unknown request type '" + type.substr(0, 40) + "'");
     }
     return reply;
+  }
+
+  Fetcher& fetcher(const std::string& identity) {
+    auto it = fetchers.find(identity);
+    if (it == fetchers.end()) {
+      const auto tiles = std::size_t(TileGrid(request.size.width, request.size.height, request.refinement.tileSize).count());
+      const std::size_t capacity = std::clamp<std::size_t>(kFetchCursorBudget / std::max<std::size_t>(tiles, 1), 4, kMaxFetchers);
+      while (fetchers.size() >= capacity) {  // forget the least recently used that waits for nothing
+        auto oldest = fetchers.end();
+        for (auto j = fetchers.begin(); j != fetchers.end(); ++j)
+          if (j->second.parked.empty() && (oldest == fetchers.end() || j->second.lastUse < oldest->second.lastUse))
+            oldest = j;
+        if (oldest == fetchers.end()) break;
+        fetchers.erase(oldest);
+      }
+      it = fetchers.emplace(identity, Fetcher{}).first;
+    }
+    it->second.lastUse = ++fetchUses;
+    return it->second;
+  }
+
+  void park(Fetcher& f, std::vector<zmq::message_t>& route, const json& id, std::size_t credit, double waitMs) {
+    if (f.parked.size() >= kMaxParkedPerViewer) answerParked(f, true);  // the oldest, with what there is
+    ParkedFetch p;
+    p.identity.copy(route[0]);
+    p.withDelimiter = route.size() == 3;
+    p.id = id;
+    p.credit = credit;
+    p.since = Clock::now();
+    p.deadline = p.since + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(waitMs));
+    f.parked.push_back(std::move(p));
+  }
+
+  static std::vector<zmq::message_t> fetchReply(const Publisher::Fetched& got, const json& id, double waitedMs) {
+    std::vector<zmq::message_t> reply;
+    json j = {{"type", "tiles"},          {"epoch", got.epoch},       {"parts", got.messages.size()},
+              {"bytes", got.bytes},       {"complete", got.complete}, {"waitedMs", std::round(waitedMs * 10) / 10}};
+    if (!id.is_null()) j["id"] = id;
+    reply.emplace_back(j.dump());
+    for (const auto& m : got.messages) reply.emplace_back(m.data(), m.size());
+    return reply;
+  }
+
+  // Answers f's oldest parked fetch if it has tiles to take, or `now` (with whatever there is,
+  // perhaps nothing); true if it did.
+  bool answerParked(Fetcher& f, bool now) {
+    ParkedFetch& p = f.parked.front();
+    f.version = publisher->version();
+    Publisher::Fetched got = publisher->fetch(f.cursor, p.credit);
+    if (got.messages.empty() && !now) return false;
+    std::vector<zmq::message_t> reply = fetchReply(got, p.id, std::chrono::duration<double, std::milli>(Clock::now() - p.since).count());
+    sendTo(p.identity, p.withDelimiter, reply);
+    f.parked.pop_front();
+    return true;
+  }
+
+  // Parked fetches whose tiles have come (the publisher moved on) or whose wait is over.
+  void serveParked() {
+    const std::uint64_t version = publisher->version();
+    const auto now = Clock::now();
+    for (auto& [identity, f] : fetchers)
+      while (!f.parked.empty()) {
+        const bool expired = now >= f.parked.front().deadline;
+        if (!expired && f.version == version) break;
+        if (!answerParked(f, expired)) break;
+      }
+  }
+
+  bool anyParked() const {
+    for (const auto& [identity, f] : fetchers)
+      if (!f.parked.empty()) return true;
+    return false;
+  }
+
+  void sendTo(zmq::message_t& identity, bool withDelimiter, std::vector<zmq::message_t>& reply) {
+    control.send(identity, zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    if (withDelimiter) control.send(zmq::message_t(), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    for (std::size_t i = 0; i < reply.size(); ++i)
+      control.send(reply[i], i + 1 < reply.size() ? zmq::send_flags::sndmore | zmq::send_flags::dontwait
+                                                   : zmq::send_flags::dontwait);
   }
 
   void sendReply(std::vector<zmq::message_t>& frames, std::vector<zmq::message_t>& reply) {
@@ -323,8 +502,9 @@ struct Server::Impl {
       json id;
       std::vector<zmq::message_t> reply;
       std::string error;
+      bool parked = false;
       try {
-        reply = handle(frames.back().to_string(), changed, id);
+        reply = handle(frames.back().to_string(), changed, id, frames, parked);
       } catch (const RequestError& e) {
         error = e.what();
       } catch (const std::exception& e) {
@@ -338,7 +518,7 @@ struct Server::Impl {
         reply.emplace_back(j.dump(-1, ' ', false, json::error_handler_t::replace));
       }
       countRequest(!error.empty());
-      sendReply(frames, reply);
+      if (!parked || !error.empty()) sendReply(frames, reply);
       frames.clear();
     }
     if (changed) startFrame();
@@ -370,9 +550,13 @@ struct Server::Impl {
   void serve() {
     startFrame();
     while (!stopping.load()) {
-      zmq::pollitem_t items[] = {{control.handle(), 0, ZMQ_POLLIN, 0}, {monitor.handle(), 0, ZMQ_POLLIN, 0}};
+      // The wake pipe only matters while fetches wait for tiles; their waits end within 20 ms.
+      const bool parked = anyParked();
+      zmq::pollitem_t items[] = {{control.handle(), 0, ZMQ_POLLIN, 0},
+                                 {monitor.handle(), 0, ZMQ_POLLIN, 0},
+                                 {nullptr, wakePipe->fd[0], ZMQ_POLLIN, 0}};
       try {
-        zmq::poll(items, 2, std::chrono::milliseconds(20));
+        zmq::poll(items, parked ? 3 : 2, std::chrono::milliseconds(20));
       } catch (const zmq::error_t& e) {
         if (e.num() == EINTR) continue;  // a signal (e.g. the one that stops us): look at the flags
         throw;
@@ -381,6 +565,8 @@ struct Server::Impl {
       if (items[1].revents & ZMQ_POLLIN) readMonitor();
       readRefused();
       if (items[0].revents & ZMQ_POLLIN) serveRequests();
+      if (parked && (items[2].revents & ZMQ_POLLIN)) wakePipe->drain();
+      serveParked();
       if (reportEpoch && publisher->stats().completeEpoch >= reportEpoch) report(false);
     }
     engine.cancel();

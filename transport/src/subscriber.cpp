@@ -26,14 +26,23 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 }
 
 struct Pending {
+  enum class Kind { User, Snapshot, Fetch };
+  Pending(json b, Kind k, std::shared_ptr<std::promise<std::string>> r = nullptr)
+      : body(std::move(b)), kind(k), reply(std::move(r)) {}
   json body;
-  bool internalSnapshot = false;
+  Kind kind = Kind::User;
   std::shared_ptr<std::promise<std::string>> reply;  // null for internal requests
+  double timeoutMs = 0;     // given up after this long (0: kReplyTimeoutMs)
+  std::size_t credit = 0;   // a fetch's
   Clock::time_point sent;
 };
 
-// A reply that has not come in this long is given up (the server may have dropped it, or us).
+// A reply that has not come in this long is given up (the server may have dropped it, or us),
+// unless the link as measured needs longer for what is in flight ahead of it.
 constexpr double kReplyTimeoutMs = 3000;
+// How long a fetch may wait at the server for tiles: a viewer on the per-viewer path always has
+// one such fetch out, so a new frame's first tiles leave the server as soon as they are published.
+constexpr double kFetchWaitMs = 1000;
 // Stream messages handled before the network thread looks at the control socket again: a flood
 // of tiles must not keep a snapshot reply (or a user's request) waiting.
 constexpr int kStreamMessagesPerTurn = 64;
@@ -61,7 +70,29 @@ bool sameGeometry(const MessageHeader& a, const ProgressiveImage& image) {
   return a.width == image.width() && a.height == image.height() && a.refinement == image.refinement();
 }
 
+// A steady-clock moment on the system clock, in ms since 1970.
+double unixMs(Clock::time_point t) {
+  const auto sys = std::chrono::system_clock::now() - std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                                          Clock::now() - t);
+  return std::chrono::duration<double, std::milli>(sys.time_since_epoch()).count();
+}
+
+std::size_t totalBytes(const std::vector<zmq::message_t>& frames, std::size_t from) {
+  std::size_t n = 0;
+  for (std::size_t i = from; i < frames.size(); ++i) n += frames[i].size();
+  return n;
+}
+
 }  // namespace
+
+Delivery parseDelivery(const std::string& name) {
+  if (name == "stream") return Delivery::Stream;
+  if (name == "fetch") return Delivery::Fetch;
+  if (name == "auto") return Delivery::Auto;
+  throw std::invalid_argument("delivery: expected stream, fetch or auto, got '" + name + "'");
+}
+
+const char* toString(Delivery d) { return d == Delivery::Stream ? "stream" : d == Delivery::Fetch ? "fetch" : "auto"; }
 
 struct Subscriber::Impl {
   SubscriberOptions options;
@@ -96,6 +127,18 @@ struct Subscriber::Impl {
   std::uint64_t lastSequence = 0;
   Clock::time_point frameRequested = Clock::now();
   Clock::time_point lastTiles = Clock::now();
+  // The per-viewer path.
+  bool fetching = false;
+  int fetchesOut = 0;
+  bool fetchRestart = false;  // the next fetch asks the server to send the frame from the start
+  bool lastFetchFull = false; // the last reply reached its credit: more is waiting at the server
+  double rate = 0;            // bytes per second, as the probe, then fetch replies or the stream measured it; 0: not yet
+  double probeRate = 0;       // the probe's alone: the stream's samples are lower where rendering sets the pace
+  std::size_t credit = 0;
+  Clock::time_point lastFetchReply{};
+  // Of the stream so far; until one is seen, the server's default batch (64 KiB) is assumed.
+  std::size_t largestMessage = 64 * 1024;
+  std::size_t frameBytes = 0;      // of the stream's current frame so far
   std::thread thread;
 
   explicit Impl(SubscriberOptions o)
@@ -114,6 +157,7 @@ struct Subscriber::Impl {
     sub.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes));
     dealer.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes) * 4);
     dealer.connect(options.controlEndpoint);
+    const auto helloSent = Clock::now();
     dealer.send(zmq::buffer(
         json({{"type", "hello"}, {"client", options.clientName}, {"version", kVersion}, {"id", 0}}).dump()));
     zmq::pollitem_t items[] = {{dealer.handle(), 0, ZMQ_POLLIN, 0}};
@@ -134,8 +178,19 @@ struct Subscriber::Impl {
     if (!w.contains("version") || w["version"] != kVersion)
       throw std::runtime_error("subscriber: the server speaks protocol version " + w.value("version", json()).dump() +
                                ", this client " + std::to_string(kVersion) + "; use a viewer and server of one version");
-    sub.set(zmq::sockopt::subscribe, "");
+    // Auto starts on the stream where a probe finds the link fast, else on the per-viewer path.
+    const double helloMs = msBetween(helloSent, Clock::now());
+    // The probe also sets the first timeouts on the stream (idle repair, snapshot replies).
+    if (options.delivery != Delivery::Fetch && options.probeLink) rate = probeRate = probeLink(helloMs);
+    // On the per-viewer path the SUB stays connected but subscribes to nothing: no byte of the
+    // stream takes this viewer's link.
+    fetching = options.delivery == Delivery::Fetch ||
+               (options.delivery == Delivery::Auto && rate < options.streamAboveBytesPerSecond);
+    stats.linkBytesPerSecond = rate;
+    credit = options.fetchMinCredit;
+    if (!fetching) sub.set(zmq::sockopt::subscribe, "");
     sub.connect(reachable(w["pub"].get<std::string>(), options.controlEndpoint));
+    stats.fetching = fetching;
     expectedEpoch = w.value("epoch", std::uint64_t(0));
     frameRequested = Clock::now();
     thread = std::thread([this] { run(); });
@@ -149,6 +204,27 @@ struct Subscriber::Impl {
     thread.join();
   }
 
+  // The link's rate from probe replies (docs/PROTOCOL.md, "probe"): 8 KB, then 64 KB if that came
+  // fast, each timed less the hello's round trip. 0 if the server does not answer in time.
+  double probeLink(double roundTripMs) {
+    double estimate = 0;
+    for (std::size_t bytes : {std::size_t(8 * 1024), std::size_t(64 * 1024)}) {
+      const auto sent = Clock::now();
+      dealer.send(zmq::buffer(json({{"type", "probe"}, {"bytes", bytes}, {"id", 0}}).dump()));
+      zmq::pollitem_t items[] = {{dealer.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 1, std::chrono::milliseconds(long(options.connectTimeoutMs)));
+      zmq::message_t reply;
+      if (!(items[0].revents & ZMQ_POLLIN) || !dealer.recv(reply, zmq::recv_flags::dontwait)) return 0;
+      const double ms = std::max(msBetween(sent, Clock::now()) - roundTripMs, 0.01);
+      const json r = json::parse(reply.to_string(), nullptr, false);
+      if (!r.is_object() || r.value("type", "") != "probe") return 0;  // not a server that probes: no estimate
+      estimate = double(reply.size()) * 1000.0 / ms;
+      // Slower than 1 MB/s: the first probe says enough, and the second would cost the link.
+      if (estimate < 1e6) break;
+    }
+    return estimate;
+  }
+
   void send(Pending p) {
     p.sent = Clock::now();
     const std::uint64_t id = nextId++;
@@ -157,26 +233,142 @@ struct Subscriber::Impl {
     awaiting.emplace(id, std::move(p));
   }
 
-  // Gives up on replies that never came, so a lost one cannot stall us: a snapshot is asked again.
+  // How long to wait for a reply that has `bytes` in flight ahead of it, on the link as measured.
+  double replyTimeoutFor(std::size_t bytes) const {
+    const double r = std::max(rate, probeRate);
+    return std::max(kReplyTimeoutMs, r > 0 ? 4000.0 * double(bytes) / r : 0.0);
+  }
+
+  // Gives up on replies that never came, so a lost one cannot stall us: a snapshot (or, on the
+  // per-viewer path, the frame from the start) is asked again.
   void expireReplies() {
     const auto now = Clock::now();
     for (auto it = awaiting.begin(); it != awaiting.end();) {
-      if (msBetween(it->second.sent, now) < kReplyTimeoutMs) {
+      const Pending& p = it->second;
+      if (msBetween(p.sent, now) < (p.timeoutMs > 0 ? p.timeoutMs : kReplyTimeoutMs)) {
         ++it;
         continue;
       }
-      if (it->second.internalSnapshot) snapshotPending = false;
+      if (p.kind == Pending::Kind::Snapshot) snapshotPending = false;
+      if (p.kind == Pending::Kind::Fetch) {
+        --fetchesOut;
+        fetchRestart = true;  // what it carried is lost to us, not to the server's cursor
+      }
       it = awaiting.erase(it);  // a user's request times out on its own future
     }
+  }
+
+  // Keeps fetches out: one waiting at the server for new tiles, two while replies come back full
+  // (the link stays busy while one is on its way), each of about fetchTargetMs on the link.
+  void pumpFetches() {
+    const int want = lastFetchFull ? 2 : 1;
+    while (fetchesOut < want) {
+      json body = {{"type", "fetch"}, {"credit", credit}, {"waitMs", kFetchWaitMs}};
+      if (fetchRestart) {
+        body["restart"] = true;
+        fetchRestart = false;
+        std::lock_guard lock(mutex);
+        ++stats.fetchRestarts;
+      }
+      Pending p{std::move(body), Pending::Kind::Fetch, nullptr};
+      p.credit = credit;
+      p.timeoutMs = kFetchWaitMs + replyTimeoutFor(credit * std::size_t(fetchesOut + 1));
+      send(std::move(p));
+      ++fetchesOut;
+      std::lock_guard lock(mutex);
+      ++stats.fetches;
+    }
+  }
+
+  void setFetching(bool on) {
+    if (on == fetching) return;
+    fetching = on;
+    if (on) {
+      sub.set(zmq::sockopt::unsubscribe, "");
+      needSnapshot = false;
+    } else {
+      sub.set(zmq::sockopt::subscribe, "");
+      lastSequence = 0;  // the stream's next message is where we start from, not a gap
+      lastTiles = Clock::now();
+    }
+    std::lock_guard lock(mutex);
+    stats.fetching = on;
+    ++stats.switches;
+  }
+
+  void onFetched(std::vector<zmq::message_t>& frames, const Pending& p, const json& head) {
+    const auto now = Clock::now();
+    if (head.value("type", "") != "tiles") {
+      // An error: the server cannot serve this path (it says why); follow the stream instead.
+      std::lock_guard lock(mutex);
+      ++stats.malformed;
+      if (options.delivery != Delivery::Stream) {
+        fetching = false;
+        stats.fetching = false;
+        sub.set(zmq::sockopt::subscribe, "");
+      }
+      return;
+    }
+    const std::size_t bytes = totalBytes(frames, 1);
+    const json waited = head.value("waitedMs", json(0));
+    const double waitedMs = waited.is_number() ? waited.get<double>() : 0;
+    // A full reply (it reached its credit) means more was waiting: the link, not the renderer,
+    // set its pace. Its bytes over the time since the later of the request and the previous
+    // reply (with two out, the link carried it right after that one) are a sample of the rate.
+    const bool full = bytes >= p.credit && waitedMs < 1.0;
+    if (full) {
+      const double ms = msBetween(std::max(p.sent, lastFetchReply), now);
+      if (ms > 0.01) {
+        const double sample = double(bytes) * 1000.0 / ms;
+        rate = rate > 0 ? 0.7 * rate + 0.3 * sample : sample;
+      }
+    }
+    lastFetchReply = now;
+    lastFetchFull = full;
+    // Slow start: twice the credit after a full reply, until a reply would take longer than
+    // fetchTargetMs at the measured rate.
+    if (full) {
+      credit = std::min(2 * credit, options.fetchMaxCredit);
+      if (rate > 0) credit = std::min(credit, std::max(options.fetchMinCredit, std::size_t(rate * options.fetchTargetMs / 1000.0)));
+    }
+    {
+      std::lock_guard lock(mutex);
+      stats.linkBytesPerSecond = rate;
+    }
+    for (std::size_t i = 1; i < frames.size(); ++i) {
+      try {
+        Message m = decodeMessage({static_cast<const std::uint8_t*>(frames[i].data()), frames[i].size()}, options.limits);
+        if (m.header.type != MessageType::Fetched) throw DecodeError("fetch reply part is not a fetched message");
+        deliver(m, false, frames[i].size());
+      } catch (const DecodeError&) {
+        std::lock_guard lock(mutex);
+        rejected();
+      }
+    }
+    // Auto: a frame that came this fast comes as fast on the stream, which costs the server
+    // nothing per viewer.
+    if (options.delivery == Delivery::Auto && head.value("complete", false) && fetching &&
+        rate >= options.streamAboveBytesPerSecond)
+      setFetching(false);
   }
 
   void askSnapshot() {
     if (snapshotPending || Clock::now() < nextSnapshotAt) return;
     snapshotPending = true;
     needSnapshot = false;
-    send({json({{"type", "snapshot"}}), true, nullptr, {}});
+    Pending p{json({{"type", "snapshot"}}), Pending::Kind::Snapshot, nullptr};
+    // A snapshot restates the frame: on a slow link it takes that long to come.
+    p.timeoutMs = replyTimeoutFor(std::max<std::size_t>(frameBytes, 256 * 1024));
+    send(std::move(p));
     std::lock_guard lock(mutex);
     ++stats.snapshots;
+  }
+
+  // Silence on the stream longer than this while behind means a message was lost: at least
+  // idleRepairMs, and on a slow link the time two of its largest messages take.
+  double idleRepairAfterMs() const {
+    const double r = std::max(rate, probeRate);
+    return std::max(options.idleRepairMs, r > 0 ? 2000.0 * double(largestMessage) / r : 0.0);
   }
 
   // After a snapshot reply: a repair that did not hold (its records, or the stream after it, did
@@ -190,7 +382,7 @@ struct Subscriber::Impl {
 
   void rejected() {
     ++stats.malformed;  // called with `mutex` held
-    needSnapshot = true;
+    needSnapshot = true;  // on the per-viewer path: the frame again from the start
     repairFailed = true;
   }
 
@@ -217,6 +409,7 @@ struct Subscriber::Impl {
       stats.frame.epoch = h.epoch;
       auto it = requestedAt.find(h.epoch);
       frameRequested = it != requestedAt.end() ? it->second : frameRequested;
+      if (it != requestedAt.end()) stats.frame.requestedUnixMs = unixMs(it->second);
       requestedAt.erase(requestedAt.begin(), requestedAt.upper_bound(h.epoch));
     }
     const double before = image.fractionKnown();
@@ -233,7 +426,10 @@ struct Subscriber::Impl {
     const double now = msBetween(frameRequested, Clock::now());
     if (before == 0 && image.pixelsKnown() > 0) stats.frame.firstPixelMs = now;
     if (before < 0.3 && image.fractionKnown() >= 0.3) stats.frame.pixels30Ms = now;
-    if (image.complete() && stats.frame.completeMs < 0) stats.frame.completeMs = now;
+    if (image.complete() && stats.frame.completeMs < 0) {
+      stats.frame.completeMs = now;
+      stats.frame.completeUnixMs = unixMs(Clock::now());
+    }
   }
   void deliver(const Message& m, bool fromSnapshot, std::size_t wireBytes) {
     std::lock_guard calling(callbackMutex);  // onUpdate() waits for a call in progress
@@ -274,6 +470,7 @@ struct Subscriber::Impl {
   }
 
   void onStream(zmq::message_t& raw) {
+    if (fetching) return;  // queued before we unsubscribed: the fetch path has the frame
     Message m;
     try {
       m = decodeMessage({static_cast<const std::uint8_t*>(raw.data()), raw.size()}, options.limits);
@@ -283,15 +480,31 @@ struct Subscriber::Impl {
       ++stats.malformed;
       return;
     }
-    lastTiles = Clock::now();
+    // The stream's rate, from this message's bytes over the time since the previous one (or
+    // since the frame was asked for): a lower bound where rendering sets the pace, which only
+    // makes the waits below longer.
+    const auto arrived = Clock::now();
+    const double sinceMs = msBetween(std::max(lastTiles, frameRequested), arrived);
+    if (sinceMs > 0.01 && sinceMs < 10000) {
+      const double sample = double(raw.size()) * 1000.0 / sinceMs;
+      rate = rate > 0 ? 0.7 * rate + 0.3 * sample : sample;
+    }
+    largestMessage = std::max(largestMessage, raw.size());
+    lastTiles = arrived;
     {
       std::lock_guard lock(mutex);
       ++stats.messages;
       stats.bytes += raw.size();
+      stats.linkBytesPerSecond = rate;
+      frameBytes = stats.frame.bytes;
     }
     if (lastSequence != 0 && m.header.sequence != lastSequence + 1 && m.header.sequence > lastSequence) {
-      std::lock_guard lock(mutex);
-      ++stats.gaps;
+      {
+        std::lock_guard lock(mutex);
+        ++stats.gaps;
+      }
+      // Auto: the stream drops messages for this viewer, so its link cannot keep up with it.
+      if (options.delivery == Delivery::Auto) return setFetching(true);
       needSnapshot = true;
     }
     lastSequence = std::max(lastSequence, m.header.sequence);
@@ -343,7 +556,11 @@ struct Subscriber::Impl {
     if (it == awaiting.end()) return;  // expired already
     Pending p = std::move(it->second);
     awaiting.erase(it);
-    if (p.internalSnapshot) {
+    if (p.kind == Pending::Kind::Fetch) {
+      --fetchesOut;
+      return onFetched(frames, p, r);
+    }
+    if (p.kind == Pending::Kind::Snapshot) {
       if (r.value("type", "") == "snapshot") return onSnapshot(frames);
       snapshotPending = false;  // an error reply: try again later
       repairFailed = true;
@@ -361,7 +578,8 @@ struct Subscriber::Impl {
   }
 
   void run() {
-    if (options.snapshotOnJoin) askSnapshot();
+    // On the per-viewer path the first fetch asks for the frame as it is: the join's picture.
+    if (options.snapshotOnJoin && !fetching) askSnapshot();
     else lastTiles = Clock::now();  // the idle repair waits as after a tile message
     for (;;) {
       {
@@ -392,6 +610,13 @@ struct Subscriber::Impl {
         frames.clear();
       }
       expireReplies();
+      if (fetching) {
+        // A record that did not fit: the server sends the frame again from the start.
+        if (needSnapshot) fetchRestart = true;
+        needSnapshot = false;
+        pumpFetches();
+        continue;
+      }
       bool behind;
       {
         std::lock_guard lock(mutex);
@@ -399,7 +624,7 @@ struct Subscriber::Impl {
         // have gone out before our subscription took effect).
         behind = !image.complete() || image.epoch() < expectedEpoch;
       }
-      if (behind && msBetween(lastTiles, Clock::now()) > options.idleRepairMs) {
+      if (behind && msBetween(lastTiles, Clock::now()) > idleRepairAfterMs()) {
         needSnapshot = true;
         lastTiles = Clock::now();
       }
@@ -411,17 +636,26 @@ struct Subscriber::Impl {
 Subscriber::Subscriber(SubscriberOptions options) : m_impl(std::make_unique<Impl>(std::move(options))) {}
 Subscriber::~Subscriber() = default;
 
-std::string Subscriber::request(const std::string& body, double timeoutMs) {
+std::string Subscriber::request(const std::string& body, double timeoutMs,
+                                const std::function<void(double waitedMs)>& waiting) {
   auto promise = std::make_shared<std::promise<std::string>>();
   auto future = promise->get_future();
   {
     std::lock_guard lock(m_impl->mutex);
     json parsed = json::parse(body, nullptr, false);
     if (!parsed.is_object()) throw std::invalid_argument("subscriber: a request must be a JSON object: " + body);
-    m_impl->outbox.push_back({std::move(parsed), false, promise, {}});
+    Pending p{std::move(parsed), Pending::Kind::User, promise};
+    p.timeoutMs = timeoutMs + 1000;  // kept for its reply as long as the caller waits for it
+    m_impl->outbox.push_back(std::move(p));
   }
-  if (future.wait_for(std::chrono::duration<double, std::milli>(timeoutMs)) != std::future_status::ready)
-    throw std::runtime_error("subscriber: no reply to " + body);
+  const auto start = Clock::now();
+  for (;;) {
+    const double waited = msBetween(start, Clock::now());
+    if (waited >= timeoutMs) throw std::runtime_error("subscriber: no reply to " + body);
+    const double slice = waiting ? std::min(1000.0, timeoutMs - waited) : timeoutMs - waited;
+    if (future.wait_for(std::chrono::duration<double, std::milli>(slice)) == std::future_status::ready) break;
+    if (waiting && msBetween(start, Clock::now()) < timeoutMs) waiting(msBetween(start, Clock::now()));
+  }
   return future.get();
 }
 

@@ -137,6 +137,7 @@ struct ServerLink::Impl {
     so.controlEndpoint = options.endpoint;
     so.clientName = options.clientName;
     so.receiveHighWaterMark = options.receiveHighWaterMark;
+    so.delivery = options.delivery;
     so.connectTimeoutMs = options.connectTimeoutMs;
     so.curve = options.curve;
     const std::uint64_t gen = generation + 1;

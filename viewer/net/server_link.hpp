@@ -18,6 +18,7 @@
 #include "model/volume_info.hpp"
 #include "tilecast/transport/curve.hpp"
 #include "tilecast/transport/packet.hpp"
+#include "tilecast/transport/subscriber.hpp"
 
 namespace tilecast::viewer {
 
@@ -53,6 +54,7 @@ struct LinkOptions {
   std::string endpoint;
   std::string clientName = "tilecast view";
   int receiveHighWaterMark = 1000;
+  transport::Delivery delivery = transport::Delivery::Auto;
   double connectTimeoutMs = 1500;
   double retryMs = 1000;   ///< between attempts while the server cannot be reached
   double pingMs = 1000;    ///< an idle link says hello this often, to notice a lost or restarted server

@@ -82,6 +82,7 @@ ViewerApp::ViewerApp(GLFWwindow* window, const WindowOptions& options)
         LinkOptions l;
         l.endpoint = options.endpoint;
         l.receiveHighWaterMark = options.receiveHighWaterMark;
+        l.delivery = options.delivery;
         l.curve = options.curve;
         l.wake = [] { glfwPostEmptyEvent(); };  // thread-safe: ends glfwWaitEvents on the UI thread
         return l;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tilecast/transport/curve.hpp"
+#include "tilecast/transport/subscriber.hpp"
 
 namespace tilecast::viewer {
 
@@ -19,6 +20,7 @@ struct WindowOptions {
   int windowWidth = 1280, windowHeight = 800;
   std::string fill = "replicate";  ///< or "bilinear"
   int receiveHighWaterMark = 1000;
+  transport::Delivery delivery = transport::Delivery::Auto;  ///< how tiles come (--delivery)
   bool statistics = true;        ///< the overlay, at start
   int quitAfterFrames = 0;       ///< > 0: close after this many complete frames were shown
   bool turntable = false;        ///< turn the camera a step after every complete frame

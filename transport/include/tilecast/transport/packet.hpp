@@ -20,8 +20,15 @@
 namespace tilecast::transport {
 
 inline constexpr std::uint32_t kMagic = 0x54534354;  ///< "TCST" as little-endian bytes
-/// 3: one parameter table, unknown fields refused, CURVE; 2: fill records (Codec::Fill)
-inline constexpr std::uint16_t kVersion = 3;
+/// 4: the fetch request (tiles paced per viewer, MessageType::Fetched); 3: one parameter table,
+/// unknown fields refused, CURVE; 2: fill records (Codec::Fill)
+inline constexpr std::uint16_t kVersion = 4;
+/// The fetch request's bounds: bytes of tiles per reply, and how long the server may hold a reply
+/// while it has nothing new (docs/PROTOCOL.md).
+inline constexpr std::size_t kMinFetchCredit = 1024, kMaxFetchCredit = 16u << 20;
+inline constexpr double kMaxFetchWaitMs = 10000;
+/// The probe request's largest padding: a client times it to estimate its link's rate.
+inline constexpr std::size_t kMaxProbeBytes = 256 * 1024;
 inline constexpr std::size_t kMessageHeaderBytes = 40;
 inline constexpr std::size_t kRecordHeaderBytes = 24;
 
@@ -29,6 +36,7 @@ inline constexpr std::size_t kRecordHeaderBytes = 24;
 enum class MessageType : std::uint8_t {
   Tiles = 1,     ///< tile-levels as they are rendered
   Snapshot = 2,  ///< the best level of tiles of the current frame, sent on request
+  Fetched = 3,   ///< tile-levels a viewer lacks, coarse first, in reply to its fetch request
 };
 
 /// How a record's pixels are stored.

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,13 +14,6 @@
 #include "tilecast/transport/packet.hpp"
 
 namespace tilecast::transport {
-
-/// Emulates a slow link in the sender, for benchmarks: a token bucket of bytesPerSecond (0: off)
-/// and a fixed delay before each message leaves.
-struct LinkEmulation {
-  double bytesPerSecond = 0;
-  double latencyMs = 0;
-};
 
 /// Where a Publisher binds and how it batches, compresses and paces.
 struct PublisherOptions {
@@ -33,10 +27,12 @@ struct PublisherOptions {
   /// The kernel's send buffer per subscriber connection (SO_SNDBUF, bytes); 0 keeps the OS's.
   /// Small values make a lagging subscriber's queue fill, and PUB drop, after little data.
   int sendBufferBytes = 0;
-  LinkEmulation link;
   /// The baseline without overlapped output: hold every tile-level until the frame is complete,
   /// then send the whole frame as one message.
   bool holdUntilComplete = false;
+  /// Called on the sender thread after each message is published (fetch() may then have more).
+  /// Keep it short and non-blocking: a Server uses it to wake its own loop.
+  std::function<void()> onPublished;
   /// CURVE: the server's secret key (Z85) and the ZAP domain whose allow list admits subscribers.
   /// Empty: no encryption (a Server sets these from its own options).
   std::string curveSecretKey;
@@ -74,6 +70,31 @@ class Publisher : public TileSink {
     std::vector<std::vector<std::uint8_t>> messages;
   };
   Snapshot snapshot();
+
+  /// What one viewer has been sent of a frame through fetch(): per tile, how many of its levels
+  /// (a fill counts as all of them). A default cursor has nothing.
+  struct FetchCursor {
+    std::uint64_t epoch = 0;
+    std::vector<std::uint8_t> levels;  ///< per tile, in TileGrid order
+    std::int64_t tileLevels = 0;       ///< their sum
+  };
+  /// One fetch's worth of tile-levels, as messages of type Fetched.
+  struct Fetched {
+    std::uint64_t epoch = 0;  ///< the frame they belong to: the newest announced
+    std::vector<std::vector<std::uint8_t>> messages;
+    std::size_t bytes = 0;    ///< of all messages
+    bool complete = false;    ///< with these the cursor holds every tile-level of the frame
+  };
+  /// The per-viewer path (docs/PROTOCOL.md, "fetch"): the published tile-levels of the newest
+  /// frame that the cursor lacks, coarse first (level 0 of every tile, then level 1 of every
+  /// tile, ...), until `credit` bytes are reached (the last record may pass it: at least one
+  /// record goes whenever one is lacking). The cursor moves past them; a cursor of an older
+  /// frame starts over at the newest, so nothing of a superseded frame is ever sent. Called on
+  /// any thread; the sender thread is not involved.
+  Fetched fetch(FetchCursor& cursor, std::size_t credit);
+  /// Changes (increases) whenever fetch() may have something new: a message was published or a
+  /// frame announced.
+  std::uint64_t version() const;
 
   PublisherStats stats() const;
 

@@ -15,6 +15,17 @@
 
 namespace tilecast::transport {
 
+/// How a viewer receives tiles (docs/PROTOCOL.md, "Two ways to follow frames").
+enum class Delivery {
+  Stream,  ///< the PUB stream: every tile-level as it is published, to every subscriber at once
+  Fetch,   ///< the per-viewer path: fetch requests, paced by this viewer's link, coarse first
+  Auto,    ///< the stream if a probe at connection finds the link fast, else fetch; from fetch to
+           ///< the stream after a frame fetched fast, back to fetch when the stream drops messages
+};
+/// "stream", "fetch", "auto"; throws std::invalid_argument for other names.
+Delivery parseDelivery(const std::string& name);
+const char* toString(Delivery delivery);
+
 /// Which server a Subscriber follows and how patiently.
 struct SubscriberOptions {
   std::string controlEndpoint;       ///< the server's ROUTER, e.g. tcp://127.0.0.1:5555
@@ -36,6 +47,19 @@ struct SubscriberOptions {
   /// Snapshot requests that did not repair the frame are spaced out from this, doubling up to
   /// the maximum, so a server whose snapshots keep failing is not asked again at once.
   double snapshotBackoffMinMs = 25, snapshotBackoffMaxMs = 2000;
+  Delivery delivery = Delivery::Stream;
+  /// Fetch: each reply is sized to take about this long on the link as measured (credit = rate ×
+  /// this, within [fetchMinCredit, fetchMaxCredit], at most twice the last), so that the bytes
+  /// in flight, which any control reply waits behind, stay about two replies' worth.
+  double fetchTargetMs = 100;
+  std::size_t fetchMinCredit = 4096, fetchMaxCredit = 4u << 20;
+  /// Auto: a link measured at this many bytes per second or faster (by the probe, or while a
+  /// frame was fetched) is served by the stream.
+  double streamAboveBytesPerSecond = 8e6;
+  /// Time probe requests at connection (8 KB, and 64 KB if that came at 1 MB/s or faster): Auto
+  /// chooses its first path by the rate, and the stream's first timeouts follow it. False: no
+  /// probe (Auto starts on fetch).
+  bool probeLink = true;
   DecodeLimits limits;
   /// Called on the network thread with every decoded message in the order it is applied
   /// (snapshot parts with fromSnapshot set, wireBytes as received), before onUpdate's callback:
@@ -51,6 +75,9 @@ struct SubscriberOptions {
 struct SubscriberFrameStats {
   std::uint64_t epoch = 0;
   double firstPixelMs = -1, pixels30Ms = -1, completeMs = -1;
+  /// The same moments on the system clock (ms since 1970), to compare viewers on one machine:
+  /// when the frame was asked for (-1: by another viewer) and when it was complete.
+  double requestedUnixMs = -1, completeUnixMs = -1;
   std::uint64_t messages = 0, bytes = 0, rawBytes = 0;
   double compressionRatio() const { return bytes ? double(rawBytes) / double(bytes) : 0; }
 };
@@ -62,6 +89,9 @@ struct SubscriberStats {
   std::uint64_t gaps = 0, snapshots = 0, malformed = 0, staleDropped = 0;
   std::uint64_t bufferOverflows = 0;   ///< times the buffer held for a snapshot was full and dropped
   std::size_t maxBufferedBytes = 0;    ///< the most it held (decoded bytes)
+  bool fetching = false;               ///< on the per-viewer path now (Delivery::Fetch, or Auto)
+  std::uint64_t fetches = 0, fetchRestarts = 0, switches = 0;  ///< switches: Auto's changes of path
+  double linkBytesPerSecond = 0;       ///< as fetch replies measured it; 0: not measured
 };
 
 /// Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
@@ -80,9 +110,11 @@ class Subscriber {
   Subscriber(const Subscriber&) = delete;
   Subscriber& operator=(const Subscriber&) = delete;
 
-  /// Sends a control request (a JSON object) and returns the reply's JSON text.
-  /// Throws std::runtime_error on timeout.
-  std::string request(const std::string& json, double timeoutMs = 5000);
+  /// Sends a control request (a JSON object) and returns the reply's JSON text. Throws
+  /// std::runtime_error on timeout. While it waits, `waiting` (if given) is called about once a
+  /// second with the milliseconds waited so far, so a caller can say why it is still waiting.
+  std::string request(const std::string& json, double timeoutMs = 5000,
+                      const std::function<void(double waitedMs)>& waiting = {});
   /// set_camera with an orbit; returns the epoch of the frame that will show it.
   std::uint64_t setCamera(double azimuthDeg, double elevationDeg, double zoom);
 
