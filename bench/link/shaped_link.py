@@ -178,7 +178,7 @@ def read_line(proc, timeout_s):
     return box[0] if box else None
 
 
-def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery):
+def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery, idle_s=0.0):
     """Three viewers on the server's loopback and one behind `rate`. R of every camera is measured
     in the server first, with no viewer. Then the viewers join (view --headless --next --frames:
     long-lived, as real viewers are) and a controller turns the camera once to warm them up and
@@ -190,7 +190,10 @@ def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery):
     with VethPair(rate) as net, serving(net.command(net.server, tilecast, "serve", volume, *common, "--bind", endpoint,
                                                     "--insecure")) as server:  # a private namespace: no one else reaches it
         r_each = {az: server_render_ms(lambda *c: net.command(net.server, *c), endpoint, az) for az in azimuths}
-        places = [(net.server, "auto")] * 3 + ([] if slow_delivery == "none" else [(net.slow, slow_delivery)])
+        # "none": no fourth viewer; "fast": a fourth viewer on the fast side (the control for the
+        # fourth process on this machine's two cores); else the slow one with that delivery.
+        fourth = {"none": [], "fast": [(net.server, "auto")]}.get(slow_delivery, [(net.slow, slow_delivery)])
+        places = [(net.server, "auto")] * 3 + fourth
         viewers = [subprocess.Popen(net.command(ns, tilecast, "view", "--headless", endpoint, "--next", "--frames",
                                                 str(runs + 1), "--delivery", d, "--timeout", str(timeout_s)),
                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -203,6 +206,7 @@ def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery):
                 if not joined or not joined.startswith('{"joined"'):
                     raise SystemExit(f"a viewer did not join: {joined!r}")
             for k, az in enumerate([20] + azimuths):  # the first turn warms the viewers up
+                time.sleep(idle_s)  # the control for the slow viewer's seconds between frames
                 controller.stdin.write(f"{az}\n")
                 controller.stdin.flush()
                 asked = json.loads(read_line(controller, 30))
@@ -299,7 +303,10 @@ def main():
     p.add_argument("--delivery", default="auto")
     p.add_argument("--mixed", type=int, default=0, metavar="RATE",
                    help="instead: three fast viewers and one behind RATE bytes/s (two namespaces, a veth pair), "
-                        "the slow one with each --delivery (none: without it, the control)")
+                        "the slow one with each --delivery (the controls: none, without a fourth viewer; fast, "
+                        "with a fourth on the fast side)")
+    p.add_argument("--idle", type=float, default=0.0, metavar="S",
+                   help="with --mixed: wait S seconds before each camera turn (as long as the slow viewer takes)")
     p.add_argument("--csv", help="write every viewer's times here")
     p.add_argument("--plot", help="draw first pixel, 30 %% and complete against the link rate into this PNG")
     p.add_argument("--data", default=bench_common.DEFAULT_DATA)
@@ -325,7 +332,7 @@ def main():
               "÷ R (median of the runs) | slow viewer complete ms | runs complete | failures |")
         print("|---|---|---|---|---|---|---|")
         for delivery in a.delivery.split(","):
-            rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery)
+            rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery, a.idle)
             ok = [r for r in rows if r["fast_ms"] is not None]
             fast = statistics.median(r["fast_ms"] for r in ok) if ok else None
             slow = statistics.median(r["slow_ms"] for r in ok) if ok and delivery != "none" else None
