@@ -109,10 +109,12 @@ FetchReply decodeReply(std::vector<zmq::message_t>& frames) {
   return r;
 }
 
-// Waits (bounded) until the server has published every tile-level of its current frame.
-void waitForServerFrame(const std::string& endpoint, std::uint64_t epoch) {
-  Subscriber watcher(viewer(endpoint, Delivery::Stream));
-  REQUIRE(watcher.waitForComplete(epoch, 20000));
+// Waits (bounded) until the server has published every tile-level of its frame `epoch` (0: its
+// first frame) and returns the server's epoch then.
+std::uint64_t waitForServerFrame(const RunningServer& rs, std::uint64_t epoch = 0) {
+  Subscriber watcher(viewer(rs.endpoint(), Delivery::Stream));
+  REQUIRE(watcher.waitForComplete(std::max<std::uint64_t>(epoch, 1), 20000));
+  return rs.server->stats().epoch;
 }
 
 }  // namespace
@@ -151,7 +153,7 @@ TEST_CASE("fetch replies go coarse first, keep to their credit and never carry a
   const json ok = c.ask({{"type", "set_camera"}, {"azimuth", 40}, {"elevation", 15}});
   REQUIRE(ok["type"] == "ok");
   const std::uint64_t epoch = ok["epoch"];
-  waitForServerFrame(rs.endpoint(), epoch);
+  waitForServerFrame(rs, epoch);
 
   // The whole frame, 1500 bytes at a time: levels never go back, each reply is within its credit
   // but for its last record, and together they make the frame.
@@ -203,7 +205,7 @@ TEST_CASE("fetch replies go coarse first, keep to their credit and never carry a
   const json ok2 = c.ask({{"type", "set_camera"}, {"azimuth", 100}});
   const std::uint64_t epoch2 = ok2["epoch"];
   REQUIRE(epoch2 > epoch);
-  waitForServerFrame(rs.endpoint(), epoch2);
+  waitForServerFrame(rs, epoch2);
   c.send({{"type", "fetch"}, {"credit", 4096}});
   auto frames = c.next();
   FetchReply r = decodeReply(frames);
@@ -221,8 +223,7 @@ TEST_CASE("a waiting fetch is answered when the new frame's tiles come; replies 
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   REQUIRE(c.ask({{"type", "hello"}})["type"] == "welcome");
-  const std::uint64_t first = rs.server->stats().epoch;
-  waitForServerFrame(rs.endpoint(), first);
+  waitForServerFrame(rs);
   // Take all of the current frame.
   for (int n = 0;; ++n) {
     REQUIRE(n < 1000);
@@ -245,13 +246,35 @@ TEST_CASE("a waiting fetch is answered when the new frame's tiles come; replies 
   CHECK(r.head["waitedMs"].get<double>() < 10000);
 }
 
+TEST_CASE("a fetching viewer that changes the camera at once is sent nothing of the old frame", "[transport][fetch]") {
+  ServerOptions o = frames();
+  RunningServer rs(o);
+  const std::uint64_t old = waitForServerFrame(rs);
+  for (bool onJoin : {true, false}) {
+    SubscriberOptions so = viewer(rs.endpoint(), Delivery::Fetch);
+    so.snapshotOnJoin = onJoin;  // false: the first fetch skips the frame on the server now
+    auto oldMessages = std::make_shared<std::atomic<int>>(0);
+    so.onMessage = [=](const Message& m, bool, std::size_t) {
+      if (m.header.epoch <= old) ++*oldMessages;
+    };
+    Subscriber v(so);
+    if (onJoin) REQUIRE(v.waitForComplete(old, 20000));  // the join's picture, fetched
+    const std::uint64_t epoch = v.setCamera(onJoin ? 15 : 25, 5, 1.1);
+    REQUIRE(v.waitForComplete(epoch, 20000));
+    CHECK(v.image().rgba8() == reference(o, onJoin ? 15 : 25, 5, 1.1));
+    INFO("snapshotOnJoin " << onJoin);
+    if (onJoin) CHECK(oldMessages->load() > 0);
+    else CHECK(oldMessages->load() == 0);
+  }
+}
+
 TEST_CASE("a fetch restart sends the frame again from level 0", "[transport][fetch]") {
   ServerOptions o = frames();
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   REQUIRE(c.ask({{"type", "hello"}})["type"] == "welcome");
   const std::uint64_t epoch = rs.server->stats().epoch;
-  waitForServerFrame(rs.endpoint(), epoch);
+  waitForServerFrame(rs, epoch);
   auto all = [&](bool restart) {
     std::vector<std::array<int, 3>> got;  // tile x, tile y, level
     for (int n = 0;; ++n) {
@@ -289,6 +312,8 @@ TEST_CASE("fetch and probe fields out of range or of the wrong type are refused 
       {{{"type", "fetch"}, {"waitMs", nullptr}}, "waitMs"},
       {{{"type", "fetch"}, {"restart", "yes"}}, "restart"},
       {{{"type", "fetch"}, {"have", 3}}, "have"},
+      {{{"type", "fetch"}, {"skip", "old"}}, "skip"},
+      {{{"type", "fetch"}, {"skip", -2}}, "skip"},
       {{{"type", "probe"}, {"bytes", -1}}, "bytes"},
       {{{"type", "probe"}, {"bytes", 1 << 30}}, "bytes"},
       {{{"type", "probe"}, {"bytes", 2.5}}, "bytes"},

@@ -363,6 +363,18 @@ Publisher::Fetched Publisher::fetch(FetchCursor& cursor, std::size_t credit) {
   return out;
 }
 
+void Publisher::skip(FetchCursor& cursor, std::uint64_t epoch) {
+  FrameInfo newest;
+  {
+    std::lock_guard lock(m_impl->mutex);
+    newest = m_impl->frame;
+  }
+  if (newest.epoch != epoch || newest.width == 0) return;
+  cursor.epoch = epoch;
+  cursor.levels.assign(std::size_t(newest.tiles().count()), std::uint8_t(newest.refinement.levels));
+  cursor.tileLevels = newest.tileLevels;
+}
+
 std::uint64_t Publisher::version() const { return m_impl->version.load(); }
 
 PublisherStats Publisher::stats() const {

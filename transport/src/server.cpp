@@ -345,7 +345,7 @@ struct Server::Impl {
       jsonReply({{"type", "snapshot"}, {"epoch", snap.epoch}, {"sequence", snap.sequence}, {"parts", snap.messages.size()}});
       for (auto& m : snap.messages) reply.emplace_back(m.data(), m.size());
     } else if (type == "fetch") {
-      onlyFields(req, {"credit", "waitMs", "restart"}, type);
+      onlyFields(req, {"credit", "waitMs", "restart", "skip"}, type);
       auto number = [&](const char* field, double lo, double hi, double fallback, bool integer) {
         if (!req.contains(field)) return fallback;
         const json& v = req[field];
@@ -358,8 +358,11 @@ struct Server::Impl {
           std::size_t(number("credit", double(kMinFetchCredit), double(kMaxFetchCredit), 64 * 1024, true));
       const double waitMs = number("waitMs", 0, kMaxFetchWaitMs, 0, false);
       if (req.contains("restart") && !req["restart"].is_boolean()) throw RequestError("restart: expected true or false");
+      if (req.contains("skip") && !req["skip"].is_number_unsigned())
+        throw RequestError("skip: expected an epoch (an integer >= 0)");
       Fetcher& f = fetcher(route[0].to_string());
       if (req.value("restart", false)) f.cursor = {};
+      if (req.contains("skip")) publisher->skip(f.cursor, req["skip"].get<std::uint64_t>());
       if (!f.parked.empty()) {
         // Behind requests already waiting: answered after them, in order.
         park(f, route, id, credit, waitMs);

@@ -133,9 +133,15 @@ struct Subscriber::Impl {
   bool fetchRestart = false;  // the next fetch asks the server to send the frame from the start
   bool lastFetchFull = false; // the last reply reached its credit: more is waiting at the server
   double rate = 0;            // bytes per second, as the probe, then fetch replies or the stream measured it; 0: not yet
-  double probeRate = 0;       // the probe's alone: the stream's samples are lower where rendering sets the pace
+  double probeRate = 0;
+  double probeRoundTripMs = 0;       // the probe's alone: the stream's samples are lower where rendering sets the pace
   std::size_t credit = 0;
-  Clock::time_point lastFetchReply{};
+  bool fetchedOnce = false;
+  bool lastFetchComplete = false;  // the last reply left this viewer with the whole frame
+  bool inFullRun = false;  // the replies since fullRunStart were all full
+  Clock::time_point fullRunStart{};
+  std::size_t fullRunBytes = 0;
+  std::uint64_t welcomeEpoch = 0;
   // Of the stream so far; until one is seen, the server's default batch (64 KiB) is assumed.
   std::size_t largestMessage = 64 * 1024;
   std::size_t frameBytes = 0;      // of the stream's current frame so far
@@ -157,7 +163,6 @@ struct Subscriber::Impl {
     sub.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes));
     dealer.set(zmq::sockopt::maxmsgsize, std::int64_t(options.limits.maxMessageBytes) * 4);
     dealer.connect(options.controlEndpoint);
-    const auto helloSent = Clock::now();
     dealer.send(zmq::buffer(
         json({{"type", "hello"}, {"client", options.clientName}, {"version", kVersion}, {"id", 0}}).dump()));
     zmq::pollitem_t items[] = {{dealer.handle(), 0, ZMQ_POLLIN, 0}};
@@ -179,19 +184,24 @@ struct Subscriber::Impl {
       throw std::runtime_error("subscriber: the server speaks protocol version " + w.value("version", json()).dump() +
                                ", this client " + std::to_string(kVersion) + "; use a viewer and server of one version");
     // Auto starts on the stream where a probe finds the link fast, else on the per-viewer path.
-    const double helloMs = msBetween(helloSent, Clock::now());
-    // The probe also sets the first timeouts on the stream (idle repair, snapshot replies).
-    if (options.delivery != Delivery::Fetch && options.probeLink) rate = probeRate = probeLink(helloMs);
+    // The probe also sets the first timeouts on the stream (idle repair, snapshot replies) and
+    // the first fetch credit.
+    if (options.probeLink) rate = probeRate = probeLink();
     // On the per-viewer path the SUB stays connected but subscribes to nothing: no byte of the
     // stream takes this viewer's link.
+    // Far away, even a fast link starts by fetching: a subscription takes a round trip to reach
+    // the server, and a camera changed at once would have its first messages published before
+    // that (repaired only by a snapshot); after a frame fetched fast, Auto streams.
     fetching = options.delivery == Delivery::Fetch ||
-               (options.delivery == Delivery::Auto && rate < options.streamAboveBytesPerSecond);
+               (options.delivery == Delivery::Auto &&
+                (rate < options.streamAboveBytesPerSecond || probeRoundTripMs > options.streamWithinRoundTripMs));
     stats.linkBytesPerSecond = rate;
-    credit = options.fetchMinCredit;
+    credit = std::clamp(std::size_t(rate * options.fetchTargetMs / 1000.0), options.fetchMinCredit,
+                        options.fetchMaxCredit);
     if (!fetching) sub.set(zmq::sockopt::subscribe, "");
     sub.connect(reachable(w["pub"].get<std::string>(), options.controlEndpoint));
     stats.fetching = fetching;
-    expectedEpoch = w.value("epoch", std::uint64_t(0));
+    expectedEpoch = welcomeEpoch = w.value("epoch", std::uint64_t(0));
     frameRequested = Clock::now();
     thread = std::thread([this] { run(); });
   }
@@ -204,20 +214,26 @@ struct Subscriber::Impl {
     thread.join();
   }
 
-  // The link's rate from probe replies (docs/PROTOCOL.md, "probe"): 8 KB, then 64 KB if that came
-  // fast, each timed less the hello's round trip. 0 if the server does not answer in time.
-  double probeLink(double roundTripMs) {
-    double estimate = 0;
-    for (std::size_t bytes : {std::size_t(8 * 1024), std::size_t(64 * 1024)}) {
+  // The link's rate from probe replies (docs/PROTOCOL.md, "probe"): an empty one for the round
+  // trip (the hello's includes setting the connection up), then 8 KB, then 64 KB if that came
+  // fast, each timed less the round trip. 0 if the server does not answer in time.
+  double probeLink() {
+    double estimate = 0, roundTripMs = 0;
+    for (std::size_t bytes : {std::size_t(0), std::size_t(8 * 1024), std::size_t(64 * 1024)}) {
       const auto sent = Clock::now();
       dealer.send(zmq::buffer(json({{"type", "probe"}, {"bytes", bytes}, {"id", 0}}).dump()));
       zmq::pollitem_t items[] = {{dealer.handle(), 0, ZMQ_POLLIN, 0}};
       zmq::poll(items, 1, std::chrono::milliseconds(long(options.connectTimeoutMs)));
       zmq::message_t reply;
       if (!(items[0].revents & ZMQ_POLLIN) || !dealer.recv(reply, zmq::recv_flags::dontwait)) return 0;
-      const double ms = std::max(msBetween(sent, Clock::now()) - roundTripMs, 0.01);
+      // A transfer too short to time (under 0.1 ms beyond the round trip) gives a lower bound.
+      const double ms = std::max(msBetween(sent, Clock::now()) - roundTripMs, 0.1);
       const json r = json::parse(reply.to_string(), nullptr, false);
       if (!r.is_object() || r.value("type", "") != "probe") return 0;  // not a server that probes: no estimate
+      if (bytes == 0) {
+        roundTripMs = probeRoundTripMs = msBetween(sent, Clock::now());
+        continue;
+      }
       estimate = double(reply.size()) * 1000.0 / ms;
       // Slower than 1 MB/s: the first probe says enough, and the second would cost the link.
       if (estimate < 1e6) break;
@@ -263,7 +279,14 @@ struct Subscriber::Impl {
   void pumpFetches() {
     const int want = lastFetchFull ? 2 : 1;
     while (fetchesOut < want) {
-      json body = {{"type", "fetch"}, {"credit", credit}, {"waitMs", kFetchWaitMs}};
+      // The first fetch, and one sent when the last reply completed its frame, waits for the
+      // next frame: a small one brings its first tiles soonest; the credit goes to those after.
+      const std::size_t ask = !fetchedOnce || lastFetchComplete ? options.fetchMinCredit : credit;
+      json body = {{"type", "fetch"}, {"credit", ask}, {"waitMs", kFetchWaitMs}};
+      // A viewer that does not want the frame on the server when it joined (it changes the
+      // camera at once, or follows the next one) skips it: nothing of it takes the link.
+      if (!fetchedOnce && !options.snapshotOnJoin) body["skip"] = welcomeEpoch;
+      fetchedOnce = true;
       if (fetchRestart) {
         body["restart"] = true;
         fetchRestart = false;
@@ -271,7 +294,7 @@ struct Subscriber::Impl {
         ++stats.fetchRestarts;
       }
       Pending p{std::move(body), Pending::Kind::Fetch, nullptr};
-      p.credit = credit;
+      p.credit = ask;
       p.timeoutMs = kFetchWaitMs + replyTimeoutFor(credit * std::size_t(fetchesOut + 1));
       send(std::move(p));
       ++fetchesOut;
@@ -313,18 +336,21 @@ struct Subscriber::Impl {
     const json waited = head.value("waitedMs", json(0));
     const double waitedMs = waited.is_number() ? waited.get<double>() : 0;
     // A full reply (it reached its credit) means more was waiting: the link, not the renderer,
-    // set its pace. Its bytes over the time since the later of the request and the previous
-    // reply (with two out, the link carried it right after that one) are a sample of the rate.
+    // set its pace. Over a run of full replies, their bytes over the time since the run's first
+    // request is the link's rate (an RTT low at first). Per reply it would not do: replies that
+    // arrive together (one read of the socket, a relay's burst) would seem infinitely fast.
     const bool full = bytes >= p.credit && waitedMs < 1.0;
     if (full) {
-      const double ms = msBetween(std::max(p.sent, lastFetchReply), now);
-      if (ms > 0.01) {
-        const double sample = double(bytes) * 1000.0 / ms;
-        rate = rate > 0 ? 0.7 * rate + 0.3 * sample : sample;
-      }
+      if (!inFullRun) fullRunStart = p.sent, fullRunBytes = 0;
+      inFullRun = true;
+      fullRunBytes += bytes;
+      // Under a millisecond is not measured: the rate is then at least this (a lower bound).
+      rate = double(fullRunBytes) * 1000.0 / std::max(msBetween(fullRunStart, now), 1.0);
+    } else {
+      inFullRun = false;
     }
-    lastFetchReply = now;
     lastFetchFull = full;
+    lastFetchComplete = head.value("complete", false);
     // Slow start: twice the credit after a full reply, until a reply would take longer than
     // fetchTargetMs at the measured rate.
     if (full) {
@@ -485,7 +511,7 @@ struct Subscriber::Impl {
     // makes the waits below longer.
     const auto arrived = Clock::now();
     const double sinceMs = msBetween(std::max(lastTiles, frameRequested), arrived);
-    if (sinceMs > 0.01 && sinceMs < 10000) {
+    if (sinceMs >= 1.0 && sinceMs < 10000) {  // messages read together say nothing of the rate
       const double sample = double(raw.size()) * 1000.0 / sinceMs;
       rate = rate > 0 ? 0.7 * rate + 0.3 * sample : sample;
     }

@@ -92,6 +92,9 @@ class Publisher : public TileSink {
   /// frame starts over at the newest, so nothing of a superseded frame is ever sent. Called on
   /// any thread; the sender thread is not involved.
   Fetched fetch(FetchCursor& cursor, std::size_t credit);
+  /// Moves the cursor past frame `epoch` if that is the newest (as if all of it had been sent),
+  /// so that its fetches wait for the next frame; changes nothing if a newer one exists.
+  void skip(FetchCursor& cursor, std::uint64_t epoch);
   /// Changes (increases) whenever fetch() may have something new: a message was published or a
   /// frame announced.
   std::uint64_t version() const;

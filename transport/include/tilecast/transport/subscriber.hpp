@@ -56,9 +56,12 @@ struct SubscriberOptions {
   /// Auto: a link measured at this many bytes per second or faster (by the probe, or while a
   /// frame was fetched) is served by the stream.
   double streamAboveBytesPerSecond = 8e6;
-  /// Time probe requests at connection (8 KB, and 64 KB if that came at 1 MB/s or faster): Auto
-  /// chooses its first path by the rate, and the stream's first timeouts follow it. False: no
-  /// probe (Auto starts on fetch).
+  /// Auto: start on the stream only if the probe's round trip is at most this long (a viewer far
+  /// away fetches its first frame, then streams if that came fast).
+  double streamWithinRoundTripMs = 5;
+  /// Time probe requests at connection (an empty one for the round trip, 8 KB, and 64 KB if that
+  /// came at 1 MB/s or faster): Auto chooses its first path by the rate, the first fetch credit
+  /// and the stream's first timeouts follow it. False: no probe (Auto starts on fetch).
   bool probeLink = true;
   DecodeLimits limits;
   /// Called on the network thread with every decoded message in the order it is applied
