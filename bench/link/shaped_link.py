@@ -13,6 +13,9 @@ CAP_NET_ADMIN); without it, says so and exits 0.
       [--delivery auto,stream,fetch] [--runs 5] [--size 512x512] [--tf ct-bone] [--data ../shared/data]
 
 --delivery lists the viewer's ways of taking tiles to measure (`view --delivery`), each at every rate.
+--delay-ms D [--loss P] puts bench/link/delay_relay.py between viewer and server (delay, and
+loss-like stalls of a retransmission time). --mixed RATE measures three fast viewers beside one
+behind RATE instead (two namespaces joined by a veth pair).
 
 Rates are bytes per second. R, the render time of the same views with no viewer (`render --stats`,
 median of 5 frames), is printed beside them.
@@ -274,13 +277,38 @@ def serving(command):
             server.kill()
 
 
-def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery):
+@contextlib.contextmanager
+def relayed(ns, delay_ms, loss):
+    """With a delay or loss: bench/link/delay_relay.py in the namespace, from 127.0.0.2 to
+    127.0.0.1 on both of the server's ports; yields the endpoint viewers use and the server's
+    bind arguments."""
+    if not delay_ms and not loss:
+        yield f"tcp://127.0.0.1:{PORT}", ["--bind", f"tcp://127.0.0.1:{PORT}"]
+        return
+    relay = subprocess.Popen(ns.command("/usr/bin/python3", os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                                         "delay_relay.py"),
+                                        "--listen", "127.0.0.2", "--target", "127.0.0.1", "--ports",
+                                        f"{PORT},{PORT + 1}", "--delay-ms", str(delay_ms), "--loss", str(loss)),
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        relay.stdout.readline()  # it listens
+        # The server advertises the relay's address for its tiles, so both connections go through it.
+        yield f"tcp://127.0.0.2:{PORT}", ["--bind", f"tcp://127.0.0.1:{PORT}", "--advertise", "127.0.0.2"]
+    finally:
+        relay.kill()
+        relay.wait()
+
+
+def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery, delay_ms=0.0, loss=0.0):
     rows = []
-    with ShapedNamespace(rate) as ns, serving(ns.command(tilecast, "serve", volume, *common, "--bind",
-                                                          f"tcp://127.0.0.1:{PORT}")):
+    # Through the relay every byte crosses the shaped loopback twice (viewer-relay, relay-server):
+    # a bucket of twice the rate gives the link `rate`.
+    shaped = rate * 2 if delay_ms or loss else rate
+    with ShapedNamespace(shaped) as ns, relayed(ns, delay_ms, loss) as (endpoint, bind), \
+            serving(ns.command(tilecast, "serve", volume, *common, *bind)):
         for run in range(runs):
             azimuth = 30 + 10 * run  # a new camera each run, so a new frame
-            v = ns.run(tilecast, "view", "--headless", f"tcp://127.0.0.1:{PORT}", "--azimuth", str(azimuth),
+            v = ns.run(tilecast, "view", "--headless", endpoint, "--azimuth", str(azimuth),
                        "--timeout", str(timeout_s), "--delivery", delivery, check=False, timeout=timeout_s + 30)
             rows.append({"azimuth": azimuth, "rc": v.returncode, "stats": last_json(v.stdout),
                          "error": (v.stderr.strip().splitlines() or [""])[-1] if v.returncode else ""})
@@ -305,6 +333,10 @@ def main():
                    help="instead: three fast viewers and one behind RATE bytes/s (two namespaces, a veth pair), "
                         "the slow one with each --delivery (the controls: none, without a fourth viewer; fast, "
                         "with a fourth on the fast side)")
+    p.add_argument("--delay-ms", type=float, default=0.0,
+                   help="one-way delay added by bench/link/delay_relay.py (both connections, both directions)")
+    p.add_argument("--loss", type=float, default=0.0,
+                   help="... and the chance that a segment's worth of data stalls a retransmission time")
     p.add_argument("--idle", type=float, default=0.0, metavar="S",
                    help="with --mixed: wait S seconds before each camera turn (as long as the slow viewer takes)")
     p.add_argument("--csv", help="write every viewer's times here")
@@ -319,7 +351,8 @@ def main():
     common = ["--size", a.size, "--tf", a.tf]
     print(bench_common.machine_line())
     print(f"volume {volume}, {a.size}, {a.tf}; {a.runs} viewers per rate, each joining after the first frame "
-          "and turning the camera (azimuth 30, 40, ...)")
+          "and turning the camera (azimuth 30, 40, ...)"
+          + (f"; relay: {a.delay_ms:g} ms one-way delay, loss {a.loss:g}" if a.delay_ms or a.loss else ""))
     r_each = [render_ms(tilecast, volume, common, 30 + 10 * k) for k in range(a.runs)]
     r_ms = statistics.median(r_each)
     print(f"R (render time of these views with no viewer, median): {r_ms:.1f} ms "
@@ -358,7 +391,7 @@ def main():
     table = []  # (rate, delivery, first pixel, 30 %, complete, bound) medians
     every = []  # one row per viewer
     for rate, delivery in [(int(r), d) for r in a.rates.split(",") for d in a.delivery.split(",")]:
-        rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout, delivery)
+        rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout, delivery, a.delay_ms, a.loss)
         for row in rows:
             st = row["stats"] or {}
             every.append([rate, delivery, row["azimuth"], st.get("first_pixel_ms"), st.get("pixels30_ms"),
