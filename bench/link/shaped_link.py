@@ -110,21 +110,26 @@ class VethPair:
         return ["ip", "netns", "exec", ns, *cmd]
 
 
-# R measured in the server itself: set_camera with no viewer following, then the server's own
-# renderMs of that frame (frame_stats), the median of n. Run inside the server's namespace.
-SERVER_RENDER = r"""
+# The start of the two control clients below (run inside the server's namespace, with Debian's
+# python3-zmq): a DEALER to the endpoint in argv[1], a request/reply helper, hello.
+CONTROL_CLIENT = r"""
 import json, statistics, sys, time
 import zmq
-endpoint, azimuth, n = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 s = zmq.Context().socket(zmq.DEALER)
 s.setsockopt(zmq.LINGER, 0)
-s.connect(endpoint)
+s.connect(sys.argv[1])
 def ask(o):
     s.send(json.dumps(o).encode())
     if not s.poll(10000):
         raise SystemExit("no reply from the server")
     return json.loads(s.recv_multipart()[0])
 ask({"type": "hello"})
+"""
+
+# R measured in the server itself: set_camera with no viewer following, then the server's own
+# renderMs of that frame (frame_stats), the median of n.
+SERVER_RENDER = CONTROL_CLIENT + r"""
+azimuth, n = float(sys.argv[2]), int(sys.argv[3])
 ms = []
 for _ in range(n):
     epoch = ask({"type": "set_camera", "azimuth": azimuth})["epoch"]
@@ -152,19 +157,8 @@ def last_json(text):
 
 
 # A controller, not a viewer: reads azimuths on stdin, sends set_camera for each and prints the
-# new epoch and the moment it asked (ms since 1970). Run inside the server's namespace.
-CONTROLLER = r"""
-import json, sys, time
-import zmq
-s = zmq.Context().socket(zmq.DEALER)
-s.setsockopt(zmq.LINGER, 0)
-s.connect(sys.argv[1])
-def ask(o):
-    s.send(json.dumps(o).encode())
-    if not s.poll(10000):
-        raise SystemExit("no reply from the server")
-    return json.loads(s.recv_multipart()[0])
-ask({"type": "hello"})
+# new epoch and the moment it asked (ms since 1970).
+CONTROLLER = CONTROL_CLIENT + r"""
 for line in sys.stdin:
     t0 = time.time() * 1000
     reply = ask({"type": "set_camera", "azimuth": float(line)})

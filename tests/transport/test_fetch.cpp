@@ -14,49 +14,19 @@
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
 
+#include "loopback_server.hpp"
+
 using namespace tilecast;
 using namespace tilecast::transport;
 using nlohmann::json;
 
 namespace {
 
-std::shared_ptr<const Volume> phantom() {
-  static const auto v = std::make_shared<const Volume>(makeSheppLogan(48));
-  return v;
-}
-
-class RunningServer {
- public:
-  explicit RunningServer(ServerOptions o) {
-    o.controlEndpoint = "tcp://127.0.0.1:*";
-    server = std::make_unique<Server>(Scene::single(phantom()), o);
-    thread = std::thread([this] { server->run(); });
-  }
-  ~RunningServer() {
-    server->stop();
-    thread.join();
-  }
-  std::string endpoint() const { return server->controlEndpoint(); }
-  std::unique_ptr<Server> server;
-  std::thread thread;
-};
-
-ServerOptions frames(ImageSize size = {96, 80}) {
-  ServerOptions o;
-  o.initial.size = size;
-  o.initial.refinement = Refinement::fromLevels(4);
-  o.threads = 2;
-  return o;
-}
+using test::RunningServer;
+using test::smallFrames;
 
 std::vector<std::uint8_t> reference(const ServerOptions& o, double az, double el, double zoom) {
-  const auto& v = phantom();
-  Image img = render(Scene::single(v, defaultTransferFunction(*v)), Camera::orbit(v->grid(), az, el, zoom),
-                     o.initial.settings, o.initial.size);
-  TileLevel all;
-  all.rgba = img.rgba;
-  all.pixelCount = img.width * img.height;
-  return packPixels(all, PixelFormat::Rgba8);
+  return test::reference(test::phantom48(), o, az, el, zoom);
 }
 
 SubscriberOptions viewer(const std::string& endpoint, Delivery delivery) {
@@ -120,7 +90,7 @@ std::uint64_t waitForServerFrame(const RunningServer& rs, std::uint64_t epoch = 
 }  // namespace
 
 TEST_CASE("viewers on the per-viewer path end with the image tilecast render makes", "[transport][fetch]") {
-  ServerOptions o = frames();
+  ServerOptions o = smallFrames();
   RunningServer rs(o);
   Subscriber a(viewer(rs.endpoint(), Delivery::Fetch)), b(viewer(rs.endpoint(), Delivery::Fetch));
   for (double az : {30.0, 75.0}) {
@@ -146,7 +116,7 @@ TEST_CASE("viewers on the per-viewer path end with the image tilecast render mak
 
 TEST_CASE("fetch replies go coarse first, keep to their credit and never carry a superseded frame",
           "[transport][fetch]") {
-  ServerOptions o = frames({128, 96});
+  ServerOptions o = smallFrames({128, 96});
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   REQUIRE(c.ask({{"type", "hello"}, {"version", kVersion}})["type"] == "welcome");
@@ -219,7 +189,7 @@ TEST_CASE("fetch replies go coarse first, keep to their credit and never carry a
 
 TEST_CASE("a waiting fetch is answered when the new frame's tiles come; replies may overtake it",
           "[transport][fetch]") {
-  ServerOptions o = frames();
+  ServerOptions o = smallFrames();
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   REQUIRE(c.ask({{"type", "hello"}})["type"] == "welcome");
@@ -247,7 +217,7 @@ TEST_CASE("a waiting fetch is answered when the new frame's tiles come; replies 
 }
 
 TEST_CASE("a fetching viewer that changes the camera at once is sent nothing of the old frame", "[transport][fetch]") {
-  ServerOptions o = frames();
+  ServerOptions o = smallFrames();
   RunningServer rs(o);
   const std::uint64_t old = waitForServerFrame(rs);
   for (bool onJoin : {true, false}) {
@@ -269,7 +239,7 @@ TEST_CASE("a fetching viewer that changes the camera at once is sent nothing of 
 }
 
 TEST_CASE("a fetch restart sends the frame again from level 0", "[transport][fetch]") {
-  ServerOptions o = frames();
+  ServerOptions o = smallFrames();
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   REQUIRE(c.ask({{"type", "hello"}})["type"] == "welcome");
@@ -295,7 +265,7 @@ TEST_CASE("a fetch restart sends the frame again from level 0", "[transport][fet
 }
 
 TEST_CASE("fetch and probe fields out of range or of the wrong type are refused by name", "[transport][fetch][malformed]") {
-  ServerOptions o = frames({32, 32});
+  ServerOptions o = smallFrames({32, 32});
   RunningServer rs(o);
   RawClient c(rs.endpoint());
   struct Case {
@@ -338,7 +308,7 @@ TEST_CASE("fetch and probe fields out of range or of the wrong type are refused 
 }
 
 TEST_CASE("Auto moves a viewer whose link is fast to the stream after one fetched frame", "[transport][fetch]") {
-  ServerOptions o = frames();
+  ServerOptions o = smallFrames();
   RunningServer rs(o);
   SubscriberOptions so = viewer(rs.endpoint(), Delivery::Auto);
   so.probeLink = false;              // starts on fetch

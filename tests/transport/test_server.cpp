@@ -13,52 +13,19 @@
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
 
+#include "loopback_server.hpp"
+
 using namespace tilecast;
 using namespace tilecast::transport;
 using nlohmann::json;
 
 namespace {
 
-std::shared_ptr<const Volume> phantom() {
-  static const auto v = std::make_shared<const Volume>(makeSheppLogan(48));
-  return v;
-}
+using test::RunningServer;
+using test::reference;
+using test::smallFrames;
 
-// A server on ephemeral loopback ports, serving on its own thread for the test's lifetime.
-class RunningServer {
- public:
-  explicit RunningServer(ServerOptions o, std::shared_ptr<const Volume> volume = phantom(), TransferFunction tf = {}) {
-    o.controlEndpoint = "tcp://127.0.0.1:*";
-    server = std::make_unique<Server>(Scene::single(std::move(volume), std::move(tf)), o);
-    thread = std::thread([this] { server->run(); });
-  }
-  ~RunningServer() {
-    server->stop();
-    thread.join();
-  }
-  std::string endpoint() const { return server->controlEndpoint(); }
-  std::unique_ptr<Server> server;
-  std::thread thread;
-};
-
-ServerOptions smallFrames(ImageSize size = {96, 80}) {
-  ServerOptions o;
-  o.initial.size = size;
-  o.initial.refinement = Refinement::fromLevels(4);
-  o.threads = 2;
-  return o;
-}
-
-// What `tilecast render` writes for the same request: the one-shot image quantised to RGBA8.
-std::vector<std::uint8_t> reference(const std::shared_ptr<const Volume>& v, const ServerOptions& o, double az, double el,
-                                    double zoom, const TransferFunction* tf = nullptr) {
-  Image img = render(Scene::single(v, tf ? *tf : defaultTransferFunction(*v)), Camera::orbit(v->grid(), az, el, zoom),
-                     o.initial.settings, o.initial.size);
-  TileLevel all;
-  all.rgba = img.rgba;
-  all.pixelCount = img.width * img.height;
-  return packPixels(all, PixelFormat::Rgba8);
-}
+std::shared_ptr<const Volume> phantom() { return test::phantom48(); }
 
 SubscriberOptions viewer(const std::string& endpoint) {
   SubscriberOptions s;

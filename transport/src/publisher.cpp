@@ -39,6 +39,17 @@ struct FrameInfo {
   Refinement refinement;
   std::int64_t tileLevels = 0;  // in the whole frame; a fill stands for all of its tile's
   TileGrid tiles() const { return {width, height, refinement.tileSize}; }
+  // The header of a message of this frame.
+  MessageHeader header(MessageType type, std::uint64_t sequence) const {
+    MessageHeader h;
+    h.type = type;
+    h.epoch = epoch;
+    h.sequence = sequence;
+    h.width = std::uint16_t(width);
+    h.height = std::uint16_t(height);
+    h.refinement = refinement;
+    return h;
+  }
 };
 
 struct SnapshotRequest {
@@ -106,14 +117,7 @@ struct Publisher::Impl {
   }
 
   void startMessage() {
-    MessageHeader h;
-    h.type = MessageType::Tiles;
-    h.epoch = sending.epoch;
-    h.sequence = sequence + 1;
-    h.width = std::uint16_t(sending.width);
-    h.height = std::uint16_t(sending.height);
-    h.refinement = sending.refinement;
-    builder.begin(h);
+    builder.begin(sending.header(MessageType::Tiles, sequence + 1));
     batchStart = Clock::now();
   }
 
@@ -163,16 +167,7 @@ struct Publisher::Impl {
     }
     if (sending.width == 0) return s;
     MessageBuilder b(options.encode);
-    auto start = [&] {
-      MessageHeader h;
-      h.type = MessageType::Snapshot;
-      h.epoch = sending.epoch;
-      h.sequence = sequence;
-      h.width = std::uint16_t(sending.width);
-      h.height = std::uint16_t(sending.height);
-      h.refinement = sending.refinement;
-      b.begin(h);
-    };
+    auto start = [&] { b.begin(sending.header(MessageType::Snapshot, sequence)); };
     start();
     for (const auto& tile : store)
       for (const QueuedTile& t : tile) {
@@ -318,16 +313,7 @@ Publisher::Fetched Publisher::fetch(FetchCursor& cursor, std::size_t credit) {
   if (newest.width == 0 || m.sending.epoch != newest.epoch) return out;
   const int levels = newest.refinement.levels;
   MessageBuilder b(m.options.encode);
-  auto start = [&] {
-    MessageHeader h;
-    h.type = MessageType::Fetched;
-    h.epoch = newest.epoch;
-    h.sequence = 0;  // not of the stream
-    h.width = std::uint16_t(newest.width);
-    h.height = std::uint16_t(newest.height);
-    h.refinement = newest.refinement;
-    b.begin(h);
-  };
+  auto start = [&] { b.begin(newest.header(MessageType::Fetched, 0)); };  // sequence 0: not of the stream
   auto finish = [&](bool last) {
     const bool complete = last && cursor.tileLevels == newest.tileLevels;
     out.messages.push_back(b.finish(complete ? kFlagFrameComplete : 0));

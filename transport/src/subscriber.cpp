@@ -361,16 +361,7 @@ struct Subscriber::Impl {
       std::lock_guard lock(mutex);
       stats.linkBytesPerSecond = rate;
     }
-    for (std::size_t i = 1; i < frames.size(); ++i) {
-      try {
-        Message m = decodeMessage({static_cast<const std::uint8_t*>(frames[i].data()), frames[i].size()}, options.limits);
-        if (m.header.type != MessageType::Fetched) throw DecodeError("fetch reply part is not a fetched message");
-        deliver(m, false, frames[i].size());
-      } catch (const DecodeError&) {
-        std::lock_guard lock(mutex);
-        rejected();
-      }
-    }
+    deliverParts(frames, MessageType::Fetched);
     // Auto: a frame that came this fast comes as fast on the stream, which costs the server
     // nothing per viewer.
     if (options.delivery == Delivery::Auto && head.value("complete", false) && fetching &&
@@ -538,21 +529,28 @@ struct Subscriber::Impl {
     deliver(m, false, raw.size());
   }
 
-  void onSnapshot(std::vector<zmq::message_t>& frames) {
-    snapshotPending = false;
-    json head = json::parse(frames[0].to_string(), nullptr, false);
-    const json seqJson = head.is_object() ? head.value("sequence", json()) : json();
-    const std::uint64_t seq = seqJson.is_number_unsigned() ? seqJson.get<std::uint64_t>() : 0;
+  // Decodes and applies frames 1 … of a multipart reply, each a message of `type` (a snapshot's
+  // records restate tiles, a fetch's follow on from what the viewer has); one that does not
+  // decode or fit is rejected, the others apply.
+  void deliverParts(const std::vector<zmq::message_t>& frames, MessageType type) {
     for (std::size_t i = 1; i < frames.size(); ++i) {
       try {
         Message m = decodeMessage({static_cast<const std::uint8_t*>(frames[i].data()), frames[i].size()}, options.limits);
-        if (m.header.type != MessageType::Snapshot) throw DecodeError("snapshot part is not a snapshot message");
-        deliver(m, true, frames[i].size());
+        if (m.header.type != type) throw DecodeError("reply part: a message of another type than the reply's");
+        deliver(m, type == MessageType::Snapshot, frames[i].size());
       } catch (const DecodeError&) {
         std::lock_guard lock(mutex);
         rejected();
       }
     }
+  }
+
+  void onSnapshot(std::vector<zmq::message_t>& frames) {
+    snapshotPending = false;
+    json head = json::parse(frames[0].to_string(), nullptr, false);
+    const json seqJson = head.is_object() ? head.value("sequence", json()) : json();
+    const std::uint64_t seq = seqJson.is_number_unsigned() ? seqJson.get<std::uint64_t>() : 0;
+    deliverParts(frames, MessageType::Snapshot);
     // Stream messages newer than the snapshot now apply, in order; a hole among them needs
     // another snapshot.
     std::vector<Held> held;

@@ -33,7 +33,8 @@ struct SubscriberOptions {
   int receiveHighWaterMark = 1000;   ///< messages; tiny values force drops (for tests)
   int receiveBufferBytes = 0;        ///< the kernel's receive buffer (SO_RCVBUF, bytes); 0 keeps the OS's
   double connectTimeoutMs = 5000;
-  /// With an incomplete frame and no tile message for this long, ask for a snapshot: a message
+  /// With an incomplete frame and no tile message for this long (at least; on a slow link, as
+  /// long as two of the largest messages take at the measured rate), ask for a snapshot: a message
   /// lost before the subscription took effect (or the frame's last one) would otherwise stay lost.
   double idleRepairMs = 150;
   /// Ask for a snapshot of the server's current frame as soon as connected (a late joiner's
@@ -50,7 +51,8 @@ struct SubscriberOptions {
   Delivery delivery = Delivery::Stream;
   /// Fetch: each reply is sized to take about this long on the link as measured (credit = rate ×
   /// this, within [fetchMinCredit, fetchMaxCredit], at most twice the last), so that the bytes
-  /// in flight, which any control reply waits behind, stay about two replies' worth.
+  /// in flight, which any control reply waits behind, stay about two replies' worth. The fetch
+  /// that waits for a new frame asks for fetchMinCredit, so that frame's first tiles leave at once.
   double fetchTargetMs = 100;
   std::size_t fetchMinCredit = 4096, fetchMaxCredit = 4u << 20;
   /// Auto: a link measured at this many bytes per second or faster (by the probe, or while a

@@ -1,0 +1,56 @@
+// What the server tests share: a server on ephemeral loopback ports serving on its own thread,
+// small frames, and the image `tilecast render` makes of the same request.
+#pragma once
+
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "tilecast/tilecast.hpp"
+#include "tilecast/transport/server.hpp"
+
+namespace tilecast::test {
+
+inline std::shared_ptr<const Volume> phantom48() {
+  static const auto v = std::make_shared<const Volume>(makeSheppLogan(48));
+  return v;
+}
+
+// A server on ephemeral loopback ports, serving on its own thread for the test's lifetime.
+class RunningServer {
+ public:
+  explicit RunningServer(transport::ServerOptions o, std::shared_ptr<const Volume> volume = phantom48(),
+                         TransferFunction tf = {}) {
+    o.controlEndpoint = "tcp://127.0.0.1:*";
+    server = std::make_unique<transport::Server>(Scene::single(std::move(volume), std::move(tf)), o);
+    thread = std::thread([this] { server->run(); });
+  }
+  ~RunningServer() {
+    server->stop();
+    thread.join();
+  }
+  std::string endpoint() const { return server->controlEndpoint(); }
+  std::unique_ptr<transport::Server> server;
+  std::thread thread;
+};
+
+inline transport::ServerOptions smallFrames(ImageSize size = {96, 80}) {
+  transport::ServerOptions o;
+  o.initial.size = size;
+  o.initial.refinement = Refinement::fromLevels(4);
+  o.threads = 2;
+  return o;
+}
+
+// What `tilecast render` writes for the same request: the one-shot image quantised to RGBA8.
+inline std::vector<std::uint8_t> reference(const std::shared_ptr<const Volume>& v, const transport::ServerOptions& o,
+                                           double az, double el, double zoom, const TransferFunction* tf = nullptr) {
+  Image img = render(Scene::single(v, tf ? *tf : defaultTransferFunction(*v)), Camera::orbit(v->grid(), az, el, zoom),
+                     o.initial.settings, o.initial.size);
+  TileLevel all;
+  all.rgba = img.rgba;
+  all.pixelCount = img.width * img.height;
+  return transport::packPixels(all, transport::PixelFormat::Rgba8);
+}
+
+}  // namespace tilecast::test
