@@ -17,7 +17,8 @@ CAP_NET_ADMIN); without it, says so and exits 0.
 loss-like stalls of a retransmission time). --mixed RATE measures three fast viewers beside one
 behind RATE instead (two namespaces joined by a veth pair).
 
-Rates are bytes per second. R, the render time of the same views with no viewer (`render --stats`,
+Every socket uses CURVE by default (`tilecast keygen` makes a server pair and an admitted viewer
+pair for each run); --curve off measures plain TCP. Rates are bytes per second. R, the render time of the same views with no viewer (`render --stats`,
 median of 5 frames), is printed beside them.
 """
 import argparse
@@ -110,13 +111,55 @@ class VethPair:
         return ["ip", "netns", "exec", ns, *cmd]
 
 
+class Keys:
+    """CURVE keys for one run (`tilecast keygen`, in a temporary folder removed on exit): the
+    server's pair, one viewer pair that the server admits (its .pub in the allow folder), and the
+    options that give them to `serve`, to `view` and to the control clients below."""
+
+    def __init__(self, tilecast):
+        self.tilecast = tilecast
+
+    def __enter__(self):
+        import tempfile
+        self.dir = tempfile.mkdtemp(prefix="tilecast-link-keys-")
+        os.chmod(self.dir, 0o755)  # the processes in the namespaces run as the same user: readable is enough
+        allow = os.path.join(self.dir, "allow")
+        os.mkdir(allow)
+        for name in ("server", "viewer"):
+            sh(self.tilecast, "keygen", os.path.join(self.dir, name))
+        os.replace(os.path.join(self.dir, "viewer.pub"), os.path.join(allow, "viewer.pub"))
+        self.serve = ["--key", os.path.join(self.dir, "server.key"), "--allow", allow]
+        self.view = ["--key", os.path.join(self.dir, "viewer.key"), "--server-key", os.path.join(self.dir, "server.pub")]
+        self.client = [os.path.join(self.dir, "viewer.key"), os.path.join(self.dir, "server.pub")]
+        return self
+
+    def __exit__(self, *exc):
+        import shutil
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+class NoKeys:
+    """--curve off: plain TCP (a namespace bind then needs `serve --insecure`)."""
+    serve, view, client = ["--insecure"], [], []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        pass
+
+
 # The start of the two control clients below (run inside the server's namespace, with Debian's
-# python3-zmq): a DEALER to the endpoint in argv[1], a request/reply helper, hello.
+# python3-zmq): a DEALER to the endpoint in argv[1], with CURVE when argv[-2:] name this client's
+# secret certificate and the server's public one, a request/reply helper, hello.
 CONTROL_CLIENT = r"""
 import json, statistics, sys, time
-import zmq
+import zmq, zmq.auth
 s = zmq.Context().socket(zmq.DEALER)
 s.setsockopt(zmq.LINGER, 0)
+if len(sys.argv) > 2 and sys.argv[-1].endswith(".pub"):
+    s.curve_publickey, s.curve_secretkey = zmq.auth.load_certificate(sys.argv[-2])
+    s.curve_serverkey = zmq.auth.load_certificate(sys.argv[-1])[0]
 s.connect(sys.argv[1])
 def ask(o):
     s.send(json.dumps(o).encode())
@@ -143,9 +186,9 @@ print(statistics.median(ms))
 """
 
 
-def server_render_ms(command, endpoint, azimuth, n=5):
+def server_render_ms(command, endpoint, azimuth, keys, n=5):
     """R: the server's render time of this camera with no viewer, median of n frames."""
-    out = sh(*command("/usr/bin/python3", "-c", SERVER_RENDER, endpoint, str(azimuth), str(n)))
+    out = sh(*command("/usr/bin/python3", "-c", SERVER_RENDER, endpoint, str(azimuth), str(n), *keys.client))
     return float(out.stdout.strip())
 
 
@@ -175,7 +218,7 @@ def read_line(proc, timeout_s):
     return box[0] if box else None
 
 
-def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery, idle_s=0.0):
+def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery, keys, idle_s=0.0):
     """Three viewers on the server's loopback and one behind `rate`. R of every camera is measured
     in the server first, with no viewer. Then the viewers join (view --headless --next --frames:
     long-lived, as real viewers are) and a controller turns the camera once to warm them up and
@@ -185,17 +228,19 @@ def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery, idle_s
     azimuths = [30 + 10 * k for k in range(runs)]
     out = []
     with VethPair(rate) as net, serving(net.command(net.server, tilecast, "serve", volume, *common, "--bind", endpoint,
-                                                    "--insecure")) as server:  # a private namespace: no one else reaches it
-        r_each = {az: server_render_ms(lambda *c: net.command(net.server, *c), endpoint, az) for az in azimuths}
+                                                    *keys.serve)) as server:
+        r_each = {az: server_render_ms(lambda *c: net.command(net.server, *c), endpoint, az, keys) for az in azimuths}
         # "none": no fourth viewer; "fast": a fourth viewer on the fast side (the control for the
         # fourth process on this machine's two cores); else the slow one with that delivery.
         fourth = {"none": [], "fast": [(net.server, "auto")]}.get(slow_delivery, [(net.slow, slow_delivery)])
         places = [(net.server, "auto")] * 3 + fourth
         viewers = [subprocess.Popen(net.command(ns, tilecast, "view", "--headless", endpoint, "--next", "--frames",
-                                                str(runs + 1), "--delivery", d, "--timeout", str(timeout_s)),
+                                                str(runs + 1), "--delivery", d, "--timeout", str(timeout_s),
+                                                *keys.view),
                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
                    for ns, d in places]
-        controller = subprocess.Popen(net.command(net.server, "/usr/bin/python3", "-c", CONTROLLER, endpoint),
+        controller = subprocess.Popen(net.command(net.server, "/usr/bin/python3", "-c", CONTROLLER, endpoint,
+                                                  *keys.client),
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         try:
             for v in viewers:  # each says when it is in
@@ -293,17 +338,18 @@ def relayed(ns, delay_ms, loss):
         relay.wait()
 
 
-def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery, delay_ms=0.0, loss=0.0):
+def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery, keys, delay_ms=0.0, loss=0.0):
     rows = []
     # Through the relay every byte crosses the shaped loopback twice (viewer-relay, relay-server):
     # a bucket of twice the rate gives the link `rate`.
     shaped = rate * 2 if delay_ms or loss else rate
     with ShapedNamespace(shaped) as ns, relayed(ns, delay_ms, loss) as (endpoint, bind), \
-            serving(ns.command(tilecast, "serve", volume, *common, *bind)):
+            serving(ns.command(tilecast, "serve", volume, *common, *bind, *keys.serve)):
         for run in range(runs):
             azimuth = 30 + 10 * run  # a new camera each run, so a new frame
             v = ns.run(tilecast, "view", "--headless", endpoint, "--azimuth", str(azimuth),
-                       "--timeout", str(timeout_s), "--delivery", delivery, check=False, timeout=timeout_s + 30)
+                       "--timeout", str(timeout_s), "--delivery", delivery, *keys.view, check=False,
+                       timeout=timeout_s + 30)
             rows.append({"azimuth": azimuth, "rc": v.returncode, "stats": last_json(v.stdout),
                          "error": (v.stderr.strip().splitlines() or [""])[-1] if v.returncode else ""})
     return rows
@@ -333,6 +379,9 @@ def main():
                    help="... and the chance that a segment's worth of data stalls a retransmission time")
     p.add_argument("--idle", type=float, default=0.0, metavar="S",
                    help="with --mixed: wait S seconds before each camera turn (as long as the slow viewer takes)")
+    p.add_argument("--curve", choices=["on", "off"], default="on",
+                   help="CURVE keys on every socket (the default, as a deployment across machines has them); "
+                        "off: plain TCP, the server started with --insecure")
     p.add_argument("--csv", help="write every viewer's times here")
     p.add_argument("--plot", help="draw first pixel, 30 %% and complete against the link rate into this PNG")
     p.add_argument("--data", default=bench_common.DEFAULT_DATA)
@@ -342,11 +391,13 @@ def main():
         return
     tilecast = os.path.abspath(a.tilecast)
     volume = bench_common.ct_head_or_phantom(a.data)
+    keys = Keys(tilecast) if a.curve == "on" else NoKeys()
     common = ["--size", a.size, "--tf", a.tf]
     print(bench_common.machine_line())
     print(f"volume {volume}, {a.size}, {a.tf}; {a.runs} viewers per rate, each joining after the first frame "
           "and turning the camera (azimuth 30, 40, ...)"
-          + (f"; relay: {a.delay_ms:g} ms one-way delay, loss {a.loss:g}" if a.delay_ms or a.loss else ""))
+          + (f"; relay: {a.delay_ms:g} ms one-way delay, loss {a.loss:g}" if a.delay_ms or a.loss else "")
+          + ("; CURVE on both connections" if a.curve == "on" else "; plain TCP, no CURVE"))
     r_each = [render_ms(tilecast, volume, common, 30 + 10 * k) for k in range(a.runs)]
     r_ms = statistics.median(r_each)
     print(f"R (render time of these views with no viewer, median): {r_ms:.1f} ms "
@@ -359,7 +410,8 @@ def main():
               "÷ R (median of the runs) | slow viewer complete ms | runs complete | failures |")
         print("|---|---|---|---|---|---|---|")
         for delivery in a.delivery.split(","):
-            rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery, a.idle)
+            with keys:
+                rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery, keys, a.idle)
             ok = [r for r in rows if r["fast_ms"] is not None]
             fast = statistics.median(r["fast_ms"] for r in ok) if ok else None
             slow = statistics.median(r["slow_ms"] for r in ok) if ok and delivery != "none" else None
@@ -376,7 +428,8 @@ def main():
         return
     # B per view: the frame as the stream publishes it once (every tile-level once, the default
     # codec), taken from a stream viewer of the same camera on an unshaped link.
-    base = one_rate(tilecast, volume, common, 10**9, a.runs, a.timeout, "stream")
+    with keys:
+        base = one_rate(tilecast, volume, common, 10**9, a.runs, a.timeout, "stream", keys)
     b_each = [r["stats"]["bytes"] if r["stats"] else None for r in base]
     print(f"B (each view's bytes on the stream, unshaped): {b_each}\n")
     print("| link | delivery | first pixel ms | 30 % of pixels ms | complete ms | viewers complete | bytes (median) | "
@@ -385,7 +438,8 @@ def main():
     table = []  # (rate, delivery, first pixel, 30 %, complete, bound) medians
     every = []  # one row per viewer
     for rate, delivery in [(int(r), d) for r in a.rates.split(",") for d in a.delivery.split(",")]:
-        rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout, delivery, a.delay_ms, a.loss)
+        with keys:
+            rows = one_rate(tilecast, volume, common, rate, a.runs, a.timeout, delivery, keys, a.delay_ms, a.loss)
         for row in rows:
             st = row["stats"] or {}
             every.append([rate, delivery, row["azimuth"], st.get("first_pixel_ms"), st.get("pixels30_ms"),

@@ -235,13 +235,22 @@ TEST_CASE("while a snapshot is pending, buffering is bounded and the control soc
       ++sent;
     }
   });
+  // The flood ends however the checks below end (a request that times out throws).
+  struct Joiner {
+    std::atomic<bool>& stop;
+    std::thread& thread;
+    ~Joiner() {
+      stop.store(true);
+      thread.join();
+    }
+  } joiner{stop, flood};
   // The control socket answers while the flood goes on.
   while (sub.stats().messages < 500 && sent.load() < 200000) std::this_thread::yield();
   const auto t0 = Clock::now();
-  const std::string reply = sub.request(json{{"type", "set_camera"}, {"azimuth", 1}}.dump(), 5000);
+  std::string reply;
+  CHECK_NOTHROW(reply = sub.request(json{{"type", "set_camera"}, {"azimuth", 1}}.dump(), 5000));
   const double replyMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  stop.store(true);
-  flood.join();
+  REQUIRE_FALSE(reply.empty());
   CHECK(json::parse(reply)["type"] == "ok");
   INFO("reply after " << replyMs << " ms; " << sub.stats().messages << " stream messages received");
   CHECK(sub.stats().messages >= 500);
@@ -277,4 +286,24 @@ TEST_CASE("snapshots that do not repair the frame are asked for again with backo
   CHECK(inTwoSeconds >= 2);
   CHECK(inTwoSeconds <= 10);
   CHECK(sub.stats().malformed >= atThree);
+}
+
+TEST_CASE("a message of the frame's epoch in another size is rejected though each of its records fits",
+          "[transport][subscriber][hostile]") {
+  // Finding 2, the check of the message against its frame on its own: the record-level checks
+  // would pass this message (its tile (1, 0) is 16 × 16 in both sizes), so only the frame's
+  // geometry can refuse it.
+  FakeServer server(emptySnapshot);
+  SubscriberOptions o;
+  o.controlEndpoint = server.controlEndpoint();
+  Subscriber sub(o);
+  // 32 × 16 in one level of 16-pixel tiles: tile (0, 0) sent, tile (1, 0) still missing.
+  const auto good = tileMessage(1, 1, 32, 16, {1, 16}, {{0, 0, 0}}, 9);
+  REQUIRE(sendUntil(server, good, [&] { return sub.image().pixelsKnown() == 256; }));
+  const auto before = sub.image().rgba8();
+  const auto alien = tileMessage(1, 2, 48, 16, {1, 16}, {{1, 0, 0}}, 200);
+  const std::uint64_t malformed = sub.stats().malformed;
+  CHECK(sendUntil(server, alien, [&] { return sub.stats().malformed > malformed; }, 3000));
+  CHECK(sub.image().rgba8() == before);
+  CHECK_FALSE(sub.image().complete());
 }
