@@ -119,6 +119,34 @@ render-errors)
   expect 2 "step" -- "$tc" render phantom:sphere:16 --step -1 -o a.png
   expect 1 "a_dir/x.png" -- "$tc" render phantom:sphere:16 -o a_dir/x.png
   ;;
+render-dose)
+  # A dose drawn over the image: it changes the image, and the bands and the colour map differ.
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q -o ct.png || fail "plain render failed"
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --prescription 30 --dose-opacity 1 --size 24x24 -q -o bands.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --prescription 30 --dose-opacity 1 \
+    --dose-style colormap --dose-floor 20 --size 24x24 -q -o wash.png
+  cmp -s ct.png bands.png && fail "--dose changed nothing"
+  cmp -s bands.png wash.png && fail "--dose-style colormap changed nothing"
+  # What does not fit is refused by name: a usage error (2), an unreadable dose file 1.
+  expect 2 "^tilecast: --dose-style: has no meaning: the scene has no dose field" -- \
+    "$tc" render phantom:shepp-logan:32 --dose-style colormap -o a.png
+  expect 2 "^tilecast: --dose-floor: has no meaning for isodose bands" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-floor 5 -o a.png
+  expect 2 "^tilecast: --mode: mip projects one field.*'dose'" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --mode mip -o a.png
+  expect 2 "^tilecast: --preintegrate: .*'dose'" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --preintegrate on -o a.png
+  expect 2 "^tilecast: --dose: the dose has no patient space" -- "$tc" render phantom:shepp-logan:32 --dose phantom:sphere:16 -o a.png
+  expect 2 "^tilecast: --allow-frame-mismatch: needs --dose" -- "$tc" render phantom:shepp-logan:32 --allow-frame-mismatch -o a.png
+  expect 2 "^tilecast: --prescription: has no meaning: the scene has no dose field" -- \
+    "$tc" serve phantom:shepp-logan:32 --prescription 60 --bind tcp://127.0.0.1:0 --pub tcp://127.0.0.1:0
+  expect 1 "^tilecast: --dose: nothere.nrrd" -- "$tc" render phantom:shepp-logan:32 --dose nothere.nrrd -o a.png
+  # A dose far from the image: the grids do not overlap.
+  "$tc" phantom shepp-logan --size 16 -o far.nrrd || fail "phantom failed"
+  sed -i 's/^space origin: .*/space origin: (5000,5000,5000)/' far.nrrd
+  grep -q "^space origin: (5000" far.nrrd || fail "far.nrrd has no space origin line to move"
+  expect 2 "^tilecast: --dose: .*overlap" -- "$tc" render phantom:shepp-logan:32 --dose far.nrrd -o a.png
+  ;;
 phantom-info-convert)
   expect 0 "" -- "$tc" phantom shepp-logan --size 24 -o sl.nrrd
   expect 0 "dims: +24 x 24 x 24" -- "$tc" info sl.nrrd

@@ -83,9 +83,37 @@ TEST_CASE("resolveSettings makes every default concrete from the primary field a
   mip.mode = BlendMode::Mip;
   CHECK_NOTHROW(resolveSettings(mip, sceneOf(box), {16, 16}));  // MIP needs no transfer function
   CHECK_THROWS_WITH(resolveSettings({}, Scene(), {16, 16}), Catch::Contains("no field"));
+  // A second field is drawn in composite mode, point-sampled; elsewhere it is refused by name.
   Scene two = scene;
   two.add({"dose", FieldKind::Dose, sphere(), {}});
-  CHECK_THROWS_WITH(resolveSettings({}, two, {16, 16}), Catch::Contains("dose"));
+  CHECK_NOTHROW(resolveSettings({}, two, {16, 16}));
+  CHECK_THROWS_WITH(resolveSettings(mip, two, {16, 16}), Catch::Contains("mode") && Catch::Contains("'dose'"));
+  RenderSettings preint;
+  preint.preIntegrate = true;
+  CHECK_THROWS_WITH(resolveSettings(preint, two, {16, 16}), Catch::Contains("preintegrate") && Catch::Contains("'dose'"));
+  Scene labelled = scene;
+  labelled.add({"structures", FieldKind::Labels, sphere(), {}});
+  CHECK_THROWS_WITH(resolveSettings({}, labelled, {16, 16}), Catch::Contains("'structures'"));
+  Scene untyped = scene;
+  untyped.add({"mr", FieldKind::Scalar, sphere(), {}});
+  CHECK_THROWS_WITH(resolveSettings({}, untyped, {16, 16}), Catch::Contains("transfer function") && Catch::Contains("'mr'"));
+  Scene noDose = scene;
+  noDose.add({"dose", FieldKind::Dose, std::make_shared<const Volume>(makeBox({4, 4, 4}, {1, 1, 1}, 0.0)), {}});
+  CHECK_THROWS_WITH(resolveSettings({}, noDose, {16, 16}), Catch::Contains("prescription") && Catch::Contains("'dose'"));
+  RenderSettings rx;
+  rx.dose.prescriptionGy = 60;
+  CHECK_NOTHROW(resolveSettings(rx, noDose, {16, 16}));
+  for (double bad : {-1.0, double(NAN), double(INFINITY)}) {
+    RenderSettings d;
+    d.dose.prescriptionGy = bad;
+    CHECK_THROWS_WITH(resolveSettings(d, two, {16, 16}), Catch::Contains("prescription"));
+    d = {};
+    d.dose.opacityPerMm = bad;
+    CHECK_THROWS_WITH(resolveSettings(d, two, {16, 16}), Catch::Contains("doseOpacity"));
+    d = {};
+    d.dose.floorPercent = bad;
+    CHECK_THROWS_WITH(resolveSettings(d, two, {16, 16}), Catch::Contains("doseFloor"));
+  }
 }
 
 TEST_CASE("an engine renders its own fields only, with whatever transfer function a request brings",

@@ -20,9 +20,11 @@ inline std::shared_ptr<const Volume> phantom48() {
 class RunningServer {
  public:
   explicit RunningServer(transport::ServerOptions o, std::shared_ptr<const Volume> volume = phantom48(),
-                         TransferFunction tf = {}) {
+                         TransferFunction tf = {})
+      : RunningServer(std::move(o), Scene::single(std::move(volume), std::move(tf))) {}
+  RunningServer(transport::ServerOptions o, Scene scene) {
     o.controlEndpoint = "tcp://127.0.0.1:*";
-    server = std::make_unique<transport::Server>(Scene::single(std::move(volume), std::move(tf)), o);
+    server = std::make_unique<transport::Server>(std::move(scene), o);
     thread = std::thread([this] { server->run(); });
   }
   ~RunningServer() {
@@ -42,15 +44,21 @@ inline transport::ServerOptions smallFrames(ImageSize size = {96, 80}) {
   return o;
 }
 
-// What `tilecast render` writes for the same request: the one-shot image quantised to RGBA8.
-inline std::vector<std::uint8_t> reference(const std::shared_ptr<const Volume>& v, const transport::ServerOptions& o,
-                                           double az, double el, double zoom, const TransferFunction* tf = nullptr) {
-  Image img = render(Scene::single(v, tf ? *tf : defaultTransferFunction(*v)), Camera::orbit(v->grid(), az, el, zoom),
-                     o.initial.settings, o.initial.size);
+// What `tilecast render` writes for a scene and settings at this orbit camera and the server's
+// size: the one-shot image quantised to RGBA8.
+inline std::vector<std::uint8_t> reference(const Scene& scene, const RenderSettings& settings,
+                                           const transport::ServerOptions& o, double az, double el, double zoom) {
+  Image img = render(scene, Camera::orbit(scene.primary().volume->grid(), az, el, zoom), settings, o.initial.size);
   TileLevel all;
   all.rgba = img.rgba;
   all.pixelCount = img.width * img.height;
   return transport::packPixels(all, transport::PixelFormat::Rgba8);
+}
+
+// The same for one volume with the server's settings (its default transfer function unless tf).
+inline std::vector<std::uint8_t> reference(const std::shared_ptr<const Volume>& v, const transport::ServerOptions& o,
+                                           double az, double el, double zoom, const TransferFunction* tf = nullptr) {
+  return reference(Scene::single(v, tf ? *tf : defaultTransferFunction(*v)), o.initial.settings, o, az, el, zoom);
 }
 
 }  // namespace tilecast::test

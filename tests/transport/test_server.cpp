@@ -54,6 +54,38 @@ TEST_CASE("four viewers and a late joiner end with the image tilecast render mak
   CHECK(late.stats().snapshots >= 1);
 }
 
+TEST_CASE("a served frame of a CT with a dose equals the offline render, through dose parameter changes",
+          "[transport][server][fusion]") {
+  // The dose: the phantom's own values seen as Gy on a grid shifted by a fraction of a voxel.
+  Volume dose = *phantom();
+  dose.grid().originMm = dose.grid().originMm + Vec3{1.3, -0.7, 2.1};
+  Scene scene = Scene::single(phantom(), defaultTransferFunction(*phantom()), "ct");
+  scene.add({"dose", FieldKind::Dose, std::make_shared<const Volume>(std::move(dose)), {}});
+  ServerOptions o = smallFrames();
+  o.initial.settings.dose.prescriptionGy = 30;
+  o.initial.settings.dose.opacityPerMm = 1;
+  RunningServer rs(o, scene);
+  Subscriber v(viewer(rs.endpoint()));
+  std::uint64_t epoch = v.setCamera(30, 10, 1.2);
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  RenderSettings s = o.initial.settings;
+  CHECK(v.image().rgba8() == reference(scene, s, o, 30, 10, 1.2));
+  CHECK(v.image().rgba8() != reference(Scene::single(phantom(), defaultTransferFunction(*phantom())), s, o, 30, 10, 1.2));
+  const json reply = json::parse(
+      v.request(R"({"type": "set_params", "doseStyle": "colormap", "doseFloor": 20, "prescription": 40})", 5000));
+  REQUIRE(reply["type"] == "ok");
+  epoch = reply["epoch"].get<std::uint64_t>();
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  s.dose.style = DoseRendering::Style::Colormap;
+  s.dose.floorPercent = 20;
+  s.dose.prescriptionGy = 40;
+  CHECK(v.image().rgba8() == reference(scene, s, o, 30, 10, 1.2));
+  // A dose parameter that means nothing here, and a mode that cannot draw the dose, are refused.
+  CHECK_THAT(v.request(R"({"type": "set_params", "doseFloor": 5, "doseStyle": "isodose"})", 5000),
+             Catch::Contains("doseFloor"));
+  CHECK_THAT(v.request(R"({"type": "set_params", "mode": "mip"})", 5000), Catch::Contains("'dose'"));
+}
+
 TEST_CASE("a viewer that changes the camera at once is sent nothing of the old frame", "[transport][server]") {
   ServerOptions o = smallFrames();
   RunningServer rs(o);

@@ -105,6 +105,53 @@ Volume InputOptions::load(bool quiet) const {
   return open(options);
 }
 
+void DoseInputOptions::addTo(CLI::App& app) {
+  app.add_option("--dose", dose,
+                 "Dose volume in Gy drawn over INPUT on its own grid (RTDOSE .dcm, .nrrd, .nii, ...); see "
+                 "--dose-style, --prescription, --dose-opacity");
+  app.add_flag("--allow-frame-mismatch", allowFrameMismatch,
+               "Draw the dose even if its FrameOfReferenceUID differs from INPUT's (you vouch that they share "
+               "one patient space)");
+}
+
+void DoseInputOptions::addDose(Scene& scene, bool quiet) const {
+  if (dose.empty()) {
+    if (allowFrameMismatch) throw UsageError("--allow-frame-mismatch: needs --dose");
+    return;
+  }
+  Progress progress("loading " + dose, quiet);
+  LoadOptions options;
+  options.progress = progress.callback();
+  Volume v;
+  try {
+    v = openVolume(dose, options);
+  } catch (const std::exception& e) {
+    // Like INPUT's: a file that cannot be read is not a usage error (exit code 1).
+    throw std::runtime_error(std::string("--dose: ") + e.what());
+  }
+  const Volume& primary = *scene.primary().volume;
+  try {
+    const std::vector<std::string> warnings = checkSameFrameOfReference(
+        std::vector<FrameOfReferenceItem>{{"image", primary.metadata.frameOfReferenceUid},
+                                          {"dose", v.metadata.frameOfReferenceUid}},
+        allowFrameMismatch);
+    if (primary.grid().hasPatientSpace && v.grid().hasPatientSpace)
+      checkGridsOverlap(v.grid(), primary.grid(), "dose", "image");
+    else if (primary.grid().hasPatientSpace != v.grid().hasPatientSpace)
+      throw GeometryMismatchError(std::string("the ") + (v.grid().hasPatientSpace ? "image" : "dose") +
+                                  " has no patient space (its file gives no position and orientation), so "
+                                  "the dose cannot be placed on it");
+    if (!quiet && (!primary.metadata.frameOfReferenceUid.empty() || !v.metadata.frameOfReferenceUid.empty()))
+      for (const std::string& w : warnings) std::fprintf(stderr, "tilecast: --dose: %s\n", w.c_str());
+  } catch (const GeometryMismatchError& e) {
+    throw UsageError(std::string("--dose: ") + e.what());
+  }
+  if (!quiet && !v.metadata.units.empty() && v.metadata.units != "GY" && v.metadata.units != "Gy")
+    std::fprintf(stderr, "tilecast: --dose: %s holds %s, not Gy; the prescription is read in those units\n",
+                 dose.c_str(), v.metadata.units.c_str());
+  scene.add({"dose", FieldKind::Dose, std::make_shared<const Volume>(std::move(v)), {}});
+}
+
 Progress::Progress(std::string label, bool quiet)
     : m_label(std::move(label)), m_enabled(!quiet && isatty(fileno(stderr))), m_start(std::chrono::steady_clock::now()) {}
 

@@ -34,6 +34,20 @@ struct InputOptions {
   Volume load(bool quiet) const;
 };
 
+// --dose FILE: a dose volume (RTDOSE, NRRD, NIfTI, ...) drawn over INPUT, on its own grid.
+struct DoseInputOptions {
+  std::string dose;
+  bool allowFrameMismatch = false;
+
+  void addTo(CLI::App& app);
+  bool given() const { return !dose.empty(); }
+  // Loads the dose and adds it to `scene` as the field "dose", after checking that it belongs
+  // with the scene's primary field: the same frame of reference (unless allowFrameMismatch) and,
+  // in patient space, overlapping grids. Prints what it noticed unless quiet. Throws UsageError
+  // naming --dose for a dose that does not fit, std::runtime_error for one that cannot be read.
+  void addDose(Scene& scene, bool quiet) const;
+};
+
 // Progress on stderr for work that outlasts a second or two, and only on a terminal.
 class Progress {
  public:

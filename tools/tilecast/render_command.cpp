@@ -17,6 +17,7 @@ namespace {
 
 struct RenderOptions {
   InputOptions input;
+  DoseInputOptions dose;
   ParameterOptions parameters;
   int threads = 0;
   std::string trace;
@@ -151,7 +152,8 @@ void run(const RenderOptions& o) {
   o.parameters.given();  // reports a bad option before the volume is loaded
 
   auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
-  const Scene scene = Scene::single(volume);
+  Scene scene = Scene::single(volume);
+  o.dose.addDose(scene, o.quiet);
   FrameParameters parameters;
   parameters.refinement = Refinement::fromLevels(1);  // render's default: the one-shot image
   parameters.settings.threads = o.threads;
@@ -192,6 +194,7 @@ void addRenderCommand(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
   CLI::App* cmd = app.add_subcommand("render", "Render one image of a volume");
   o->input.addTo(*cmd);
+  o->dose.addTo(*cmd);
   cmd->add_option("-o,--output", o->output, "Output image: .png, .exr (float) or .tif")->required();
   o->parameters.addTo(*cmd, {{"levels", "1"}});
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();

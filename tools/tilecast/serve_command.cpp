@@ -16,6 +16,7 @@ namespace {
 
 struct ServeOptions {
   InputOptions input;
+  DoseInputOptions dose;
   ParameterOptions parameters;
   std::string bind = "tcp://127.0.0.1:5555", pub, advertise;
   std::string key, allow;
@@ -98,10 +99,12 @@ void run(const ServeOptions& o) {
   const ParameterSet given = o.parameters.given();
 
   auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
+  Scene scene = Scene::single(volume);
+  o.dose.addDose(scene, o.quiet);
   std::unique_ptr<transport::Server> server;
   try {
     applyParameters(given, s.initial);
-    server = std::make_unique<transport::Server>(Scene::single(volume), s);
+    server = std::make_unique<transport::Server>(std::move(scene), s);
   } catch (const std::invalid_argument& e) {
     throwAsUsageError(e);
   }
@@ -143,6 +146,7 @@ void addServeCommand(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
   CLI::App* cmd = app.add_subcommand("serve", "Serve progressive frames of a volume to remote viewers");
   o->input.addTo(*cmd);
+  o->dose.addTo(*cmd);
   o->parameters.addTo(*cmd);
   auto* net = cmd->add_option_group("Network and security");
   net->add_option("--bind", o->bind, "Control (ROUTER) endpoint; port 0 or * picks a free port")->capture_default_str();

@@ -36,6 +36,33 @@ struct Lighting {
   double shininess = 24;
 };
 
+/// How a dose field (FieldKind::Dose) is drawn over the anatomy in composite mode: its values,
+/// in Gy, classified through a colour map or isodose bands. doseTransferFunction() makes the
+/// transfer function these settings stand for; docs/ARCHITECTURE.md ("Scenes and fields") says
+/// how it combines with the other fields.
+struct DoseRendering {
+  enum class Style {
+    Colormap,  ///< a continuous colour wash from floorPercent (blue) to 100 % and above (red)
+    Isodose,   ///< bands of one colour each, from each of `levels` up to the next
+  };
+  Style style = Style::Isodose;
+  /// The prescribed dose the percentages refer to, in Gy; 0: the dose field's maximum.
+  double prescriptionGy = 0;
+  /// Extinction per mm of dose at and above the prescription (colour map: rising linearly from 0
+  /// at floorPercent; bands: every band).
+  double opacityPerMm = 0.05;
+  /// Colour map: doses below this percentage of the prescription are not drawn.
+  double floorPercent = 10;
+};
+
+/// The densest dose: 20 per mm leaves 2·10⁻⁹ of the light through a millimetre.
+inline constexpr double kMaxDoseOpacityPerMm = 20;
+
+/// "colormap", "isodose".
+const char* toString(DoseRendering::Style style);
+/// The style of a name; throws std::invalid_argument naming the known styles for any other name.
+DoseRendering::Style parseDoseStyle(std::string_view name);
+
 /// Everything about how a frame is rendered, except the camera, the image size and the scene.
 /// A value type. Zero and NaN mean "the default for the scene" where a field says so;
 /// resolveSettings() makes every default concrete and checks every value.
@@ -73,6 +100,8 @@ struct RenderSettings {
   /// 2001) rather than by its midpoint, with the value taken as linear along the segment. Keeps
   /// thin features and steep ramps of the transfer function at large steps.
   bool preIntegrate = false;
+  /// Composite: how the scene's dose fields are drawn.
+  DoseRendering dose;
   int threads = 0;    ///< one-shot render(): worker threads, 0 for all (an Engine has its own)
   int tileSize = 16;  ///< one-shot render(): pixels per tile, the unit of parallel work
 };

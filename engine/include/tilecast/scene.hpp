@@ -4,8 +4,9 @@
 ///
 /// A planning view combines an anatomy field (CT or MR), a dose field and a label field
 /// (structures), each sampled in world coordinates on its own grid. docs/ARCHITECTURE.md ("Scenes
-/// and fields") states how the fields combine per sample. Today the renderers draw scenes of one
-/// field; requests with more are refused with a clear error until fusion lands.
+/// and fields") states how the fields combine per sample: in composite mode every field after the
+/// first is sampled at each sample's world position on its own grid and adds its medium to the
+/// first's.
 #pragma once
 
 #include <memory>
@@ -14,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "tilecast/render_settings.hpp"
 #include "tilecast/transfer_function.hpp"
 #include "tilecast/volume.hpp"
 
@@ -41,6 +43,29 @@ struct Field {
   /// MinIP, average, X-ray, iso); composite mode needs one.
   TransferFunction transferFunction;
 };
+
+/// The isodose levels of DoseRendering::Style::Isodose, in % of the prescription.
+inline constexpr double kIsodoseLevelsPercent[] = {50, 80, 95, 100, 107};
+
+/// The share of DoseRendering::opacityPerMm an isodose band from `percent` of the prescription
+/// takes: (percent / 100)⁴, so the 50 % band is 1/16 as dense as the 100 % one.
+double isodoseDensity(double percent);
+
+/// The transfer function that draws a dose field (values in Gy) as `display` says, with
+/// `maxDoseGy` standing for the prescription when display.prescriptionGy is 0. Extinction per mm
+/// (unitLengthMm 1):
+/// - Colormap: 0 below floorPercent of the prescription, rising linearly to opacityPerMm at 100 %
+///   and constant above; colour blue → cyan → green → yellow (floor … 100 %) → red (≥ 110 %).
+/// - Isodose: the band from each level of kIsodoseLevelsPercent to the next is one colour (blue,
+///   cyan, green, yellow, red) and has opacityPerMm × isodoseDensity(level): the outer, lower
+///   bands faint enough to see the higher ones inside them. Below the first level nothing is
+///   drawn; a dose exactly at a level is in the band above it.
+/// Throws std::invalid_argument when there is no positive dose to refer to.
+TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy);
+
+/// The function a composite frame classifies `field` with: a dose field's from
+/// settings.dose (doseTransferFunction over its maximum), any other field's own.
+TransferFunction classifyingFunction(const Field& field, const RenderSettings& settings);
 
 /// An ordered set of named fields. A value type: copying a scene copies its transfer functions
 /// and shares its volumes. The first field is the primary one: the camera frames its grid and the

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "render/ray_march.hpp"
+#include "render/shading.hpp"
 #include "render/simd.hpp"
 #include "setup/tf_table.hpp"
 
@@ -124,6 +126,72 @@ template <bool Shade> struct CompositeIntegrator {
       return open = drain(end);
     }, f.empty.enabled() ? f.empty.reach() : nullptr);
     if (open) flush();
+    return acc.result(taken);
+  }
+};
+
+// A sample's opacity over one step as an extinction over that step, −ln(1 − α): the weight of
+// its colour when media add up. Float opacities below 1 give at most 16.7; an opaque one counts 17.
+inline double stepExtinction(float alpha) { return alpha < 1.f ? -std::log1p(-double(alpha)) : 17.0; }
+
+// Composite over a scene of several fields (ARCHITECTURE.md, "Scenes and fields"): at each
+// sample, the primary field's medium and that of every other field at the same world point add
+// up, σ = Σσᵢ and c = Σσᵢcᵢ / σ, so α = 1 − Π(1 − αᵢ). Where no other field is visible the sample is
+// the primary's alone, as CompositeIntegrator composites it (one sample at a time here, which the
+// vector kernels match bit for bit). Shading takes the gradient of the densest field. Cells are
+// skipped only where every field is transparent (setup/frame_setup.cpp: keepOverlaysVisible).
+template <bool Shade> struct FusedCompositeIntegrator {
+  template <class S> static PixelResult integrate(const RayMarch<S>& ray) {
+    const FrameSetup& f = ray.f;
+    const Segments& seg = ray.seg;
+    const double ert = double(f.ertTransmission);
+    Accumulator acc;
+    std::uint32_t taken = 0;
+    auto sample = [&](std::int64_t k) {
+      ++taken;
+      const float t = seg.tAt(k);
+      const Vec3f p = ray.at(t);
+      const bool last = k + 1 == seg.count;
+      const float lastScale = last ? seg.lastLen / seg.step : 1.f;
+      TfEntry te = f.table.lookup(ray.sampler.sample(p.x, p.y, p.z));
+      if (last) te.alpha = rescaleAlpha(te.alpha, lastScale);
+      double transmit = 1.0 - double(te.alpha);
+      const double w0 = te.alpha > 0.f ? stepExtinction(te.alpha) : 0.0;
+      double sumW = w0, r = w0 * te.r, g = w0 * te.g, b = w0 * te.b;
+      double densestW = w0;
+      const OverlayField* densest = nullptr;
+      Vec3 densestAt;
+      for (const OverlayField& o : f.overlays) {
+        const Vec3 q = o.voxelOf(p);
+        if (!o.inside(q)) continue;  // the field is absent outside its cell box
+        TfEntry e = o.table.lookup(o.valueAt(q));
+        if (last) e.alpha = rescaleAlpha(e.alpha, lastScale);
+        if (!(e.alpha > 0.f)) continue;
+        const double w = stepExtinction(e.alpha);
+        transmit *= 1.0 - double(e.alpha);
+        sumW += w, r += w * e.r, g += w * e.g, b += w * e.b;
+        if (w > densestW) densestW = w, densest = &o, densestAt = q;
+      }
+      float a = te.alpha;
+      Vec3f c{te.r, te.g, te.b};
+      if (sumW != w0) {  // another field is visible here
+        a = float(1.0 - transmit);
+        c = {float(r / sumW), float(g / sumW), float(b / sumW)};
+      }
+      if (a <= 0.f) return true;
+      if constexpr (Shade) {
+        c = densest ? shadeColourWorld(f, c, densest->worldGradientAt(densestAt), ray.light)
+                    : ray.template shaded<true>(c, t);
+      }
+      return acc.add(a, c, ert);
+    };
+    auto bySample = [&](float t) { return ray.firstSampleFrom(t); };
+    forEachCellRun(ray.grid, ray.o, ray.d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
+      if (cell >= 0 && f.empty.empty(cell)) return true;
+      for (std::int64_t k = b; k < e; ++k)
+        if (!sample(k)) return false;
+      return true;
+    }, f.empty.enabled() ? f.empty.reach() : nullptr);
     return acc.result(taken);
   }
 };

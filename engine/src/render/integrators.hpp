@@ -42,6 +42,8 @@ template <class I, class S> PixelResult tracePixel(const FrameSetup& f, const S&
 template <class F> decltype(auto) withIntegrator(const FrameSetup& f, F&& fn) {
   switch (f.mode) {
     case BlendMode::Composite:
+      if (!f.overlays.empty())
+        return f.shade ? fn(FusedCompositeIntegrator<true>{}) : fn(FusedCompositeIntegrator<false>{});
       if (f.preint.enabled())
         return f.shade ? fn(PreIntegratedCompositeIntegrator<true>{}) : fn(PreIntegratedCompositeIntegrator<false>{});
       return f.shade ? fn(CompositeIntegrator<true>{}) : fn(CompositeIntegrator<false>{});

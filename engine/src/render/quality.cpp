@@ -121,11 +121,27 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
                    s.lighting.shininess, s.isoValue, s.background.x, s.background.y, s.background.z, s.window.lo,
                    s.window.hi, s.muPerMm, s.muZeroValue})
     num(v);
-  const TransferFunction& tf = scene.primary().transferFunction;
-  num(tf.unitLengthMm());
-  for (const ColourPoint& p : tf.colourPoints()) num(p.value), num(p.rgb.x), num(p.rgb.y), num(p.rgb.z);
-  key += "|";
-  for (const OpacityPoint& p : tf.opacityPoints()) num(p.value), num(p.alpha);
+  // Every field's look; the fields after the first also by volume (the key is kept with the
+  // primary's volume) and grid placement.
+  for (int i = 0; i < scene.size(); ++i) {
+    const Field& field = scene.fields()[std::size_t(i)];
+    const TransferFunction tf = i == 0 ? field.transferFunction : classifyingFunction(field, s);
+    if (i > 0) {
+      std::snprintf(buf, sizeof buf, "|field %p,", static_cast<const void*>(field.volume.get()));
+      key += buf;
+      const Grid& g = field.volume->grid();
+      for (double v : {g.originMm.x, g.originMm.y, g.originMm.z, g.spacingMm.x, g.spacingMm.y, g.spacingMm.z,
+                       double(g.dims[0]), double(g.dims[1]), double(g.dims[2]), field.volume->range().lo,
+                       field.volume->range().hi})
+        num(v);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) num(g.direction.m[r][c]);
+    }
+    num(tf.unitLengthMm());
+    for (const ColourPoint& p : tf.colourPoints()) num(p.value), num(p.rgb.x), num(p.rgb.y), num(p.rgb.z);
+    key += "|";
+    for (const OpacityPoint& p : tf.opacityPoints()) num(p.value), num(p.alpha);
+  }
   return key;
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -46,6 +47,15 @@ struct DoubleVolume {
   }
 };
 
+// A field after the first, for composite: sampled in double where the fast path's overlay map
+// puts the sample, classified by the exact transfer function.
+struct RefOverlay {
+  const detail::OverlayField& o;
+  DoubleVolume dv;
+  TransferFunction tf;
+  Mat3 gradientToWorld;
+};
+
 // Everything per image, in double.
 struct Reference {
   const RenderSettings& s;  // resolved
@@ -57,8 +67,10 @@ struct Reference {
   double muPerUnit = 0;
   double windowScale = 0;
 
-  Vec3 shade(Vec3 rgb, Vec3 p, Vec3 light) const {
-    Vec3 g = gradientToWorld * dv.gradient(p);
+  std::vector<RefOverlay> overlays{};
+
+  Vec3 shade(Vec3 rgb, Vec3 p, Vec3 light) const { return shadeWorld(rgb, gradientToWorld * dv.gradient(p), light); }
+  Vec3 shadeWorld(Vec3 rgb, Vec3 g, Vec3 light) const {
     double len = length(g);
     double ndl = 1, spec = 0;
     if (len * len > 1e-20) {
@@ -88,19 +100,66 @@ struct RefRay {
   Vec3 at(double t) const { return vray.origin + vray.dir * t; }
 };
 
+// The fields' media at p add up: σ = Σσᵢ, colour Σσᵢcᵢ / σ (an opaque field's own colour), shaded
+// with the densest field's gradient. False where nothing is visible.
+bool fusedSample(const Reference& ref, const RefRay& ray, Vec3 p, double segLen, double& alpha, Vec3& c) {
+  double sum = 0, densest = 0;
+  Vec3 weighted{}, gradient{}, opaqueColour{};
+  bool opaque = false, primaryDensest = false;
+  auto add = [&](double sigma, const TransferFunction& tf, double v, auto gradientOf) {
+    if (!(sigma > 0)) return;
+    const Vec3 ci = tf.colour(v);
+    if (std::isinf(sigma)) {
+      if (!opaque) opaqueColour = ci;
+      opaque = true;
+    } else {
+      weighted = weighted + ci * sigma;
+    }
+    sum += sigma;
+    if (sigma > densest) densest = sigma, gradient = gradientOf();
+    return;
+  };
+  const double v = ref.dv.sample(p);
+  if (!std::isnan(v)) {
+    add(ref.tf.sigmaPerMm(v), ref.tf, v, [&] { return ref.gradientToWorld * ref.dv.gradient(p); });
+    primaryDensest = densest > 0;
+  }
+  for (const RefOverlay& o : ref.overlays) {
+    const Vec3 q = o.o.fromPrimary * p + o.o.offset;
+    if (!o.o.inside(q)) continue;
+    const double w = o.dv.sample(q);
+    if (std::isnan(w)) continue;
+    const double before = densest;
+    add(o.tf.sigmaPerMm(w), o.tf, w, [&] { return o.gradientToWorld * o.dv.gradient(q); });
+    if (densest > before) primaryDensest = false;
+  }
+  if (!(sum > 0)) return false;
+  alpha = opaque ? 1.0 : -std::expm1(-sum * segLen);
+  c = opaque ? opaqueColour : weighted * (1 / sum);
+  if (ref.s.shade) c = primaryDensest ? ref.shade(c, p, ray.light) : ref.shadeWorld(c, gradient, ray.light);
+  return true;
+}
+
+// The primary field's medium at p alone. False where it is transparent.
+bool singleSample(const Reference& ref, const RefRay& ray, Vec3 p, double segLen, double& alpha, Vec3& c) {
+  const double v = ref.dv.sample(p);
+  if (std::isnan(v)) return false;  // missing data: transparent
+  const double sigma = ref.tf.sigmaPerMm(v);
+  alpha = std::isinf(sigma) ? 1.0 : -std::expm1(-sigma * segLen);
+  if (alpha <= 0) return false;
+  c = ref.tf.colour(v);
+  if (ref.s.shade) c = ref.shade(c, p, ray.light);
+  return true;
+}
+
 struct RefComposite {
   static RefPixel integrate(const Reference& ref, const RefRay& ray) {
     double r = 0, g = 0, b = 0, tr = 1;
+    const auto sampleAt = ref.overlays.empty() ? singleSample : fusedSample;
     for (std::int64_t k = 0; k < ray.count; ++k) {
-      const double segLen = ray.segLen(k, ref.step);
-      const Vec3 p = ray.at(ray.tAt(k, ref.step));
-      const double v = ref.dv.sample(p);
-      if (std::isnan(v)) continue;  // missing data: transparent
-      const double sigma = ref.tf.sigmaPerMm(v);
-      const double alpha = std::isinf(sigma) ? 1.0 : -std::expm1(-sigma * segLen);
-      if (alpha <= 0) continue;
-      Vec3 c = ref.tf.colour(v);
-      if (ref.s.shade) c = ref.shade(c, p, ray.light);
+      double alpha = 0;
+      Vec3 c;
+      if (!sampleAt(ref, ray, ray.at(ray.tAt(k, ref.step)), ray.segLen(k, ref.step), alpha, c)) continue;
       r += tr * alpha * c.x;
       g += tr * alpha * c.y;
       b += tr * alpha * c.z;
@@ -231,6 +290,12 @@ Image renderReference(const Scene& scene, const Camera& camera, const RenderSett
   const TransferFunction tf = detail::windowedTransferFunction(field.transferFunction, s, range);
   Reference ref{s, tf, {*field.volume, {grid.dims[0], grid.dims[1], grid.dims[2]}},
                 grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z})};
+  for (std::size_t i = 0; i < f.overlays.size(); ++i) {
+    const Field& other = scene.fields()[i + 1];
+    const Grid& og = other.volume->grid();
+    ref.overlays.push_back({f.overlays[i], {*other.volume, {og.dims[0], og.dims[1], og.dims[2]}},
+                            classifyingFunction(other, s), f.overlays[i].worldGradientFromVoxel});
+  }
   ref.step = step;
   ref.ertTransmission = options.ertAlpha < 1 ? 1 - options.ertAlpha : -1;
   ref.muPerUnit = range.hi > s.muZeroValue ? s.muPerMm / (range.hi - s.muZeroValue) : 0.0;

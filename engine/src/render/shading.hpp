@@ -22,8 +22,8 @@ TILECAST_HOT float powWhole(float x, int n) {
 
 // Light and viewer both along −dir, so the half vector is the light. Two-sided: a volume's
 // gradient may face either way.
-TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lightDir) {
-  Vec3f g = f.worldGradientFromVoxel * gVoxel;
+// gWorld: the gradient in world space.
+TILECAST_HOT Vec3f shadeColourWorld(const FrameSetup& f, Vec3f rgb, Vec3f g, Vec3f lightDir) {
   float len2 = g.x * g.x + g.y * g.y + g.z * g.z;
   float ka = float(f.lighting.ambient), kd = float(f.lighting.diffuse), ks = float(f.lighting.specular);
   float ndl = 1.f, spec = 0.f;
@@ -35,6 +35,11 @@ TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec
   }
   float diff = ka + kd * ndl;
   return {minOf(rgb.x * diff + spec, 1.f), minOf(rgb.y * diff + spec, 1.f), minOf(rgb.z * diff + spec, 1.f)};
+}
+
+// gVoxel: the primary field's gradient in its index space.
+TILECAST_HOT Vec3f shadeColour(const FrameSetup& f, Vec3f rgb, Vec3f gVoxel, Vec3f lightDir) {
+  return shadeColourWorld(f, rgb, f.worldGradientFromVoxel * gVoxel, lightDir);
 }
 
 }  // namespace tilecast::detail

@@ -49,6 +49,10 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   }
   if (given.has("mu")) s.muPerMm = number(given, "mu");
   if (given.has("muZero")) s.muZeroValue = number(given, "muZero");
+  if (given.has("doseStyle")) s.dose.style = parseDoseStyle(given.get("doseStyle").text);
+  if (given.has("prescription")) s.dose.prescriptionGy = number(given, "prescription");
+  if (given.has("doseOpacity")) s.dose.opacityPerMm = number(given, "doseOpacity");
+  if (given.has("doseFloor")) s.dose.floorPercent = number(given, "doseFloor");
 }
 
 void applyFrame(const ParameterSet& given, FrameParameters& p) {
@@ -141,6 +145,8 @@ void applyParameters(const ParameterSet& given, FrameParameters& state) {
   }
   if (given.has("blockSize") && next.layout != VoxelLayout::Blocked)
     throw ParameterError("blockSize", "has no meaning with the linear layout (give layout blocked)");
+  if (given.has("doseFloor") && next.settings.dose.style != DoseRendering::Style::Colormap)
+    throw ParameterError("doseFloor", "has no meaning for isodose bands (it applies to the colormap style)");
   if (given.has("macrocell") && !next.settings.skipEmptySpace)
     throw ParameterError("macrocell", "has no meaning with skip off");
   state = next;
@@ -185,8 +191,22 @@ Camera makeCamera(const ViewParameters& v, const Grid& grid) {
   }
 }
 
+// Dose parameters changed from their defaults where there is no dose to draw.
+void checkDoseParameters(const RenderSettings& s, const Scene& scene) {
+  for (const Field& f : scene.fields())
+    if (f.kind == FieldKind::Dose) return;
+  const DoseRendering d, &given = s.dose;
+  const char* name = given.style != d.style                  ? "doseStyle"
+                     : given.prescriptionGy != d.prescriptionGy ? "prescription"
+                     : given.opacityPerMm != d.opacityPerMm     ? "doseOpacity"
+                     : given.floorPercent != d.floorPercent     ? "doseFloor"
+                                                                : nullptr;
+  if (name) throw ParameterError(name, "has no meaning: the scene has no dose field");
+}
+
 FrameRequest makeFrameRequest(const FrameParameters& p, const Scene& scene) {
   if (scene.empty()) throw ParameterError("scene", "has no field to render");
+  checkDoseParameters(p.settings, scene);
   FrameRequest r;
   r.scene = scene;
   Field& field = r.scene.primary();

@@ -1,5 +1,6 @@
 #include "setup/empty_cells.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tilecast::detail {
@@ -77,6 +78,57 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
   }
   // Pre-integrated segments cross faces between transparent cells: they cannot leap.
   if (!preIntegrated) m_reach = leapReach(m_grid, m_empty);
+}
+
+void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
+  bool changed = false;
+  for (const Bounds3& box : boxes) {
+    if (!(box.lo.x <= box.hi.x && box.lo.y <= box.hi.y && box.lo.z <= box.hi.z)) continue;
+    std::int64_t first[3], last[3];
+    bool beyond = false;
+    for (int a = 0; a < 3; ++a) {
+      // Cell c spans [c·size − ½, (c + 1)·size − ½); the box's ends clamp into the grid.
+      auto cellOf = [&](double v) {
+        return std::int64_t(std::clamp(std::floor((v + 0.5) / m_grid.size), 0.0, double(m_grid.n[a] - 1)));
+      };
+      first[a] = cellOf(box.lo[a]);
+      last[a] = cellOf(box.hi[a]);
+      beyond = beyond || box.hi[a] < -0.5 || box.lo[a] >= double(m_grid.n[a] * m_grid.size) - 0.5;
+    }
+    if (beyond) continue;
+    for (std::int64_t k = first[2]; k <= last[2]; ++k)
+      for (std::int64_t j = first[1]; j <= last[1]; ++j)
+        for (std::int64_t i = first[0]; i <= last[0]; ++i) {
+          std::uint8_t& e = m_empty[std::size_t(i + m_grid.n[0] * (j + m_grid.n[1] * k))];
+          changed |= e != 0;
+          e = 0;
+        }
+  }
+  if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_empty);
+}
+
+Bounds3 EmptyCells::visibleBox() const {
+  // The range of cell indices along each axis, walked in storage order (no index division).
+  std::int64_t lo[3] = {m_grid.n[0], m_grid.n[1], m_grid.n[2]}, hi[3] = {-1, -1, -1};
+  std::size_t cell = 0;
+  for (std::int64_t k = 0; k < m_grid.n[2]; ++k)
+    for (std::int64_t j = 0; j < m_grid.n[1]; ++j)
+      for (std::int64_t i = 0; i < m_grid.n[0]; ++i, ++cell) {
+        if (m_empty[cell]) continue;
+        const std::int64_t idx[3] = {i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::min(lo[a], idx[a]);
+          hi[a] = std::max(hi[a], idx[a]);
+        }
+      }
+  constexpr double kInf = INFINITY;
+  Bounds3 box{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}};
+  if (hi[0] < 0) return box;  // no visible cell
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = m_grid.lowerFace(lo[a]);
+    box.hi[a] = m_grid.lowerFace(hi[a] + 1);
+  }
+  return box;
 }
 
 }  // namespace tilecast::detail

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "setup/tf_table.hpp"
@@ -30,6 +31,12 @@ class EmptyCells {
   EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated);
 
   bool enabled() const { return !m_empty.empty(); }
+  // Marks every cell that meets one of `boxes` (voxel coordinates of the grid) as not empty, and
+  // updates the leap reach: where another field of the scene may be visible.
+  void keepVisible(std::span<const Bounds3> boxes);
+  // The bounding box, in voxel coordinates, of the cells that are not empty (lo = +∞, hi = −∞:
+  // none). The last cells of an axis may reach past the volume's cell box.
+  Bounds3 visibleBox() const;
   const CellGrid& grid() const { return m_grid; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
   bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }

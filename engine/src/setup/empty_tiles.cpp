@@ -18,27 +18,12 @@ double maxAbs(Vec3 v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fa
 
 // The union of the bounds of the cells that are not fully transparent.
 Bounds3 visibleCellBox(const FrameSetup& f) {
-  const EmptyCells& cells = f.empty;
-  const CellGrid& g = cells.grid();
-  // The range of cell indices along each axis, walked in storage order (no index division).
-  std::int64_t lo[3] = {g.n[0], g.n[1], g.n[2]}, hi[3] = {-1, -1, -1};
-  std::int64_t cell = 0;
-  for (std::int64_t k = 0; k < g.n[2]; ++k)
-    for (std::int64_t j = 0; j < g.n[1]; ++j)
-      for (std::int64_t i = 0; i < g.n[0]; ++i, ++cell) {
-        if (cells.empty(cell)) continue;
-        const std::int64_t idx[3] = {i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], idx[a]);
-          hi[a] = std::max(hi[a], idx[a]);
-        }
-      }
-  Bounds3 box{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}};
-  if (hi[0] < 0) return box;  // no visible cell
+  Bounds3 box = f.empty.visibleBox();
+  if (isEmptyBox(box)) return box;  // no visible cell
   // The last cells of an axis may reach past the volume; no sample lies out there.
   for (int a = 0; a < 3; ++a) {
-    box.lo[a] = std::max(double(g.lowerFace(lo[a])), f.voxelBox.lo[a]);
-    box.hi[a] = std::min(double(g.lowerFace(hi[a] + 1)), f.voxelBox.hi[a]);
+    box.lo[a] = std::max(box.lo[a], f.voxelBox.lo[a]);
+    box.hi[a] = std::min(box.hi[a], f.voxelBox.hi[a]);
   }
   return box;
 }

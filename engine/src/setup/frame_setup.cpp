@@ -1,5 +1,6 @@
 #include "setup/frame_setup.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -41,6 +42,63 @@ void setShading(FrameSetup& f, const RenderSettings& s) {
   f.shade = s.shade;
 }
 
+// The fields after the first, in composite mode: each reached from the primary's voxel
+// coordinates (world = primary's worldFromVoxel, then the field's voxelFromWorld), classified at
+// the frame's step.
+void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
+  if (s.mode != BlendMode::Composite) return;
+  const Grid& primary = scene.primary().volume->grid();
+  const Mat3 worldFromPrimary = primary.worldFromVoxelLinear();
+  for (int i = 1; i < scene.size(); ++i) {
+    const Field& field = scene.fields()[std::size_t(i)];
+    const Grid& grid = field.volume->grid();
+    OverlayField o;
+    o.volume = field.volume;
+    const Mat3 voxelFromWorld = grid.worldFromVoxelLinear().inverse();
+    o.fromPrimary = voxelFromWorld * worldFromPrimary;
+    o.offset = voxelFromWorld * (primary.originMm - grid.originMm);
+    o.box = grid.voxelBounds();
+    o.table = TfTable(classifyingFunction(field, s), field.volume->range(), s.stepMm);
+    o.worldGradientFromVoxel =
+        grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
+    o.sample = overlaySampler(field.volume->type());
+    o.gradient = overlayGradient(field.volume->type());
+    f.overlays.push_back(std::move(o));
+  }
+}
+
+// The primary's cells where an overlay may be visible are not empty: each of the overlay's own
+// visible cells, clipped to its cell box, carried into the primary's voxel coordinates (the box of
+// its eight corners) and grown by a voxel for the rounding of sample positions.
+void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s) {
+  std::vector<Bounds3> boxes;
+  for (const OverlayField& o : f.overlays) {
+    const EmptyCells own(*VolumeCache::macrocells(*o.volume, s.macrocellSize), o.table, false);
+    const CellGrid& g = own.grid();
+    const Mat3 toPrimary = o.fromPrimary.inverse();
+    std::int64_t cell = 0;
+    for (std::int64_t k = 0; k < g.n[2]; ++k)
+      for (std::int64_t j = 0; j < g.n[1]; ++j)
+        for (std::int64_t i = 0; i < g.n[0]; ++i, ++cell) {
+          if (own.empty(cell)) continue;
+          const std::int64_t idx[3] = {i, j, k};
+          Bounds3 q;
+          for (int a = 0; a < 3; ++a) {
+            q.lo[a] = std::max(double(g.lowerFace(idx[a])), o.box.lo[a]);
+            q.hi[a] = std::min(double(g.lowerFace(idx[a] + 1)), o.box.hi[a]);
+          }
+          Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+          for (int c = 0; c < 8; ++c) {
+            const Vec3 corner{c & 1 ? q.hi.x : q.lo.x, c & 2 ? q.hi.y : q.lo.y, c & 4 ? q.hi.z : q.lo.z};
+            const Vec3 p = toPrimary * (corner - o.offset);
+            for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], p[a] - 1), b.hi[a] = std::max(b.hi[a], p[a] + 1);
+          }
+          boxes.push_back(b);
+        }
+  }
+  f.empty.keepVisible(boxes);
+}
+
 void setClassification(FrameSetup& f, const Field& field, const RenderSettings& s) {
   const ValueRange range = field.volume->range();
   const TransferFunction& tf = field.transferFunction;
@@ -61,6 +119,7 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
   switch (s.mode) {
     case BlendMode::Composite:
       f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table, f.preint.enabled());
+      keepOverlaysVisible(f, s);
       break;
     case BlendMode::Mip:
     case BlendMode::MinIp:
@@ -107,6 +166,7 @@ FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const Render
   f.background = s.background;
   f.mode = s.mode;
   setClassification(f, field, s);
+  setOverlays(f, scene, s);
   setSkipping(f, *field.volume, s);
   return f;
 }

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "core/float_math.hpp"
 #include "setup/empty_cells.hpp"
+#include "setup/overlay_field.hpp"
 #include "setup/tf_table.hpp"
 #include "tilecast/camera.hpp"
 #include "tilecast/render_settings.hpp"
@@ -29,6 +31,8 @@ struct FrameSetup {
   float stepMm = 1;
   float ertTransmission = 0;  // stop once transmission drops to this
   TfTable table;
+  // Composite: the scene's other fields, each drawn over the first (in scene order).
+  std::vector<OverlayField> overlays;
   PreIntegratedTable preint;  // composite with pre-integration (else disabled)
   // Skipping: composite reads which cells are transparent, MIP, MinIP, iso and X-ray the cells'
   // value ranges. Both empty when skipping is off.

@@ -65,6 +65,19 @@ const ParameterDescription kParameters[] = {
      .help = "X-ray: attenuation of the densest voxel"},
     {.name = "muZero", .option = "mu-zero", .modes = kXray, .min = -kDataLimit, .max = kDataLimit,
      .defaultValue = "(the data minimum)", .help = "X-ray: the data value of zero attenuation"},
+    {.name = "doseStyle", .option = "dose-style", .type = T::Choice, .modes = kComposite,
+     .choices = "isodose|colormap", .defaultValue = "isodose",
+     .help = "A dose field: isodose bands from 50, 80, 95, 100 and 107 % of the prescription, or a "
+             "continuous colour map"},
+    {.name = "prescription", .option = "prescription", .modes = kComposite, .min = 0, .max = 1e4, .unit = "Gy",
+     .defaultValue = "0", .help = "A dose field: the prescribed dose its percentages refer to (0: its maximum)"},
+    {.name = "doseOpacity", .option = "dose-opacity", .modes = kComposite, .min = 0, .max = kMaxDoseOpacityPerMm,
+     .unit = "1/mm", .defaultValue = "0.05",
+     .help = "A dose field: extinction at the prescription (bands: times (level/100)^4; colour map: rising "
+             "from 0 at the floor)"},
+    {.name = "doseFloor", .option = "dose-floor", .modes = kComposite, .min = 0, .max = 99, .unit = "%",
+     .defaultValue = "10", .help = "A dose field, colour map: doses below this share of the prescription are "
+                                   "not drawn"},
     {.name = "size", .option = "size", .type = T::Numbers, .min = 1, .max = kMaxImageSide, .count = 2,
      .integer = true, .separator = 'x', .unit = "pixels", .defaultValue = "512x512",
      .help = "Image size WIDTHxHEIGHT (JSON: [width, height])"},

@@ -31,6 +31,16 @@ BlendMode parseBlendMode(std::string_view name) {
                               "' (known: composite, mip, minip, average, xray, iso)");
 }
 
+const char* toString(DoseRendering::Style style) {
+  return style == DoseRendering::Style::Colormap ? "colormap" : "isodose";
+}
+
+DoseRendering::Style parseDoseStyle(std::string_view name) {
+  for (DoseRendering::Style st : {DoseRendering::Style::Colormap, DoseRendering::Style::Isodose})
+    if (name == toString(st)) return st;
+  throw std::invalid_argument("unknown dose style '" + std::string(name) + "' (known: colormap, isodose)");
+}
+
 namespace {
 
 std::string shortNumber(double v) {
@@ -55,6 +65,33 @@ void checkValues(const RenderSettings& s, ImageSize size) {
     throw std::invalid_argument("render: macrocell size must be in 2..64, got " + std::to_string(s.macrocellSize));
   if (!std::isfinite(s.isoValue)) throw std::invalid_argument("render: iso value must be finite");
   if (!(s.muPerMm >= 0) || !std::isfinite(s.muPerMm)) throw std::invalid_argument("render: mu must be a non-negative number");
+  const DoseRendering& d = s.dose;
+  if (!(d.prescriptionGy >= 0) || !std::isfinite(d.prescriptionGy))
+    throw std::invalid_argument("prescription: must be a dose >= 0 Gy (0: the dose field's maximum)");
+  if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
+    throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
+  if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
+}
+
+// The fields after the first are drawn over it in composite mode only, sampled point by point.
+void checkFields(const RenderSettings& s, const Scene& scene) {
+  for (int i = 1; i < scene.size(); ++i) {
+    const Field& field = scene.fields()[std::size_t(i)];
+    const std::string name = "field '" + field.name + "'";
+    if (s.mode != BlendMode::Composite)
+      throw std::invalid_argument("mode: " + std::string(toString(s.mode)) + " projects one field; the scene's " +
+                                  name + " is drawn in composite mode only (or leave it out of the scene)");
+    if (s.preIntegrate)
+      throw std::invalid_argument("preintegrate: not available for a scene of several fields (" + name + ")");
+    if (field.kind == FieldKind::Dose && !(s.dose.prescriptionGy > 0) && !(field.volume->range().hi > 0))
+      throw std::invalid_argument("prescription: the " + name + " holds no positive dose to draw against; give "
+                                  "the prescription in Gy");
+    if (field.kind == FieldKind::Labels)
+      throw std::invalid_argument("render: " + name + " holds structure labels, which are not drawn yet");
+    if (field.kind == FieldKind::Scalar &&
+        (field.transferFunction.colourPoints().empty() || field.transferFunction.opacityPoints().empty()))
+      throw std::invalid_argument("render: composite mode needs a transfer function (" + name + ")");
+  }
 }
 
 // A step too small to render with: below kMinStepVoxels of a voxel, or one that would take more
@@ -82,10 +119,7 @@ RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scen
   checkValues(settings, size);
   scene.validate();
   const Field& field = scene.primary();
-  if (scene.size() > 1)
-    throw std::invalid_argument("render: the scene has " + std::to_string(scene.size()) +
-                                " fields; rendering more than one field is not supported yet (field '" +
-                                scene.fields()[1].name + "')");
+  checkFields(settings, scene);
   const TransferFunction& tf = field.transferFunction;
   if (settings.mode == BlendMode::Composite && (tf.colourPoints().empty() || tf.opacityPoints().empty()))
     throw std::invalid_argument("render: composite mode needs a transfer function (field '" + field.name + "')");

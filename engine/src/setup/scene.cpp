@@ -1,7 +1,10 @@
 #include "tilecast/scene.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace tilecast {
 
@@ -29,6 +32,48 @@ void checkField(const Field& field) {
 }
 
 }  // namespace
+
+double isodoseDensity(double percent) { return std::pow(percent / 100, 4); }
+
+TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy) {
+  const double rx = display.prescriptionGy > 0 ? display.prescriptionGy : maxDoseGy;
+  if (!(rx > 0) || !std::isfinite(rx))
+    throw std::invalid_argument("dose: no prescription to draw the dose against (prescription 0 and the dose field's "
+                                "maximum is " + std::to_string(maxDoseGy) + " Gy)");
+  // Extinction per mm → opacity over unitLengthMm = 1 mm.
+  auto alphaOf = [](double sigmaPerMm) { return -std::expm1(-sigmaPerMm); };
+  const double sigma = display.opacityPerMm;
+  std::vector<ColourPoint> colour;
+  std::vector<OpacityPoint> opacity;
+  if (display.style == DoseRendering::Style::Colormap) {
+    const double floor = display.floorPercent / 100 * rx;
+    const Vec3 wash[] = {{0, 0.2, 1}, {0, 0.85, 1}, {0.1, 0.9, 0.2}, {1, 0.9, 0}, {1, 0.1, 0.05}};
+    const double at[] = {display.floorPercent / 100, 0.4, 0.7, 1.0, 1.1};
+    for (int i = 0; i < 5; ++i) colour.push_back({std::max(at[i] * rx, i == 0 ? 0.0 : floor), wash[i]});
+    std::sort(colour.begin(), colour.end(), [](const ColourPoint& a, const ColourPoint& b) { return a.value < b.value; });
+    opacity = {{floor, 0.0}, {rx, alphaOf(sigma)}};
+  } else {
+    const Vec3 bands[] = {{0, 0.35, 1}, {0, 0.85, 0.9}, {0.1, 0.85, 0.15}, {1, 0.85, 0}, {1, 0.1, 0.05}};
+    opacity.push_back({0, 0.0});
+    colour.push_back({0, bands[0]});
+    for (int i = 0; i < 5; ++i) {
+      const double level = kIsodoseLevelsPercent[i] / 100 * rx;
+      // A step at the level: the band below keeps its look up to the level, the band above starts there.
+      opacity.push_back({level, opacity.back().alpha});
+      opacity.push_back({level, alphaOf(sigma * isodoseDensity(kIsodoseLevelsPercent[i]))});
+      if (i > 0) colour.push_back({level, bands[i - 1]});
+      colour.push_back({level, bands[i]});
+    }
+  }
+  TransferFunction tf(std::move(colour), std::move(opacity), 1.0);
+  tf.name = std::string("dose-") + toString(display.style);
+  return tf;
+}
+
+TransferFunction classifyingFunction(const Field& field, const RenderSettings& settings) {
+  if (field.kind != FieldKind::Dose) return field.transferFunction;
+  return doseTransferFunction(settings.dose, field.volume->range().hi);
+}
 
 Scene Scene::single(std::shared_ptr<const Volume> volume, TransferFunction transferFunction, std::string name) {
   Scene scene;

@@ -1,0 +1,335 @@
+// Scenes of several fields: a dose (or a second scalar field) on its own grid drawn over the
+// first field in composite mode, per ARCHITECTURE.md "Scenes and fields".
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "render_test_util.hpp"
+#include "setup/frame_setup.hpp"
+#include "tilecast/engine.hpp"
+#include "tilecast/quality.hpp"
+
+using namespace tilecast;
+using namespace tilecast::test;
+
+namespace {
+
+std::shared_ptr<const Volume> shared(Volume v) {
+  v.updateRange();
+  return std::make_shared<const Volume>(std::move(v));
+}
+
+Mat3 rotation(Vec3 axis, double degrees) {
+  const Vec3 u = normalize(axis);
+  const double a = degrees * M_PI / 180, c = std::cos(a), s = std::sin(a), t = 1 - c;
+  Mat3 m;
+  m.m[0][0] = t * u.x * u.x + c, m.m[0][1] = t * u.x * u.y - s * u.z, m.m[0][2] = t * u.x * u.z + s * u.y;
+  m.m[1][0] = t * u.x * u.y + s * u.z, m.m[1][1] = t * u.y * u.y + c, m.m[1][2] = t * u.y * u.z - s * u.x;
+  m.m[2][0] = t * u.x * u.z - s * u.y, m.m[2][1] = t * u.y * u.z + s * u.x, m.m[2][2] = t * u.z * u.z + c;
+  return m;
+}
+
+// Trilinear interpolation in double, clamped to the edge, written out again so that the test does
+// not share the engine's code.
+double trilinear(const Volume& v, Vec3 q) {
+  const auto& d = v.grid().dims;
+  std::int64_t lo[3], hi[3];
+  double f[3];
+  for (int a = 0; a < 3; ++a) {
+    const double x = std::min(std::max(q[a], 0.0), double(d[a] - 1));
+    lo[a] = std::min<std::int64_t>(std::int64_t(std::floor(x)), std::max<std::int64_t>(d[a] - 2, 0));
+    hi[a] = std::min<std::int64_t>(lo[a] + 1, d[a] - 1);
+    f[a] = x - double(lo[a]);
+  }
+  double sum = 0;
+  for (int c = 0; c < 8; ++c) {
+    const std::int64_t i = c & 1 ? hi[0] : lo[0], j = c & 2 ? hi[1] : lo[1], k = c & 4 ? hi[2] : lo[2];
+    const double w = (c & 1 ? f[0] : 1 - f[0]) * (c & 2 ? f[1] : 1 - f[1]) * (c & 4 ? f[2] : 1 - f[2]);
+    sum += w * v.value(i, j, k);
+  }
+  return sum;
+}
+
+// A dose of random values in [1, 70] Gy on a grid of its own spacing and orientation.
+Volume randomDose(Grid grid, std::uint32_t seed) {
+  Volume dose(grid, VoxelType::F32);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> gy(1, 70);
+  for (std::int64_t k = 0; k < grid.dims[2]; ++k)
+    for (std::int64_t j = 0; j < grid.dims[1]; ++j)
+      for (std::int64_t i = 0; i < grid.dims[0]; ++i) dose.setValue(i, j, k, gy(rng));
+  dose.updateRange();
+  return dose;
+}
+
+// The Shepp–Logan head, and a dose blob of up to 60 Gy on a rotated grid offset by a fraction of
+// a voxel, reaching beyond the head on one side.
+struct PlanScene {
+  std::shared_ptr<const Volume> ct, dose;
+  Scene scene;
+};
+
+const PlanScene& plan() {
+  static const PlanScene p = [] {
+    PlanScene s;
+    s.ct = std::make_shared<const Volume>(makeSheppLogan(32));
+    Grid g;
+    g.dims = {20, 18, 16};
+    g.spacingMm = {5, 5.5, 6};
+    g.direction = rotation({1, 2, 3}, 20);
+    g.hasPatientSpace = true;
+    g.originMm = s.ct->grid().centreMm() - g.worldFromVoxelLinear() * Vec3{7.63, 9.37, 6.5};
+    Volume dose(g, VoxelType::F32);
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+          const Vec3 d = g.worldFromVoxel({double(i), double(j), double(k)}) - (s.ct->grid().centreMm() + Vec3{20, 10, 0});
+          dose.setValue(i, j, k, 60 * std::exp(-dot(d, d) / (2 * 30.0 * 30.0)));
+        }
+    s.dose = shared(std::move(dose));
+    s.scene = Scene::single(s.ct, presetTransferFunction("ct-bone", s.ct->range(), guessHuOffset(*s.ct)), "ct");
+    s.scene.add({"dose", FieldKind::Dose, s.dose, {}});
+    return s;
+  }();
+  return p;
+}
+
+RenderSettings fixedSampling(double stepMm) {
+  RenderSettings s;
+  s.stepMm = stepMm;
+  s.ertAlpha = 0.99;
+  s.dose.prescriptionGy = 50;
+  s.dose.opacityPerMm = 0.08;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("a dose sample is the trilinear interpolation of the dose voxels at the sample's world point",
+          "[engine][fusion]") {
+  // A CT grid turned about z, a dose grid of other spacing and orientation, offset from the CT's
+  // voxels by 0.37 of its own voxel.
+  Grid ctGrid;
+  ctGrid.dims = {14, 12, 10};
+  ctGrid.spacingMm = {1.0, 1.25, 2.0};
+  ctGrid.direction = rotation({0, 0, 1}, 30);
+  ctGrid.originMm = {-6, -7, -9};
+  ctGrid.hasPatientSpace = true;
+  Grid doseGrid;
+  doseGrid.dims = {7, 6, 6};
+  doseGrid.spacingMm = {2.5, 2.5, 3.0};
+  doseGrid.direction = rotation({1, 1, 0}, -10);
+  doseGrid.originMm = ctGrid.originMm + doseGrid.worldFromVoxelLinear() * Vec3{0.37, 0.37, 0.37};
+  doseGrid.hasPatientSpace = true;
+  const auto ct = shared(makeRamp({14, 12, 10}, {1.0, 1.25, 2.0}, {1, 2, 3}, 0));
+  Volume ctPlaced = *ct;
+  ctPlaced.grid() = ctGrid;
+  Scene scene = Scene::single(shared(std::move(ctPlaced)), constantTf({1, 1, 1}, 0.1), "ct");
+  const auto dose = shared(randomDose(doseGrid, 7));
+  scene.add({"dose", FieldKind::Dose, dose, {}});
+  RenderSettings s = resolveSettings(fixedSampling(0.5), scene, {8, 8});
+  const detail::FrameSetup f = detail::makeFrameSetup(scene, Camera::orbit(ctGrid, 0, 0), s, {8, 8});
+  REQUIRE(f.overlays.size() == 1);
+  const detail::OverlayField& o = f.overlays[0];
+
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(-0.5f, 13.5f), uy(-0.5f, 11.5f), uz(-0.5f, 9.5f);
+  const Bounds3 box = doseGrid.voxelBounds();
+  int inside = 0, outside = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const detail::Vec3f p{ux(rng), uy(rng), uz(rng)};  // a sample position as the ray march holds it
+    const Vec3 world = ctGrid.worldFromVoxel({double(p.x), double(p.y), double(p.z)});
+    const Vec3 q = doseGrid.voxelFromWorld(world);
+    const bool in = q.x >= box.lo.x && q.x <= box.hi.x && q.y >= box.lo.y && q.y <= box.hi.y && q.z >= box.lo.z &&
+                    q.z <= box.hi.z;
+    const Vec3 mine = o.voxelOf(p);
+    INFO("point " << p.x << ", " << p.y << ", " << p.z);
+    CHECK(length(mine - q) < 1e-9);
+    const double margin = 1e-9;  // a point this close to the box's face may fall either way
+    const bool nearFace = std::fabs(q.x - box.lo.x) < margin || std::fabs(q.x - box.hi.x) < margin ||
+                          std::fabs(q.y - box.lo.y) < margin || std::fabs(q.y - box.hi.y) < margin ||
+                          std::fabs(q.z - box.lo.z) < margin || std::fabs(q.z - box.hi.z) < margin;
+    if (!nearFace) CHECK(o.inside(mine) == in);
+    if (!in) {
+      ++outside;
+      continue;
+    }
+    ++inside;
+    const double expected = trilinear(*dose, q);
+    CHECK(std::fabs(double(o.valueAt(mine)) - expected) <= 1e-6 * std::fabs(expected));
+  }
+  CHECK(inside > 500);
+  CHECK(outside > 500);
+}
+
+TEST_CASE("a dose that is transparent everywhere leaves the image as it was, bit for bit", "[engine][fusion]") {
+  const PlanScene& p = plan();
+  Scene faint = Scene::single(p.ct, p.scene.primary().transferFunction, "ct");
+  Volume low = *p.dose;
+  for (float& v : low.voxels<float>()) v *= 4.9f / 60;  // below 10 % of 50 Gy everywhere
+  low.updateRange();
+  faint.add({"dose", FieldKind::Dose, shared(std::move(low)), {}});
+  const Scene alone = Scene::single(p.ct, p.scene.primary().transferFunction, "ct");
+  const Camera camera = Camera::orbit(p.ct->grid(), 30, 20);
+  for (auto style : {DoseRendering::Style::Colormap, DoseRendering::Style::Isodose})
+    for (bool shade : {true, false})
+      for (bool skip : {true, false})
+        for (bool chosen : {true, false}) {
+          RenderSettings s = chosen ? RenderSettings{} : fixedSampling(1.5);
+          s.dose.prescriptionGy = 50;
+          s.dose.style = style;
+          s.shade = shade;
+          s.skipEmptySpace = skip;
+          INFO("style " << toString(style) << " shade " << shade << " skip " << skip << " chosen " << chosen);
+          const Image a = render(faint, camera, s, {40, 36});
+          const Image b = render(alone, camera, s, {40, 36});
+          CHECK(chooseSampling(faint, s, camera, {40, 36}).stepMm == chooseSampling(alone, s, camera, {40, 36}).stepMm);
+          CHECK(bitEqual(a, b));
+        }
+}
+
+TEST_CASE("a homogeneous dose alone integrates to Beer–Lambert's closed form", "[engine][fusion][analytic]") {
+  // A transparent CT box [−4, 4]³ mm inside a dose box [−6, 6]³: every ray along z crosses 8 mm of
+  // dose, whatever the step.
+  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
+  ct.grid().originMm = {-3.5, -3.5, -3.5};
+  Volume doseBox = makeBox({12, 12, 12}, {1, 1, 1}, 0.0);
+  doseBox.grid().originMm = {-5.5, -5.5, -5.5};
+  for (auto [style, gy, sigma, rgb] :
+       {std::tuple{DoseRendering::Style::Isodose, 60.0, 0.1 * std::pow(1.07, 4), Vec3{1, 0.1, 0.05}},
+        std::tuple{DoseRendering::Style::Isodose, 41.0, 0.1 * std::pow(0.80, 4), Vec3{0, 0.85, 0.9}},
+        std::tuple{DoseRendering::Style::Colormap, 50.0, 0.1, Vec3{1, 0.9, 0}}}) {
+    Volume d = doseBox;
+    for (float& v : d.voxels<float>()) v = float(gy);
+    d.updateRange();
+    Scene scene = Scene::single(shared(ct), constantTf({1, 1, 1}, 0.0), "ct");
+    scene.add({"dose", FieldKind::Dose, shared(std::move(d)), {}});
+    for (double step : {0.3, 1.0, 2.5}) {
+      RenderSettings s = fixedSampling(step);
+      s.ertAlpha = 1;
+      s.shade = false;
+      s.dose.style = style;
+      s.dose.opacityPerMm = 0.1;
+      const Image img = render(scene, orthoAlongZ(6), s, {6, 6});
+      const Image ref = renderReference(scene, orthoAlongZ(6), s, {6, 6});
+      const double alpha = 1 - std::exp(-sigma * 8);
+      INFO("style " << toString(style) << ", " << gy << " Gy, step " << step);
+      for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 6; ++x) {
+          const float* px = img.pixel(x, y);
+          const float* pr = ref.pixel(x, y);
+          CHECK(px[3] == Approx(alpha).epsilon(1e-4));
+          CHECK(pr[3] == Approx(alpha).epsilon(1e-6));
+          for (int c = 0; c < 3; ++c) {
+              CHECK(px[c] == Approx(alpha * rgb[c]).margin(2e-4));
+              CHECK(pr[c] == Approx(alpha * rgb[c]).margin(1e-6));
+            }
+        }
+    }
+  }
+}
+
+TEST_CASE("the media of the fields add up in every sample", "[engine][fusion][analytic]") {
+  // A blue CT medium and a red dose band over the same 8 mm: σ = σ_ct + σ_dose, and the colour is
+  // the extinction-weighted mean.
+  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 1.0);
+  ct.grid().originMm = {-3.5, -3.5, -3.5};
+  Volume dose = makeBox({12, 12, 12}, {1, 1, 1}, 60.0);
+  dose.grid().originMm = {-5.5, -5.5, -5.5};
+  const double ctAlpha = 0.05;  // per mm
+  const double sigmaCt = -std::log1p(-ctAlpha), sigmaDose = 0.1 * std::pow(1.07, 4);
+  Scene scene = Scene::single(shared(ct), constantTf({0, 0, 1}, ctAlpha), "ct");
+  scene.add({"dose", FieldKind::Dose, shared(dose), {}});
+  RenderSettings s = fixedSampling(0.7);
+  s.ertAlpha = 1;
+  s.shade = false;
+  s.dose.opacityPerMm = 0.1;
+  const Image img = render(scene, orthoAlongZ(6), s, {4, 4});
+  const Image ref = renderReference(scene, orthoAlongZ(6), s, {4, 4});
+  const double sigma = sigmaCt + sigmaDose, alpha = 1 - std::exp(-sigma * 8);
+  const Vec3 colour = (Vec3{0, 0, 1} * sigmaCt + Vec3{1, 0.1, 0.05} * sigmaDose) * (1 / sigma);
+  for (const Image* im : {&img, &ref}) {
+    const float* px = im->pixel(2, 2);
+    CHECK(px[3] == Approx(alpha).epsilon(1e-4));
+    for (int c = 0; c < 3; ++c) CHECK(px[c] == Approx(alpha * colour[c]).margin(2e-4));
+  }
+}
+
+TEST_CASE("with a dose field, skipping stays exact and frames are the same on any threads, tiles and schedule",
+          "[engine][fusion][invariance]") {
+  const PlanScene& p = plan();
+  const Camera camera = Camera::orbit(p.ct->grid(), 40, 15);
+  const ImageSize size{46, 38};
+  for (bool shade : {true, false}) {
+    RenderSettings s = fixedSampling(1.2);
+    s.shade = shade;
+    s.threads = 1;
+    const Image base = render(p.scene, camera, s, size);
+    RenderSettings noSkip = s;
+    noSkip.skipEmptySpace = false;
+    CHECK(bitEqual(render(p.scene, camera, noSkip, size), base));
+    RenderSettings wide = s;
+    wide.threads = 2;
+    wide.tileSize = 5;
+    CHECK(bitEqual(render(p.scene, camera, wide, size), base));
+    // Something of the dose shows: the image differs from the CT alone.
+    const Scene alone = Scene::single(p.ct, p.scene.primary().transferFunction, "ct");
+    CHECK_FALSE(bitEqual(render(alone, camera, s, size), base));
+    Engine engine(p.scene, EngineOptions{2});
+    for (Scheduler sched : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels}) {
+      FrameRequest r;
+      r.scene = p.scene;
+      r.camera = camera;
+      r.settings = s;
+      r.size = size;
+      r.refinement = Refinement::fromLevels(4);
+      r.scheduler = sched;
+      auto sink = std::make_shared<ImageAssembler>(size, r.refinement);
+      RenderHandle h = engine.render(r, sink);
+      h.wait();
+      INFO("shade " << shade << " scheduler " << int(sched));
+      CHECK(bitEqual(sink->image(), base));
+    }
+  }
+}
+
+TEST_CASE("a fused frame agrees with the reference renderer", "[engine][fusion][reference]") {
+  const PlanScene& p = plan();
+  const Camera camera = Camera::orbit(p.ct->grid(), 40, 15);
+  for (auto style : {DoseRendering::Style::Colormap, DoseRendering::Style::Isodose}) {
+    RenderSettings s;  // the quality control chooses the step
+    s.dose.prescriptionGy = 50;
+    s.dose.opacityPerMm = 0.08;
+    s.dose.style = style;
+    const Image fast = render(p.scene, camera, s, {48, 48});
+    const Image ref = renderReference(p.scene, camera, s, {48, 48});
+    INFO("style " << toString(style));
+    CHECK(compareImages(fast, ref).psnrDb >= 40);
+  }
+}
+
+TEST_CASE("dose transfer functions: bands start at their levels, the colour map at its floor", "[engine][fusion]") {
+  DoseRendering d;
+  d.prescriptionGy = 60;
+  d.opacityPerMm = 0.2;
+  const TransferFunction bands = doseTransferFunction(d, 0);
+  CHECK(bands.alpha(0.5 * 60 - 1e-6) == 0);
+  for (double pct : kIsodoseLevelsPercent) {
+    const double level = pct / 100 * 60;
+    CHECK(bands.sigmaPerMm(level) == Approx(0.2 * std::pow(pct / 100, 4)));
+    CHECK(bands.sigmaPerMm(level + 0.01) == Approx(0.2 * std::pow(pct / 100, 4)));
+  }
+  CHECK(bands.colour(61).x == 1.0);  // 100 %: yellow
+  CHECK(bands.colour(59).z == 0.15);  // 95 %: green
+  d.style = DoseRendering::Style::Colormap;
+  d.floorPercent = 20;
+  const TransferFunction wash = doseTransferFunction(d, 0);
+  CHECK(wash.alpha(12) == 0);
+  CHECK(wash.sigmaPerMm(60) == Approx(0.2));
+  CHECK(wash.sigmaPerMm(90) == Approx(0.2));
+  CHECK(wash.sigmaPerMm(36) == Approx(0.2 * 0.5).epsilon(0.05));  // alpha is linear between the points
+  d.prescriptionGy = 0;
+  CHECK(doseTransferFunction(d, 70).sigmaPerMm(70) == Approx(0.2));  // the field's maximum stands in
+  CHECK_THROWS_WITH(doseTransferFunction(d, 0), Catch::Contains("prescription"));
+}
