@@ -333,3 +333,38 @@ TEST_CASE("dose transfer functions: bands start at their levels, the colour map 
   CHECK(doseTransferFunction(d, 70).sigmaPerMm(70) == Approx(0.2));  // the field's maximum stands in
   CHECK_THROWS_WITH(doseTransferFunction(d, 0), Catch::Contains("prescription"));
 }
+
+TEST_CASE("the built-in plan gives 60 Gy at its isocentre, nothing outside the head, on a grid of its own",
+          "[engine][fusion][phantom]") {
+  const Volume head = makeSheppLogan(64);
+  const Volume dose = makeHeadDose(64);
+  const Grid& g = dose.grid();
+  CHECK(g.hasPatientSpace);
+  CHECK(g.spacingMm.x == Approx(1.3 * head.grid().spacingMm.x));
+  // Its own lattice: centred on the head, then moved by 0.37 of a dose voxel on every axis.
+  const Vec3 c = g.voxelFromWorld(head.grid().centreMm());
+  for (int a = 0; a < 3; ++a) CHECK(c[a] == Approx(0.5 * double(g.dims[std::size_t(a)] - 1) - 0.37).margin(1e-9));
+  const Vec3 iso = g.voxelFromWorld({25, -15, 20});
+  CHECK(trilinear(dose, iso) == Approx(60).epsilon(0.03));  // the voxels around it, not the point itself
+  CHECK(dose.range().hi == Approx(60).epsilon(0.1));
+  // No dose outside the head's outer ellipsoid (69 × 92 × 81 mm semi-axes); the head itself is air there.
+  std::mt19937 rng(3);
+  int outside = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const std::int64_t i = rng() % g.dims[0], j = rng() % g.dims[1], k = rng() % g.dims[2];
+    const Vec3 p = g.worldFromVoxel({double(i), double(j), double(k)});
+    const Vec3 q{p.x / 69, p.y / 92, p.z / 81};
+    if (dot(q, q) <= 1) continue;
+    ++outside;
+    CHECK(dose.value(i, j, k) == 0);
+    if (dot(q, q) > 1.2) CHECK(trilinear(head, head.grid().voxelFromWorld(p)) < -900);  // clear of the blurred edge
+  }
+  CHECK(outside > 200);
+  // Seven beams cross at the isocentre: 50 mm from it in the beams' plane only some of them pass,
+  // and 50 mm above it, beyond the field's 23 mm half height, none does.
+  const double inPlane = trilinear(dose, g.voxelFromWorld({25 - 50, -15, 20}));
+  CHECK(inPlane < 0.75 * 60);
+  CHECK(inPlane > 0.05 * 60);
+  CHECK(trilinear(dose, g.voxelFromWorld({25, -15, 20 + 50})) < 0.01 * 60);
+  CHECK_THROWS_AS(makeHeadDose(64, 0), std::invalid_argument);
+}

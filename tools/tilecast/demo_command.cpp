@@ -24,6 +24,7 @@ namespace {
 
 struct DemoOptions {
   InputOptions input;
+  DoseInputOptions dose;
   std::string bind = "tcp://127.0.0.1:5555";
   std::string size = "512x512";
   int levels = 5;
@@ -34,6 +35,22 @@ struct DemoOptions {
   std::string window = "1400x900";
   bool quiet = false;
 };
+
+// What the demo shows: INPUT with its default transfer function and --dose FILE (none for
+// --dose none); for the built-in head (the default scene) with no --dose, the built-in plan of
+// seven beams on the same head, seen through the ct-glass preset so that the dose inside shows.
+Scene demoScene(const DemoOptions& o, const std::shared_ptr<const Volume>& volume) {
+  DoseInputOptions dose = o.dose;
+  constexpr std::string_view kHead = "phantom:shepp-logan";
+  const bool builtInPlan = dose.dose.empty() && o.input.input.starts_with(kHead);
+  if (dose.dose == "none") dose.dose.clear();
+  if (builtInPlan) dose.dose = "phantom:head-dose" + o.input.input.substr(kHead.size());  // the same size
+  Scene scene = Scene::single(volume, builtInPlan ? presetTransferFunction("ct-glass", volume->range(),
+                                                                           guessHuOffset(*volume))
+                                                  : defaultTransferFunction(*volume));
+  dose.addDose(scene, o.quiet);
+  return scene;
+}
 
 // The server on its own thread for the demo's lifetime.
 class DemoServer {
@@ -52,7 +69,7 @@ class DemoServer {
       throwAsUsageError(e);
     }
     auto volume = std::make_shared<const Volume>(o.input.load(o.quiet));
-    m_server = std::make_unique<transport::Server>(Scene::single(volume, defaultTransferFunction(*volume)), s);
+    m_server = std::make_unique<transport::Server>(demoScene(o, volume), s);
     m_thread = std::thread([this] { m_server->run(); });
   }
   ~DemoServer() {
@@ -124,6 +141,10 @@ void addDemoCommand(CLI::App& app) {
   o->input.input = "phantom:shepp-logan";
   o->input.addTo(*cmd);
   cmd->get_option("INPUT")->required(false)->capture_default_str();
+  o->dose.addTo(*cmd);
+  cmd->get_option("--dose")->description(
+      "Dose volume in Gy drawn over INPUT (none: no dose; default: the built-in seven-beam plan for the built-in "
+      "head, else none)");
   cmd->add_option("--frames", o->frames, "Stop after this many complete frames, the camera turning after each (0: run until closed)")
       ->capture_default_str();
   cmd->add_option("--step", o->stepDeg, "Degrees the camera turns between frames")->capture_default_str();

@@ -165,11 +165,68 @@ Volume makeRamp(std::array<std::int64_t, 3> dims, Vec3 spacingMm, Vec3 gradient,
   return v;
 }
 
-std::vector<std::string> phantomNames() { return {"shepp-logan", "box", "slab", "sphere", "ramp"}; }
+Volume makeHeadDose(int n, int beams) {
+  checkSize(n);
+  if (beams < 1 || beams > 36) throw std::invalid_argument("head dose: beams must be in 1..36, got " + std::to_string(beams));
+  // Coarser than the head of the same size and offset from its voxels, as a planning dose grid is.
+  const double s = 1.3 * 200.0 / n;
+  const Vec3 half{75, 97.5, 85};  // mm: the head's outer ellipsoid and a margin
+  Grid g;
+  for (int a = 0; a < 3; ++a) g.dims[std::size_t(a)] = std::max<std::int64_t>(2, std::int64_t(std::ceil(2 * half[a] / s)) + 1);
+  g.spacingMm = {s, s, s};
+  for (int a = 0; a < 3; ++a) g.originMm[a] = -0.5 * double(g.dims[std::size_t(a)] - 1) * s + 0.37 * s;
+  g.hasPatientSpace = true;
+  // The head's outer ellipsoid in world mm (LPS: the phantom's y is anterior, world y posterior).
+  const Vec3 axes{69, 92, 81};
+  auto inside = [&](Vec3 p) {
+    const Vec3 q{p.x / axes.x, p.y / axes.y, p.z / axes.z};
+    return dot(q, q) <= 1;
+  };
+  // Distance from p back along −d to where the beam entered the head (p inside it).
+  auto depth = [&](Vec3 p, Vec3 d) {
+    const Vec3 q{p.x / axes.x, p.y / axes.y, p.z / axes.z}, e{d.x / axes.x, d.y / axes.y, d.z / axes.z};
+    // |q − t·e|² = 1 for the t ≥ 0 where the backward ray leaves the ellipsoid.
+    const double a = dot(e, e), b = -2 * dot(q, e), c = dot(q, q) - 1;
+    return (-b + std::sqrt(std::max(0.0, b * b - 4 * a * c))) / (2 * a);
+  };
+  const Vec3 target{25, -15, 20};
+  const double fieldHalf = 23, penumbra = 3, mu = 0.005;  // mm, mm, 1/mm
+  auto edge = [&](double u) {
+    return 0.5 * (std::erf((fieldHalf - u) / (std::sqrt(2.0) * penumbra)) +
+                  std::erf((fieldHalf + u) / (std::sqrt(2.0) * penumbra)));
+  };
+  auto dose = [&](Vec3 p) {
+    if (!inside(p)) return 0.0;
+    double sum = 0;
+    for (int b = 0; b < beams; ++b) {
+      const double theta = 2 * std::numbers::pi * b / beams;
+      const Vec3 d{std::cos(theta), std::sin(theta), 0}, across{-std::sin(theta), std::cos(theta), 0};
+      const Vec3 r = p - target;
+      sum += std::exp(-mu * depth(p, d)) * edge(dot(r, across)) * edge(r.z);
+    }
+    return sum;
+  };
+  const double scale = 60 / dose(target);  // 60 Gy at the isocentre
+  Volume v(g, VoxelType::F32);
+  auto voxels = v.voxels<float>();
+  tbb::parallel_for(std::int64_t(0), g.dims[2], [&](std::int64_t k) {
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        voxels[std::size_t(v.index(i, j, k))] =
+            float(scale * dose(g.worldFromVoxel({double(i), double(j), double(k)})));
+  });
+  v.updateRange();
+  v.name = "phantom:head-dose";
+  v.metadata.units = "GY";
+  return v;
+}
+
+std::vector<std::string> phantomNames() { return {"shepp-logan", "head-dose", "box", "slab", "sphere", "ramp"}; }
 
 Volume makePhantom(std::string_view name, int n) {
   checkSize(n);
   if (name == "shepp-logan") return makeSheppLogan(n);
+  if (name == "head-dose") return makeHeadDose(n);
   if (name == "box") return makeBox({n, n, n}, {1, 1, 1}, 1.0);
   if (name == "slab") return makeBox({n, n, std::max(1, n / 8)}, {1, 1, 1}, 1.0);
   if (name == "sphere") return makeSphere(n, 0.8, 1000, 0);
