@@ -22,8 +22,13 @@ cmake --build "$build" --target "tilecast_fuzz_$target"
 corpus=$build/corpus/$target findings=$build/findings/$target
 mkdir -p "$corpus" "$findings"
 cp -n "$root/tests/fuzz/corpus/$target/"* "$corpus/"
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# The loaders reach OpenImageIO, whose one known leak (tests/sanitizers/lsan.supp says which and
+# why) is matched only with the slow unwinder for allocations.
+unwind=""
+[ "$target" = volume_loaders ] && unwind=":fast_unwind_on_malloc=0"
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1$unwind}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-suppressions=$root/tests/sanitizers/ubsan.supp:print_stacktrace=1:halt_on_error=1}
 log=$build/fuzz-$target.log
 set +e
 "$build/tests/fuzz/tilecast_fuzz_$target" "$corpus" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
