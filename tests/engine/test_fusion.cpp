@@ -368,3 +368,30 @@ TEST_CASE("the built-in plan gives 60 Gy at its isocentre, nothing outside the h
   CHECK(trilinear(dose, g.voxelFromWorld({25, -15, 20 + 50})) < 0.01 * 60);
   CHECK_THROWS_AS(makeHeadDose(64, 0), std::invalid_argument);
 }
+
+TEST_CASE("a dose-only MIP along a voxel axis is the largest dose voxel of each column", "[engine][fusion][analytic]") {
+  // Orthographic rays along +z through the voxel centres of a centred grid (equal x and y spacing):
+  // pixel (px, py) meets the column i = n_x − 1 − px, j = n_y − 1 − py (screen right is world −x, row
+  // 0 is +y). At a step of one z spacing the samples are the column's voxel centres, so the MIP is
+  // the column's largest voxel.
+  Grid g;
+  g.dims = {24, 20, 16};
+  g.spacingMm = {2.5, 2.5, 3.0};
+  g.originMm = {-0.5 * 23 * 2.5, -0.5 * 19 * 2.5, -0.5 * 15 * 3.0};
+  g.hasPatientSpace = true;
+  const auto dose = shared(randomDose(g, 5));
+  Scene scene;
+  scene.add({"dose", FieldKind::Dose, dose, {}});
+  RenderSettings s;
+  s.mode = BlendMode::Mip;
+  s.stepMm = 3.0;
+  s.window = {0, 70};
+  const Image mip = render(scene, orthoAlongZ(20 * 2.5), s, {24, 20});
+  for (int py = 0; py < 20; ++py)
+    for (int px = 0; px < 24; ++px) {
+      double best = -1;
+      for (std::int64_t k = 0; k < 16; ++k) best = std::max(best, dose->value(23 - px, 19 - py, k));
+      INFO("pixel " << px << ", " << py);
+      CHECK(mip.valueAt(px, py) == Approx(best).epsilon(1e-5));
+    }
+}

@@ -136,9 +136,9 @@ inline double stepExtinction(float alpha) { return alpha < 1.f ? -std::log1p(-do
 
 // Composite over a scene of several fields (ARCHITECTURE.md, "Scenes and fields"): at each
 // sample, the primary field's medium and that of every other field at the same world point add
-// up, σ = Σσᵢ and c = Σσᵢcᵢ / σ, so α = 1 − Π(1 − αᵢ). Where no other field is visible the sample is
-// the primary's alone, as CompositeIntegrator composites it (one sample at a time here, which the
-// vector kernels match bit for bit). Shading takes the gradient of the densest field. Cells are
+// up, σ = Σσᵢ and c = Σσᵢcᵢ / σ, so α = 1 − Π(1 − αᵢ). Where one field alone is visible the sample is
+// that field's classification as it is: the primary's as CompositeIntegrator composites it (one
+// sample at a time here, which the vector kernels match bit for bit). Shading takes the gradient of the densest field. Cells are
 // skipped only where every field is transparent (setup/frame_setup.cpp: keepOverlaysVisible).
 template <bool Shade> struct FusedCompositeIntegrator {
   template <class S> static PixelResult integrate(const RayMarch<S>& ray) {
@@ -155,33 +155,48 @@ template <bool Shade> struct FusedCompositeIntegrator {
       const float lastScale = last ? seg.lastLen / seg.step : 1.f;
       TfEntry te = f.table.lookup(ray.sampler.sample(p.x, p.y, p.z));
       if (last) te.alpha = rescaleAlpha(te.alpha, lastScale);
-      double transmit = 1.0 - double(te.alpha);
-      const double w0 = te.alpha > 0.f ? stepExtinction(te.alpha) : 0.0;
-      double sumW = w0, r = w0 * te.r, g = w0 * te.g, b = w0 * te.b;
-      double densestW = w0;
+      // The first visible field's classification is kept as it is; the weights (two logarithms)
+      // are needed only once a second field is visible at the same point.
+      int visible = te.alpha > 0.f ? 1 : 0;
+      TfEntry first = te;
+      const OverlayField* firstField = nullptr;
+      Vec3 firstAt;
+      double transmit = 1.0 - double(te.alpha), sumW = 0, r = 0, g = 0, b = 0, densestW = -1;
       const OverlayField* densest = nullptr;
       Vec3 densestAt;
+      auto weigh = [&](const TfEntry& e, const OverlayField* field, Vec3 at) {
+        const double w = stepExtinction(e.alpha);
+        sumW += w, r += w * e.r, g += w * e.g, b += w * e.b;
+        if (w > densestW) densestW = w, densest = field, densestAt = at;
+      };
       for (const OverlayField& o : f.overlays) {
         const Vec3 q = o.voxelOf(p);
         if (!o.inside(q)) continue;  // the field is absent outside its cell box
         TfEntry e = o.table.lookup(o.valueAt(q));
         if (last) e.alpha = rescaleAlpha(e.alpha, lastScale);
         if (!(e.alpha > 0.f)) continue;
-        const double w = stepExtinction(e.alpha);
         transmit *= 1.0 - double(e.alpha);
-        sumW += w, r += w * e.r, g += w * e.g, b += w * e.b;
-        if (w > densestW) densestW = w, densest = &o, densestAt = q;
+        if (visible == 0) {
+          first = e, firstField = &o, firstAt = q;
+        } else {
+          if (visible == 1) weigh(first, firstField, firstAt);
+          weigh(e, &o, q);
+        }
+        ++visible;
       }
-      float a = te.alpha;
-      Vec3f c{te.r, te.g, te.b};
-      if (sumW != w0) {  // another field is visible here
+      if (visible == 0) return true;
+      float a = first.alpha;
+      Vec3f c{first.r, first.g, first.b};
+      if (visible > 1) {
         a = float(1.0 - transmit);
         c = {float(r / sumW), float(g / sumW), float(b / sumW)};
+        firstField = densest, firstAt = densestAt;
       }
       if (a <= 0.f) return true;
       if constexpr (Shade) {
-        c = densest ? shadeColourWorld(f, c, densest->worldGradientAt(densestAt), ray.light)
-                    : ray.template shaded<true>(c, t);
+        // The primary's gradient when it is the densest (or only) medium here, else the field's.
+        c = firstField ? shadeColourWorld(f, c, firstField->worldGradientAt(firstAt), ray.light)
+                       : ray.template shaded<true>(c, t);
       }
       return acc.add(a, c, ert);
     };
