@@ -51,8 +51,9 @@ void runFlowGraph(std::span<const int> tileLevels, int levels, int threads, cons
   // Dealt round-robin, so every heap holds some of the image's expensive tiles.
   for (std::size_t t = 0; t < tileLevels.size(); ++t) ready.push(int(t % std::size_t(slots)), {int(t), 0, 0});
   std::atomic<int> chains{0};
-  std::vector<std::unique_ptr<Node>> nodes;
+  // The graph outlives its nodes: a node's destructor removes it from its graph.
   tbb::flow::graph graph(context);
+  std::vector<std::unique_ptr<Node>> nodes;
 
   auto slotOf = [slots] { return std::clamp(tbb::this_task_arena::current_thread_index(), 0, slots - 1); };
   auto tryStartChain = [&] {
