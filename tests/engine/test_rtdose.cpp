@@ -2,9 +2,11 @@
 // offsets (relative, absolute, descending) and inconsistent frame counts.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstring>
 
 #include "dicom_test_util.hpp"
+#include "io/dicom_image.hpp"
 #include "tilecast/volume_io.hpp"
 #include "../error_text.hpp"
 
@@ -152,4 +154,17 @@ TEST_CASE("an RTDOSE whose frame count disagrees with its offsets or pixel data 
   dose.write(dir / "cut.dcm");
   dicomtest::truncateFile(dir / "cut.dcm", fs::file_size(dir / "cut.dcm") - 10);
   CHECK_THAT(errorOf([&] { loadVolume(dir / "cut.dcm"); }), Contains("cut.dcm") && Contains("PixelData"));
+}
+
+TEST_CASE("slices are ordered by position, and a position that is not a finite number is refused", "[io][dicom]") {
+  auto label = [](std::size_t i) { return "frame " + std::to_string(i); };
+  const io::SliceOrder o = io::orderSlices({7.5, -2.5, 2.5, 12.5}, label, "dose.dcm", "GridFrameOffsetVector");
+  CHECK(o.order == std::vector<std::size_t>{1, 2, 0, 3});
+  CHECK(o.spacingMm == 5.0);
+  for (double bad : {double(NAN), double(INFINITY), -double(INFINITY)})
+    CHECK_THROWS_WITH(io::orderSlices({0.0, bad, 5.0}, label, "dose.dcm", "GridFrameOffsetVector"),
+                      Catch::Contains("dose.dcm") && Catch::Contains("GridFrameOffsetVector") &&
+                          Catch::Contains("frame 1") && Catch::Contains("finite"));
+  CHECK_THROWS_WITH(io::orderSlices({0.0, 5.0, 5.0}, label, "dose.dcm", "GridFrameOffsetVector"),
+                    Catch::Contains("same position"));
 }

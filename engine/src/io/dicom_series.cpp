@@ -204,9 +204,16 @@ namespace io {
 SliceOrder orderSlices(const std::vector<double>& alongMm, const std::function<std::string(std::size_t)>& label,
                        const fs::path& blame, const std::string& field) {
   SliceOrder out;
+  // A NaN would make the order below no strict weak ordering, which the sort may not be given.
+  for (std::size_t i = 0; i < alongMm.size(); ++i)
+    if (!std::isfinite(alongMm[i]))
+      throw VolumeError(blame, field, label(i) + " has no finite position along the normal (" +
+                                          formatDouble(alongMm[i]) + ")");
   out.order.resize(alongMm.size());
   std::iota(out.order.begin(), out.order.end(), std::size_t{0});
-  std::stable_sort(out.order.begin(), out.order.end(), [&](auto a, auto b) { return alongMm[a] < alongMm[b]; });
+  // By position, equal positions in their given order (reported below as a clash).
+  std::sort(out.order.begin(), out.order.end(),
+            [&](auto a, auto b) { return alongMm[a] < alongMm[b] || (alongMm[a] == alongMm[b] && a < b); });
   if (alongMm.size() < 2) return out;
   double first = alongMm[out.order.front()], last = alongMm[out.order.back()];
   out.spacingMm = (last - first) / double(alongMm.size() - 1);
