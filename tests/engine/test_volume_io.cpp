@@ -626,3 +626,33 @@ TEST_CASE("shared data sets load with the documented geometry", "[engine][io][da
     CHECK(v.range().hi > v.range().lo);
   }
 }
+
+TEST_CASE("a PNG chunk that declares more bytes than the file holds is refused before anything is allocated",
+          "[engine][io][stack]") {
+  // The fuzz finding: a 251-byte PNG whose tEXt chunk declared 1.7 GB, which libpng allocated.
+  TempDir dir;
+  fs::create_directories(dir / "png");
+  {
+    auto out = OIIO::ImageOutput::create("png");
+    REQUIRE(out);
+    std::vector<std::uint8_t> px(4 * 4, 7);
+    REQUIRE(out->open((dir / "png/a.png").string(), OIIO::ImageSpec(4, 4, 1, OIIO::TypeDesc::UINT8)));
+    REQUIRE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    out->close();
+  }
+  CHECK(loadVolume(dir / "png").value(1, 1, 0) == 7);  // the file as written loads
+  std::string bytes;
+  {
+    std::ifstream in(dir / "png/a.png", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  REQUIRE(bytes.size() > 33);
+  // After the signature (8) and IHDR (12 + 13): a tEXt chunk declaring 1.7 GB, then the rest.
+  const std::string text = std::string("\x65\xff\xff\x00", 4) + "tEXt" + "Comment";
+  bytes.insert(33, text);
+  {
+    std::ofstream out(dir / "png/a.png", std::ios::binary | std::ios::trunc);
+    out << bytes;
+  }
+  CHECK_THROWS_WITH(loadVolume(dir / "png"), Contains("a.png") && Contains("tEXt chunk") && Contains("declares 1711275776"));
+}

@@ -2,8 +2,11 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <type_traits>
 
@@ -44,7 +47,38 @@ OIIO::TypeDesc::BASETYPE readTypeOf(io::ElementType e, OIIO::TypeDesc::BASETYPE 
   return e == io::ElementType::F32 ? OIIO::TypeDesc::FLOAT : original;
 }
 
+// A PNG's chunks as libpng will read them: each declares its length, and libpng allocates what
+// some chunks declare before it reads them (1.7 GB from a 251-byte file). Refuses a chunk that
+// runs past the end of the file, or over the format's 2^31 − 1, before OpenImageIO sees the file.
+void checkPngChunks(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  unsigned char sig[8];
+  if (!in.read(reinterpret_cast<char*>(sig), 8)) return;  // too short to be a PNG: the reader says so
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (std::memcmp(sig, kPng, 8) != 0) return;
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (ec) return;
+  std::uintmax_t at = 8;
+  unsigned char head[8];
+  while (at + 8 <= size && in.seekg(std::streamoff(at)) && in.read(reinterpret_cast<char*>(head), 8)) {
+    const std::uint32_t length = std::uint32_t(head[0]) << 24 | std::uint32_t(head[1]) << 16 |
+                                 std::uint32_t(head[2]) << 8 | std::uint32_t(head[3]);
+    std::string type;
+    for (int i = 4; i < 8; ++i) type += std::isprint(head[i]) ? char(head[i]) : '?';
+    const std::uintmax_t remain = size - at - 8;
+    if (length > 0x7fffffffu || std::uintmax_t(length) + 4 > remain)
+      throw VolumeError(file, type + " chunk",
+                        "declares " + std::to_string(length) + " bytes (at byte " + std::to_string(at) +
+                            ") but only " + std::to_string(remain >= 4 ? remain - 4 : 0) +
+                            " remain in the file: the file is corrupt or truncated");
+    if (type == "IEND") return;
+    at += 12 + std::uintmax_t(length);
+  }
+}
+
 std::unique_ptr<OIIO::ImageInput> openImage(const std::filesystem::path& file) {
+  checkPngChunks(file);
   // Alpha is no part of a voxel's value: read colours as stored, not multiplied by it (OIIO's
   // default for PNG, which would make a transparent pixel's value 0).
   OIIO::ImageSpec config;
