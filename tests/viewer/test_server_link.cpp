@@ -13,6 +13,7 @@
 #include "net/server_link.hpp"
 #include "tilecast/tilecast.hpp"
 #include "tilecast/transport/server.hpp"
+#include "../transport/loopback_server.hpp"
 
 using namespace tilecast;
 using namespace tilecast::viewer;
@@ -24,24 +25,20 @@ std::shared_ptr<const Volume> phantom() {
   return v;
 }
 
-class RunningServer {
+// Small frames of the phantom, on ephemeral ports or on the endpoint given.
+class RunningServer : public test::RunningServer {
  public:
-  explicit RunningServer(const std::string& endpoint = "tcp://127.0.0.1:*") {
+  explicit RunningServer(const std::string& endpoint = "tcp://127.0.0.1:*")
+      : test::RunningServer(options(), Scene::single(phantom()), endpoint) {}
+
+ private:
+  static transport::ServerOptions options() {
     transport::ServerOptions o;
-    o.controlEndpoint = endpoint;
     o.initial.size = {48, 40};
     o.initial.refinement = Refinement::fromLevels(3);
     o.threads = 2;
-    server = std::make_unique<transport::Server>(Scene::single(phantom()), o);
-    thread = std::thread([this] { server->run(); });
+    return o;
   }
-  ~RunningServer() {
-    server->stop();
-    thread.join();
-  }
-  std::string endpoint() const { return server->controlEndpoint(); }
-  std::unique_ptr<transport::Server> server;
-  std::thread thread;
 };
 
 // The caller's side, as the UI thread does it: events applied to a FrameView, waiting on the

@@ -117,7 +117,6 @@ bool fusedSample(const Reference& ref, const RefRay& ray, Vec3 p, double segLen,
     }
     sum += sigma;
     if (sigma > densest) densest = sigma, gradient = gradientOf();
-    return;
   };
   const double v = ref.dv.sample(p);
   if (!std::isnan(v)) {
@@ -289,7 +288,7 @@ Image renderReference(const Scene& scene, const Camera& camera, const RenderSett
   const ValueRange range = field.volume->range();
   const TransferFunction tf = detail::windowedTransferFunction(field.transferFunction, s, range);
   Reference ref{s, tf, {*field.volume, {grid.dims[0], grid.dims[1], grid.dims[2]}},
-                grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z})};
+                detail::worldGradientFromIndex(grid)};
   for (std::size_t i = 0; i < f.overlays.size(); ++i) {
     const Field& other = scene.fields()[i + 1];
     const Grid& og = other.volume->grid();

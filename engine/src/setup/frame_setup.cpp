@@ -30,7 +30,7 @@ void setGrid(FrameSetup& f, const Grid& grid) {
   f.voxelFromWorld = grid.worldFromVoxelLinear().inverse();
   f.worldOriginInVoxel = f.voxelFromWorld * (Vec3{} - grid.originMm);
   f.voxelBox = grid.voxelBounds();
-  Mat3 g = grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
+  const Mat3 g = worldGradientFromIndex(grid);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) f.worldGradientFromVoxel.m[i][j] = float(g.m[i][j]);
 }
@@ -59,8 +59,7 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.offset = voxelFromWorld * (primary.originMm - grid.originMm);
     o.box = grid.voxelBounds();
     o.table = TfTable(classifyingFunction(field, s), field.volume->range(), s.stepMm);
-    o.worldGradientFromVoxel =
-        grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
+    o.worldGradientFromVoxel = worldGradientFromIndex(grid);
     o.sample = overlaySampler(field.volume->type());
     o.gradient = overlayGradient(field.volume->type());
     f.overlays.push_back(std::move(o));

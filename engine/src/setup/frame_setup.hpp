@@ -49,6 +49,11 @@ struct FrameSetup {
   bool shade = true;
 };
 
+// ∇_world = D S⁻¹ ∇_index: a gradient in a grid's index space (value per voxel step) in world space.
+inline Mat3 worldGradientFromIndex(const Grid& grid) {
+  return grid.direction * Mat3::diagonal({1 / grid.spacingMm.x, 1 / grid.spacingMm.y, 1 / grid.spacingMm.z});
+}
+
 // The world-space ray through the centre of pixel (px, py); row 0 is the top.
 inline Ray pixelRay(const FrameSetup& f, int px, int py) {
   double u = (2.0 * (px + 0.5) / f.width - 1.0);
