@@ -22,6 +22,7 @@ add_executable(tilecast_tests
   engine/test_stability.cpp
   engine/test_scene.cpp
   engine/test_fusion.cpp
+  engine/test_clip.cpp
   engine/test_tile_grid.cpp
   engine/test_check.cpp
   engine/test_quality.cpp

@@ -46,7 +46,9 @@ SNAPSHOT_BACKOFF_MIN_S, SNAPSHOT_BACKOFF_MAX_S = 0.025, 2.0
 
 # The protocol's parameters: name -> (request, type, min, max, count, integer, choices).
 # Types: "bool", "number", "integer", "string" (one of choices), "numbers" (count of them),
-# "number or auto", "string or object" (a preset name or a transfer-function object).
+# "numbers or []" (count of them, or none), "lists of numbers" (up to MAX_LISTS[name] lists of
+# count numbers each), "number or auto", "string or object" (a preset name or a
+# transfer-function object).
 PARAMETERS = {
     "mode": ("set_params", "string", None, None, None, None, ("composite", "mip", "minip", "average", "xray", "iso")),
     "iso": ("set_params", "number", -1e30, 1e30, None, None, None),
@@ -66,6 +68,8 @@ PARAMETERS = {
     "prescription": ("set_params", "number", 0, 1e4, None, None, None),
     "doseOpacity": ("set_params", "number", 0, 20, None, None, None),
     "doseFloor": ("set_params", "number", 0, 99, None, None, None),
+    "crop": ("set_params", "numbers or []", -1e6, 1e6, 6, False, None),
+    "clip": ("set_params", "lists of numbers", -1e6, 1e6, 4, False, None),
     "size": ("set_params", "numbers", 1, MAX_SIDE, 2, True, None),
     "levels": ("set_params", "integer", 1, 8, None, True, None),
     "tile": ("set_params", "integer", 1, 256, None, True, None),
@@ -83,6 +87,7 @@ PARAMETERS = {
     "ortho": ("set_camera", "bool", None, None, None, None, None),
     "fov": ("set_camera", "number", 0.01, 170, None, None, None),
 }
+MAX_LISTS = {"clip": 6}
 
 
 def _number_ok(v, lo, hi, integer) -> bool:
@@ -106,6 +111,11 @@ def check_parameters(request: str, fields: dict) -> None:
             "string": lambda: isinstance(v, str) and v in choices,
             "numbers": lambda: isinstance(v, (list, tuple)) and len(v) == count and
             all(_number_ok(x, lo, hi, integer) for x in v),
+            "numbers or []": lambda: isinstance(v, (list, tuple)) and len(v) in (0, count) and
+            all(_number_ok(x, lo, hi, integer) for x in v),
+            "lists of numbers": lambda: isinstance(v, (list, tuple)) and len(v) <= MAX_LISTS[name] and
+            all(isinstance(g, (list, tuple)) and len(g) == count and all(_number_ok(x, lo, hi, integer) for x in g)
+                for g in v),
             "number or auto": lambda: v == "auto" or _number_ok(v, lo, hi, False),
             "string or object": lambda: isinstance(v, (str, dict)),
         }[kind]()

@@ -147,6 +147,24 @@ render-dose)
   grep -q "^space origin: (5000" far.nrrd || fail "far.nrrd has no space origin line to move"
   expect 2 "^tilecast: --dose: .*overlap" -- "$tc" render phantom:shepp-logan:32 --dose far.nrrd -o a.png
   ;;
+render-clip)
+  # A repeated --clip is several planes; one plane through the middle halves what is drawn, two
+  # cut more, and a crop box around the whole head changes nothing.
+  "$tc" render phantom:shepp-logan:32 --size 24x24 -q -o whole.png || fail "plain render failed"
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --size 24x24 --clip 1,0,0,0 -q -o one.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --size 24x24 --clip 1,0,0,0 --clip 0,0,1,5 -q -o two.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --size 24x24 --crop -500,500,-500,500,-500,500 -q -o around.png
+  cmp -s whole.png one.png && fail "--clip changed nothing"
+  cmp -s one.png two.png && fail "a second --clip changed nothing"
+  cmp -s whole.png around.png || fail "a crop box around the whole head changed the image"
+  expect 2 "^tilecast: --clip: plane 1 has a zero normal" -- "$tc" render phantom:shepp-logan:32 --clip 0,0,0,1 -o a.png
+  expect 2 "^tilecast: --clip: list 2: expected 4 numbers" -- \
+    "$tc" render phantom:shepp-logan:32 --clip 0,0,1,1 --clip 0,1 -o a.png
+  expect 2 "^tilecast: --crop: Y0 must be below Y1" -- "$tc" render phantom:shepp-logan:32 --crop 0,1,5,2,0,1 -o a.png
+  expect 2 "^tilecast: --clip: at most 6 lists" -- "$tc" serve phantom:shepp-logan:32 --bind tcp://127.0.0.1:0 \
+    --pub tcp://127.0.0.1:0 --clip 0,0,1,1 --clip 0,0,1,1 --clip 0,0,1,1 --clip 0,0,1,1 --clip 0,0,1,1 \
+    --clip 0,0,1,1 --clip 0,0,1,1
+  ;;
 phantom-info-convert)
   expect 0 "" -- "$tc" phantom shepp-logan --size 24 -o sl.nrrd
   expect 0 "dims: +24 x 24 x 24" -- "$tc" info sl.nrrd

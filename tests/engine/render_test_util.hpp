@@ -1,8 +1,10 @@
 // Cameras and helpers shared by the render tests.
 #pragma once
 
+#include <cmath>
 #include <cstring>
 
+#include "tilecast/engine.hpp"
 #include "tilecast/tilecast.hpp"
 
 namespace tilecast::test {
@@ -37,8 +39,34 @@ inline Image renderReference(const Volume& volume, const TransferFunction& tf, c
   return tilecast::renderReference(sceneOf(volume, tf), camera, settings, size, options);
 }
 
+// The rotation by `degrees` about `axis` (Rodrigues), for grids with a direction matrix.
+inline Mat3 rotation(Vec3 axis, double degrees) {
+  const Vec3 u = normalize(axis);
+  const double a = degrees * M_PI / 180, c = std::cos(a), s = std::sin(a), t = 1 - c;
+  Mat3 m;
+  m.m[0][0] = t * u.x * u.x + c, m.m[0][1] = t * u.x * u.y - s * u.z, m.m[0][2] = t * u.x * u.z + s * u.y;
+  m.m[1][0] = t * u.x * u.y + s * u.z, m.m[1][1] = t * u.y * u.y + c, m.m[1][2] = t * u.y * u.z - s * u.x;
+  m.m[2][0] = t * u.x * u.z - s * u.y, m.m[2][1] = t * u.y * u.z + s * u.x, m.m[2][2] = t * u.z * u.z + c;
+  return m;
+}
+
 inline TransferFunction constantTf(Vec3 rgb, double alphaPerMm) {
   return TransferFunction({{0, rgb}}, {{0, alphaPerMm}}, 1.0);
+}
+
+// A progressive frame of `levels` levels on `engine`, assembled as a viewer would.
+inline Image progressiveFrame(Engine& engine, const Scene& scene, const Camera& camera, const RenderSettings& settings,
+                              ImageSize size, Scheduler scheduler, int levels = 4) {
+  FrameRequest r;
+  r.scene = scene;
+  r.camera = camera;
+  r.settings = settings;
+  r.size = size;
+  r.refinement = Refinement::fromLevels(levels);
+  r.scheduler = scheduler;
+  auto sink = std::make_shared<ImageAssembler>(size, r.refinement);
+  engine.render(r, sink).wait();
+  return sink->image();
 }
 
 // Colour and value planes equal bit for bit (NaN payloads included).

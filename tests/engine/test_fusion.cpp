@@ -20,16 +20,6 @@ std::shared_ptr<const Volume> shared(Volume v) {
   return std::make_shared<const Volume>(std::move(v));
 }
 
-Mat3 rotation(Vec3 axis, double degrees) {
-  const Vec3 u = normalize(axis);
-  const double a = degrees * M_PI / 180, c = std::cos(a), s = std::sin(a), t = 1 - c;
-  Mat3 m;
-  m.m[0][0] = t * u.x * u.x + c, m.m[0][1] = t * u.x * u.y - s * u.z, m.m[0][2] = t * u.x * u.z + s * u.y;
-  m.m[1][0] = t * u.x * u.y + s * u.z, m.m[1][1] = t * u.y * u.y + c, m.m[1][2] = t * u.y * u.z - s * u.x;
-  m.m[2][0] = t * u.x * u.z - s * u.y, m.m[2][1] = t * u.y * u.z + s * u.x, m.m[2][2] = t * u.z * u.z + c;
-  return m;
-}
-
 // Trilinear interpolation in double, clamped to the edge, written out again so that the test does
 // not share the engine's code.
 double trilinear(const Volume& v, Vec3 q) {
@@ -278,18 +268,8 @@ TEST_CASE("with a dose field, skipping stays exact and frames are the same on an
     CHECK_FALSE(bitEqual(render(alone, camera, s, size), base));
     Engine engine(p.scene, EngineOptions{2});
     for (Scheduler sched : {Scheduler::FlowGraph, Scheduler::Queues, Scheduler::Levels}) {
-      FrameRequest r;
-      r.scene = p.scene;
-      r.camera = camera;
-      r.settings = s;
-      r.size = size;
-      r.refinement = Refinement::fromLevels(4);
-      r.scheduler = sched;
-      auto sink = std::make_shared<ImageAssembler>(size, r.refinement);
-      RenderHandle h = engine.render(r, sink);
-      h.wait();
       INFO("shade " << shade << " scheduler " << int(sched));
-      CHECK(bitEqual(sink->image(), base));
+      CHECK(bitEqual(progressiveFrame(engine, p.scene, camera, s, size, sched), base));
     }
   }
 }

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <random>
+#include <vector>
 
 #include "tilecast/camera.hpp"
 #include "tilecast/geometry.hpp"
@@ -74,6 +75,49 @@ TEST_CASE("ray-box clipping never yields NaN and agrees with point sampling", "[
       }
     }
   }
+}
+
+TEST_CASE("clipping a ray by half-spaces keeps exactly the points in all of them", "[engine][geometry][clip]") {
+  // Parallel to a plane: kept whole on its kept side (the plane itself included), else nothing.
+  const HalfSpace floor{{0, 0, 1}, 2};
+  const HalfSpace planes[] = {floor};
+  CHECK(clipRay({{0, 0, 3}, {1, 0, 0}}, planes, {-5, 5}).t1 == 5);
+  CHECK(clipRay({{0, 0, 2}, {1, 0, 0}}, planes, {-5, 5}).t0 == -5);
+  CHECK(clipRay({{0, 0, 1.5}, {1, 0, 0}}, planes, {-5, 5}).empty());
+  // Across it: cut at the plane, from either side.
+  CHECK(clipRay({{0, 0, 0}, {0, 0, 1}}, planes, {0, 10}).t0 == 2);
+  CHECK(clipRay({{0, 0, 0}, {0, 0, -1}}, planes, {-10, 0}).t1 == -2);
+  CHECK(clipRay({{0, 0, 0}, {0, 0, 1}}, {}, {1, 3}).t1 == 3);  // no plane: the interval as it was
+  // Random rays and planes: the ends of the interval are in every half-space, and the points just
+  // outside it are not in one of them (or beyond the interval given).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-2, 2);
+  int kept = 0;
+  for (int n = 0; n < 2000; ++n) {
+    std::vector<HalfSpace> hs(std::size_t(1 + n % 4));
+    for (HalfSpace& h : hs) h = {{u(rng), u(rng), u(rng)}, u(rng)};
+    const Ray ray{{u(rng), u(rng), u(rng)}, normalize(Vec3{u(rng), u(rng), u(rng)})};
+    const Interval given{-3, 3};
+    const Interval in = clipRay(ray, hs, given);
+    CHECK_FALSE(std::isnan(in.t0));
+    CHECK_FALSE(std::isnan(in.t1));
+    auto inside = [&](double t) {
+      const Vec3 p = ray.origin + ray.dir * t;
+      for (const HalfSpace& h : hs)
+        if (dot(h.normal, p) < h.offset - 1e-9) return false;
+      return t >= given.t0 - 1e-12 && t <= given.t1 + 1e-12;
+    };
+    if (in.empty()) {
+      for (int i = 0; i <= 60; ++i) CHECK_FALSE(inside(-3 + 0.1 * i + 1e-7));
+      continue;
+    }
+    ++kept;
+    CHECK(inside(in.t0));
+    CHECK(inside(in.t1));
+    CHECK_FALSE(inside(in.t0 - 1e-6));
+    CHECK_FALSE(inside(in.t1 + 1e-6));
+  }
+  CHECK(kept > 300);
 }
 
 TEST_CASE("grid transforms round-trip with a direction matrix", "[engine][geometry]") {

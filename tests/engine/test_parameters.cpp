@@ -154,6 +154,61 @@ TEST_CASE("conflicting and meaningless parameters are refused, naming one of the
   CHECK(look.view.lookAt);
 }
 
+TEST_CASE("crop boxes and clip planes: JSON, command line, none, and the refusals", "[engine][parameters][clip]") {
+  const auto P = ParameterRequest::Params;
+  FrameParameters p = applied(json(R"({"crop": [-10, 10, -20, 5, 0, 30], "clip": [[0, 0, 1, 4], [1, -1, 0, -2.5]]})", P));
+  CHECK(p.settings.cropped);
+  CHECK(p.settings.crop.lo.y == -20);
+  CHECK(p.settings.crop.hi.z == 30);
+  REQUIRE(p.settings.clipPlanes.size() == 2);
+  CHECK(p.settings.clipPlanes[1].normal.y == -1);
+  CHECK(p.settings.clipPlanes[1].offsetMm == -2.5);
+  // [] takes them away again; a request without them leaves them as they are.
+  applyParameters(json(R"({"shade": false})", P), p);
+  CHECK(p.settings.clipPlanes.size() == 2);
+  applyParameters(json(R"({"crop": [], "clip": []})", P), p);
+  CHECK_FALSE(p.settings.cropped);
+  CHECK(p.settings.clipPlanes.empty());
+  // The command line: a repeated --clip arrives as "a,b,c,d;e,f,g,h"; "none" is none.
+  ParameterSet text;
+  text.setText("crop", "-10,10,-20,5,0,30");
+  text.setText("clip", "0,0,1,4;1,-1,0,-2.5");
+  FrameParameters q = applied(text);
+  CHECK(q.settings.crop.lo.x == p.settings.crop.lo.x);
+  CHECK(q.settings.clipPlanes.size() == 2);
+  text.setText("crop", "none");
+  text.setText("clip", "none");
+  applyParameters(text, q);
+  CHECK_FALSE(q.settings.cropped);
+  CHECK(q.settings.clipPlanes.empty());
+  struct Bad {
+    const char* body;
+    const char* says;
+  };
+  for (Bad b : {Bad{R"({"crop": [1, 0, 0, 1, 0, 1]})", "crop: X0 must be below X1"},
+                Bad{R"({"crop": [0, 1, 0, 1, 5, 5]})", "crop: Z0 must be below Z1"},
+                Bad{R"({"crop": [0, 1, 0, 1]})", "crop: expected an array of 6 numbers or []"},
+                Bad{R"({"crop": [0, 1, 0, 1, 0, 1e9]})", "crop: value 6 must be in"},
+                Bad{R"({"clip": [0, 0, 1, 4]})", "clip: list 1 must be an array of 4 numbers"},
+                Bad{R"({"clip": [[0, 0, 1]]})", "clip: list 1 must be an array of 4 numbers"},
+                Bad{R"({"clip": [[0, 0, 1, 4], [0, "z", 1, 4]]})", "clip: list 2 value 2 is not a number"},
+                Bad{R"({"clip": [[0, 0, 0, 4]]})", "clip: plane 1 has a zero normal"},
+                Bad{R"({"clip": {"n": 1}})", "clip: expected an array of arrays"},
+                Bad{R"({"clip": [[0,0,1,0],[0,0,1,0],[0,0,1,0],[0,0,1,0],[0,0,1,0],[0,0,1,0],[0,0,1,0]]})",
+                    "clip: at most 6 lists of 4 numbers"}}) {
+    INFO(b.body);
+    CHECK_THAT(errorOf([&] { applied(json(b.body, P)); }), StartsWith(b.says));
+  }
+  ParameterSet t;
+  for (auto [name, value, says] : {std::tuple{"clip", "0,0,1", "list 1: expected 4 numbers"},
+                                   std::tuple{"clip", "0,0,1,2;", "list 2: expected 4 numbers"},
+                                   std::tuple{"clip", "0,0,1,1e9", "list 1 value 4 must be in"},
+                                   std::tuple{"crop", "0,1,0,1,0", "expected 6 numbers"}}) {
+    INFO(value);
+    CHECK_THAT(errorOf([&, n = name, v = value] { t.setText(n, v); }), StartsWith(std::string(name) + ": " + says));
+  }
+}
+
 TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever chose it",
           "[engine][parameters][step]") {
   // Finding 6 of issue 12: 1e-300 mm passed a >= 0 check, became 0 as a float and rendered

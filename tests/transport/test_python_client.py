@@ -395,10 +395,13 @@ class TrustNothingTest(unittest.TestCase):
         self.assertEqual(bytes(f.rgba), before)
 
     def test_check_parameters_names_the_field(self):
-        tc.check_parameters("set_params", {"step": 0.5, "size": [64, 32], "background": [0, 0.5, 1]})
+        tc.check_parameters("set_params", {"step": 0.5, "size": [64, 32], "background": [0, 0.5, 1],
+                                           "crop": [-10, 10, -5, 5, 0, 20], "clip": [[0, 0, 1, 4], [1, 0, 0, -3]]})
+        tc.check_parameters("set_params", {"crop": [], "clip": []})
         for fields, name in (({"stepMm": 1}, "stepMm"), ({"background": [1e308, 0, 0]}, "background"),
                              ({"size": [16384, 16]}, "size"), ({"shade": 1}, "shade"), ({"mode": "x"}, "mode"),
-                             ({"azimuth": 1}, "azimuth")):
+                             ({"azimuth": 1}, "azimuth"), ({"crop": [0, 1, 0, 1]}, "crop"),
+                             ({"clip": [0, 0, 1, 4]}, "clip"), ({"clip": [[0, 0, 1, 4]] * 7}, "clip")):
             with self.assertRaisesRegex(ValueError, "^" + name, msg=str(fields)):
                 tc.check_parameters("set_params", fields)
         with self.assertRaisesRegex(ValueError, "^azimuth"):
@@ -613,8 +616,11 @@ class ServerTest(unittest.TestCase):
         for p in json.loads(out):
             kind = p["type"]
             table[p["name"]] = (p["request"], kind, p.get("min"), p.get("max"), p.get("count"),
-                                p.get("integer") if kind in ("integer", "numbers") else None,
+                                p.get("integer") if kind in ("integer", "numbers", "numbers or []",
+                                                             "lists of numbers") else None,
                                 tuple(p["choices"]) if "choices" in p else None)
+            if "maxLists" in p:
+                self.assertEqual(tc.MAX_LISTS.get(p["name"]), p["maxLists"], f"parameter {p['name']}: lists")
         mine = {k: tuple(None if x is None else x for x in v) for k, v in tc.PARAMETERS.items()}
         self.assertEqual(sorted(mine), sorted(table), "parameter names differ from `tilecast params --json`")
         for name in table:

@@ -86,6 +86,35 @@ TEST_CASE("a served frame of a CT with a dose equals the offline render, through
   CHECK_THAT(v.request(R"({"type": "set_params", "mode": "mip"})", 5000), Catch::Contains("'dose'"));
 }
 
+TEST_CASE("a crop box and clip planes set over the wire cut the served frame as they cut the offline one",
+          "[transport][server][clip]") {
+  ServerOptions o = smallFrames();
+  RunningServer rs(o);
+  Subscriber v(viewer(rs.endpoint()));
+  const Vec3 c = phantom()->grid().centreMm();
+  const json request = {{"type", "set_params"},
+                        {"crop", {c.x - 20, c.x + 20, c.y - 30, c.y + 5, c.z - 30, c.z + 30}},
+                        {"clip", {{1, 0, 1, c.x + c.z - 3}}}};
+  json reply = json::parse(v.request(request.dump(), 5000));
+  REQUIRE(reply["type"] == "ok");
+  std::uint64_t epoch = v.setCamera(30, 10, 1.2);
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  RenderSettings s = o.initial.settings;
+  s.cropped = true;
+  s.crop = {{c.x - 20, c.y - 30, c.z - 30}, {c.x + 20, c.y + 5, c.z + 30}};
+  s.clipPlanes = {{{1, 0, 1}, c.x + c.z - 3}};
+  const Scene scene = Scene::single(phantom(), defaultTransferFunction(*phantom()));
+  CHECK(v.image().rgba8() == reference(scene, s, o, 30, 10, 1.2));
+  CHECK(v.image().rgba8() != reference(phantom(), o, 30, 10, 1.2));
+  // [] takes both away: the whole phantom again.
+  reply = json::parse(v.request(R"({"type": "set_params", "crop": [], "clip": []})", 5000));
+  REQUIRE(reply["type"] == "ok");
+  epoch = reply["epoch"].get<std::uint64_t>();
+  REQUIRE(v.waitForComplete(epoch, 20000));
+  CHECK(v.image().rgba8() == reference(phantom(), o, 30, 10, 1.2));
+  CHECK_THAT(v.request(R"({"type": "set_params", "clip": [[0, 0, 0, 1]]})", 5000), Catch::Contains("zero normal"));
+}
+
 TEST_CASE("a viewer that changes the camera at once is sent nothing of the old frame", "[transport][server]") {
   ServerOptions o = smallFrames();
   RunningServer rs(o);

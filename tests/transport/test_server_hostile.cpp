@@ -92,6 +92,11 @@ TEST_CASE("a server answers every hostile value of every field with an error nam
                                R"(": )" + value + "}";
       const json r = raw.ask(body);
       INFO(body.substr(0, 120) << " -> " << r.dump().substr(0, 200));
+      // [] is "none" for a crop box or a list of clip planes, and only there.
+      if (value == "[]" && (p.type == ParameterType::OptionalNumbers || p.type == ParameterType::NumberLists)) {
+        CHECK(r["type"] == "ok");
+        continue;
+      }
       CHECK(r["type"] == "error");
       CHECK_THAT(r["message"].get<std::string>(), Catch::StartsWith(std::string(p.name) + ":"));
       ++asked;

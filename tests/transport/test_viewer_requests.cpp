@@ -90,6 +90,12 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   // ... and step, under set_params' name for it.
   ask(s, {{"type", "set_params"}, {"step", 0.5}});
   CHECK(ask(s, {{"type", "histogram"}})["params"]["step"] == 0.5);
+  // ... and crop and clip, in the forms set_params takes.
+  CHECK(ask(s, {{"type", "histogram"}})["params"]["crop"] == json::array());
+  const json crop = {-5, 5, -6, 6, -7, 7}, clip = {{0, 0, 1, 2.5}, {1, 1, 0, -3}};
+  ask(s, {{"type", "set_params"}, {"crop", crop}, {"clip", clip}});
+  CHECK(ask(s, {{"type", "histogram"}})["params"]["crop"] == crop);
+  CHECK(ask(s, {{"type", "histogram"}})["params"]["clip"] == clip);
   // Hardened like every request: the field at fault first, unknown fields refused.
   const json bad = ask(s, {{"type", "histogram"}, {"bins", 0}});
   CHECK(bad["type"] == "error");

@@ -23,7 +23,9 @@ std::string rangeText(const ParameterDescription& p) {
     case ParameterType::Number:
     case ParameterType::Integer:
     case ParameterType::NumberOrAuto:
-    case ParameterType::Numbers: s << p.min << ".." << p.max; break;
+    case ParameterType::Numbers:
+    case ParameterType::OptionalNumbers:
+    case ParameterType::NumberLists: s << p.min << ".." << p.max; break;
     case ParameterType::Choice: {
       std::string c(p.choices);
       for (char& ch : c)
@@ -63,6 +65,11 @@ void ParameterOptions::addTo(CLI::App& app, const std::map<std::string_view, std
     const std::string flag = "--" + std::string(p.option);
     if (p.type == ParameterType::Flag && p.bare)
       entry->option = groups[group]->add_flag(flag, entry->flag, helpOf(p, ""));
+    else if (p.type == ParameterType::NumberLists)
+      entry->option = groups[group]->add_option(flag, entry->texts, helpOf(p, defaultText))
+                          ->type_size(1)
+                          ->allow_extra_args(false)
+                          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
     else
       entry->option = groups[group]->add_option(flag, entry->text, helpOf(p, defaultText));
     m_entries.emplace(std::string(p.name), std::move(entry));
@@ -79,6 +86,12 @@ ParameterSet ParameterOptions::given() const {
   try {
     for (const auto& [name, entry] : m_entries) {
       if (entry->option->count() == 0) continue;
+      if (entry->description->type == ParameterType::NumberLists) {
+        std::string joined;
+        for (const std::string& t : entry->texts) joined += (joined.empty() ? "" : ";") + t;
+        set.setText(name, joined);
+        continue;
+      }
       set.setText(name, entry->description->bare ? (entry->flag ? "on" : "off") : entry->text);
     }
   } catch (const std::exception& e) {

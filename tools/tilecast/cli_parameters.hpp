@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -29,6 +30,7 @@ class ParameterOptions {
     const ParameterDescription* description = nullptr;
     CLI::Option* option = nullptr;
     std::string text;
+    std::vector<std::string> texts;  // NumberLists: one per time the option is given
     bool flag = false;
   };
   // Stable addresses: CLI11 writes into the entries while it parses.

@@ -17,6 +17,8 @@ const char* typeName(ParameterType t) {
     case ParameterType::Choice: return "string";
     case ParameterType::Numbers: return "numbers";
     case ParameterType::NumberOrAuto: return "number or auto";
+    case ParameterType::OptionalNumbers: return "numbers or []";
+    case ParameterType::NumberLists: return "lists of numbers";
     case ParameterType::TransferFunction: return "string or object";
   }
   return "?";
@@ -43,6 +45,11 @@ std::string range(const ParameterDescription& p) {
       return out + ", {...}";
     }
     case ParameterType::Numbers: return std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max);
+    case ParameterType::OptionalNumbers:
+      return std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max) + ", or []";
+    case ParameterType::NumberLists:
+      return "up to " + std::to_string(p.maxLists) + " × (" + std::to_string(p.count) + " × " + number(p.min) +
+             " … " + number(p.max) + ")";
     default: return number(p.min) + " … " + number(p.max);
   }
 }
@@ -61,15 +68,18 @@ nlohmann::ordered_json asJson() {
     for (BlendMode m : {BlendMode::Composite, BlendMode::Mip, BlendMode::MinIp, BlendMode::Average, BlendMode::Xray,
                         BlendMode::Iso})
       if (p.modes & modeBit(m)) j["modes"].push_back(toString(m));
-    if (p.type == ParameterType::Number || p.type == ParameterType::Integer || p.type == ParameterType::Numbers ||
+    const bool lists = p.type == ParameterType::Numbers || p.type == ParameterType::OptionalNumbers ||
+                       p.type == ParameterType::NumberLists;
+    if (lists || p.type == ParameterType::Number || p.type == ParameterType::Integer ||
         p.type == ParameterType::NumberOrAuto) {
       j["min"] = p.min;
       j["max"] = p.max;
     }
-    if (p.type == ParameterType::Numbers) {
+    if (lists) {
       j["count"] = p.count;
       j["integer"] = p.integer;
     }
+    if (p.type == ParameterType::NumberLists) j["maxLists"] = p.maxLists;
     if (p.type == ParameterType::Integer) j["integer"] = true;
     if (p.type == ParameterType::Choice) {
       j["choices"] = nlohmann::ordered_json::array();

@@ -29,11 +29,14 @@ json gridJson(const Grid& g) {
 
 json paramsJson(const RenderSettings& s) {
   const Lighting& l = s.lighting;
+  json crop = json::array(), clip = json::array();
+  if (s.cropped) crop = {s.crop.lo.x, s.crop.hi.x, s.crop.lo.y, s.crop.hi.y, s.crop.lo.z, s.crop.hi.z};
+  for (const ClipPlane& c : s.clipPlanes) clip.push_back({c.normal.x, c.normal.y, c.normal.z, c.offsetMm});
   return {{"mode", toString(s.mode)}, {"shade", s.shade},
           {"light", {l.ambient, l.diffuse, l.specular, l.shininess}},
           {"quality", s.qualityDb}, {"step", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate},
           // NaN (chosen for the quality target) has no JSON spelling: null says the same.
-          {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}};
+          {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}, {"crop", crop}, {"clip", clip}};
 }
 
 }  // namespace

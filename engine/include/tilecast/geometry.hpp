@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <span>
 
 namespace tilecast {
 
@@ -112,5 +113,16 @@ struct Interval {
 /// inside the box (t0 is clamped to tMin). Never produces NaN.
 Interval clipRay(const Ray& ray, const Bounds3& box, double tMin = 0.0,
                  double tMax = INFINITY);
+
+/// The closed half-space normal·p ≥ offset: the side of the plane normal·p = offset that the
+/// normal points to.
+struct HalfSpace {
+  Vec3 normal;
+  double offset = 0;
+};
+
+/// The part of `in` on which the ray lies in every half-space (closed); `in` itself for none. A
+/// ray parallel to a plane is kept whole or not at all by where its origin lies. Never NaN.
+Interval clipRay(const Ray& ray, std::span<const HalfSpace> keep, Interval in);
 
 }  // namespace tilecast

@@ -38,6 +38,10 @@ enum class ParameterType {
   Choice,            ///< one of `choices`
   Numbers,           ///< `count` finite numbers, each in [min, max]; JSON an array, CLI "a,b,c"
   NumberOrAuto,      ///< a number in [min, max], or "auto"
+  OptionalNumbers,   ///< like Numbers, or none: JSON [], command line "none"
+  NumberLists,       ///< up to `maxLists` lists of `count` numbers each in [min, max]: JSON an
+                     ///< array of arrays ([] for none); command line a repeated option "a,b,c"
+                     ///< (the text of several is "a,b,c;d,e,f"), or "none"
   TransferFunction,  ///< a preset name or "auto"; JSON also an object in the transfer-function
                      ///< format, the command line also a .json file
 };
@@ -66,7 +70,8 @@ struct ParameterDescription {
   ParameterRequest request = ParameterRequest::Params;
   ModeMask modes = kAllModes;  ///< where it has a meaning; elsewhere giving it is an error
   double min = 0, max = 0;     ///< Number, Integer, Numbers, NumberOrAuto: each value's range
-  int count = 1;               ///< Numbers: how many
+  int count = 1;               ///< Numbers, OptionalNumbers: how many; NumberLists: how many a list
+  int maxLists = 0;            ///< NumberLists: the most lists
   bool integer = false;        ///< Numbers: whole numbers only
   char separator = ',';        ///< Numbers on the command line ("512x512" for the size)
   bool bare = false;           ///< Flag: a bare command-line option (--ortho), not --NAME on|off
@@ -97,7 +102,8 @@ class ParameterError : public std::invalid_argument {
 /// A parsed, range-checked value. Which members are set depends on the parameter's type.
 struct ParameterValue {
   bool flag = false;             ///< Flag
-  std::vector<double> numbers;   ///< Number, Integer (one), Numbers (count); NumberOrAuto: NaN is auto
+  std::vector<double> numbers;   ///< Number, Integer (one), Numbers (count); NumberOrAuto: NaN is auto;
+                                 ///< OptionalNumbers: count or none; NumberLists: the lists one after another
   std::string text;              ///< Choice; TransferFunction: a preset name, or the JSON text
   bool json = false;             ///< TransferFunction: `text` is a function in JSON
   std::string source;            ///< TransferFunction JSON: where it came from, for messages

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string_view>
+#include <vector>
 
 #include "tilecast/geometry.hpp"
 #include "tilecast/image.hpp"
@@ -63,6 +64,16 @@ const char* toString(DoseRendering::Style style);
 /// The style of a name; throws std::invalid_argument naming the known styles for any other name.
 DoseRendering::Style parseDoseStyle(std::string_view name);
 
+/// A clip plane in world (LPS) millimetres: the points p with normal·p ≥ offsetMm are kept, the
+/// side the normal points to. The normal need not be a unit vector (offsetMm is in its units).
+struct ClipPlane {
+  Vec3 normal;
+  double offsetMm = 0;
+};
+
+/// At most this many clip planes a frame.
+inline constexpr int kMaxClipPlanes = 6;
+
 /// Everything about how a frame is rendered, except the camera, the image size and the scene.
 /// A value type. Zero and NaN mean "the default for the scene" where a field says so;
 /// resolveSettings() makes every default concrete and checks every value.
@@ -102,6 +113,12 @@ struct RenderSettings {
   bool preIntegrate = false;
   /// Composite: how the scene's dose fields are drawn.
   DoseRendering dose;
+  /// Every mode and every field: only what lies inside the crop box (world LPS mm, lo < hi on
+  /// each axis) and on the kept side of every clip plane is drawn; rays start where they enter
+  /// that region, so a cut shows the inside as it is there. No crop when `cropped` is false.
+  bool cropped = false;
+  Bounds3 crop;
+  std::vector<ClipPlane> clipPlanes;
   int threads = 0;    ///< one-shot render(): worker threads, 0 for all (an Engine has its own)
   int tileSize = 16;  ///< one-shot render(): pixels per tile, the unit of parallel work
 };

@@ -41,4 +41,21 @@ Interval clipRay(const Ray& ray, const Bounds3& box, double tMin, double tMax) {
   return {t0, t1};
 }
 
+Interval clipRay(const Ray& ray, std::span<const HalfSpace> keep, Interval in) {
+  double t0 = in.t0, t1 = in.t1;
+  for (const HalfSpace& h : keep) {
+    // normal·(o + t d) ≥ offset: t ≥ t* where the ray runs along the normal, t ≤ t* against it.
+    const double along = dot(h.normal, ray.dir), gap = h.offset - dot(h.normal, ray.origin);
+    if (along == 0.0) {
+      if (!(gap <= 0.0)) return {};
+      continue;
+    }
+    const double t = gap / along;
+    if (along > 0.0) t0 = t > t0 ? t : t0;
+    else t1 = t < t1 ? t : t1;
+    if (!(t0 <= t1)) return {};
+  }
+  return {t0, t1};
+}
+
 }  // namespace tilecast

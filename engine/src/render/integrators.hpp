@@ -22,7 +22,7 @@ template <class I> PixelResult missOf() {
 // BlockedSampler<T>).
 template <class I, class S> PixelResult tracePixel(const FrameSetup& f, const S& sampler, const Ray& ray) {
   const Ray vray = voxelRay(f, ray);
-  const Interval in = clipRay(vray, f.voxelBox, 0.0);
+  const Interval in = sampledInterval(f, vray);
   if (in.empty()) return missOf<I>();
   const Vec3 entry = vray.origin + vray.dir * in.t0;
   const RayMarch<S> march{f,

@@ -243,7 +243,7 @@ template <class I> void renderImage(const Reference& ref, const detail::FrameSet
   auto pixel = [&](int px, int py) {
     const Ray ray = detail::pixelRay(f, px, py);
     RefRay rr{detail::voxelRay(f, ray), -ray.dir, {}, 0, 0};
-    rr.in = clipRay(rr.vray, f.voxelBox, 0.0);
+    rr.in = detail::sampledInterval(f, rr.vray);
     RefPixel p = refMiss<I>();
     if (!rr.in.empty()) {
       rr.len = rr.in.t1 - rr.in.t0;

@@ -83,8 +83,14 @@ bool overlap(double a0, double a1, double b0, double b1) { return a0 <= b1 && b0
 }  // namespace
 
 Bounds3 visibleVoxelBox(const FrameSetup& f) {
-  if (f.mode == BlendMode::Composite && f.empty.enabled()) return visibleCellBox(f);
-  return f.voxelBox;
+  Bounds3 box = f.mode == BlendMode::Composite && f.empty.enabled() ? visibleCellBox(f) : f.voxelBox;
+  if (isEmptyBox(box)) return box;
+  // Nothing outside the crop box is sampled.
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = std::max(box.lo[a], f.keptBox.lo[a]);
+    box.hi[a] = std::min(box.hi[a], f.keptBox.hi[a]);
+  }
+  return box;
 }
 
 std::vector<std::uint8_t> findEmptyTiles(const FrameSetup& f, const TileGrid& tiles) {

@@ -13,7 +13,8 @@ namespace tilecast::detail {
 // The part of the volume, in voxel coordinates, that can change a pixel: the whole cell box, or,
 // in composite mode with empty-space skipping, the bounding box of the cells that are not fully
 // transparent (a ray through transparent cells only skips every sample and ends exactly like a
-// miss). Empty (lo > hi) when no cell is visible.
+// miss); within the box of the crop box, outside which nothing is sampled. Empty (lo > hi) when
+// no cell is visible.
 Bounds3 visibleVoxelBox(const FrameSetup& f);
 
 // Per tile of `tiles` (indexed as TileGrid::indexOf), 1 if no pixel-centre ray of the tile meets

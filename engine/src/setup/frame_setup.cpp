@@ -35,6 +35,37 @@ void setGrid(FrameSetup& f, const Grid& grid) {
     for (int j = 0; j < 3; ++j) f.worldGradientFromVoxel.m[i][j] = float(g.m[i][j]);
 }
 
+// A world half-space n·w ≥ D in voxel coordinates: w = W (v − g) with W = worldFromVoxel and g
+// the world origin in voxel space, so (Wᵀn)·v ≥ D + (Wᵀn)·g.
+HalfSpace voxelHalfSpace(const FrameSetup& f, Vec3 normal, double offsetMm) {
+  const Vec3 a = f.voxelFromWorld.inverse().transposed() * normal;
+  return {a, offsetMm + dot(a, f.worldOriginInVoxel)};
+}
+
+void setKeptRegion(FrameSetup& f, const RenderSettings& s) {
+  f.keptBox = f.voxelBox;
+  if (s.cropped) {
+    const Bounds3& c = s.crop;
+    for (int a = 0; a < 3; ++a) {
+      Vec3 n{};
+      n[a] = 1;
+      f.kept.push_back(voxelHalfSpace(f, n, c.lo[a]));
+      n[a] = -1;
+      f.kept.push_back(voxelHalfSpace(f, n, -c.hi[a]));
+    }
+    // The box of the crop box's corners in voxel space, within the cell box.
+    Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 w{corner & 1 ? c.hi.x : c.lo.x, corner & 2 ? c.hi.y : c.lo.y, corner & 4 ? c.hi.z : c.lo.z};
+      const Vec3 v = f.voxelFromWorld * w + f.worldOriginInVoxel;
+      for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], v[a]), b.hi[a] = std::max(b.hi[a], v[a]);
+    }
+    for (int a = 0; a < 3; ++a)
+      f.keptBox.lo[a] = std::max(f.keptBox.lo[a], b.lo[a]), f.keptBox.hi[a] = std::min(f.keptBox.hi[a], b.hi[a]);
+  }
+  for (const ClipPlane& p : s.clipPlanes) f.kept.push_back(voxelHalfSpace(f, p.normal, p.offsetMm));
+}
+
 void setShading(FrameSetup& f, const RenderSettings& s) {
   f.lighting = s.lighting;
   const double shininess = s.lighting.shininess;
@@ -159,6 +190,7 @@ FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const Render
   FrameSetup f;
   setCamera(f, camera, size);
   setGrid(f, field.volume->grid());
+  setKeptRegion(f, s);
   f.stepMm = float(s.stepMm);
   f.ertTransmission = float(1.0 - s.ertAlpha);
   setShading(f, s);

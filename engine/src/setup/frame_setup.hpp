@@ -27,6 +27,10 @@ struct FrameSetup {
   Mat3 voxelFromWorld;  // linear part
   Vec3 worldOriginInVoxel;
   Bounds3 voxelBox;
+  // The crop box and clip planes as half-spaces of voxel space (none: everything is kept), and
+  // the box of voxel space that holds every kept point (voxelBox without a crop).
+  std::vector<HalfSpace> kept;
+  Bounds3 keptBox;
   Mat3f worldGradientFromVoxel;  // ∇_world = D S⁻¹ ∇_index
   float stepMm = 1;
   float ertTransmission = 0;  // stop once transmission drops to this
@@ -65,6 +69,13 @@ inline Ray pixelRay(const FrameSetup& f, int px, int py) {
 // The ray in the primary field's voxel index space.
 inline Ray voxelRay(const FrameSetup& f, const Ray& world) {
   return {f.voxelFromWorld * world.origin + f.worldOriginInVoxel, f.voxelFromWorld * world.dir};
+}
+
+// The part of a voxel-space ray that is sampled: inside the primary's cell box, the crop box and
+// on the kept side of every clip plane.
+inline Interval sampledInterval(const FrameSetup& f, const Ray& vray) {
+  const Interval in = clipRay(vray, f.voxelBox, 0.0);
+  return f.kept.empty() || in.empty() ? in : clipRay(vray, f.kept, in);
 }
 
 // The transfer function a composite frame classifies with: the field's own, with its value axis

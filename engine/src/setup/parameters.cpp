@@ -78,6 +78,15 @@ const ParameterDescription kParameters[] = {
     {.name = "doseFloor", .option = "dose-floor", .modes = kComposite, .min = 0, .max = 99, .unit = "%",
      .defaultValue = "10", .help = "A dose field, colour map: doses below this share of the prescription are "
                                    "not drawn"},
+    {.name = "crop", .option = "crop", .type = T::OptionalNumbers, .min = -kWorldLimitMm, .max = kWorldLimitMm,
+     .count = 6, .unit = "mm", .defaultValue = "none",
+     .help = "Crop box X0,X1,Y0,Y1,Z0,Z1 in world (LPS) coordinates, X0 < X1 and so on: only what lies inside "
+             "it is drawn, in every field (JSON: 6 numbers, [] for none)"},
+    {.name = "clip", .option = "clip", .type = T::NumberLists, .min = -kWorldLimitMm, .max = kWorldLimitMm,
+     .count = 4, .maxLists = kMaxClipPlanes, .unit = "mm", .defaultValue = "none",
+     .help = "Clip plane NX,NY,NZ,D in world (LPS) coordinates: keeps the points p with N.p >= D, the side the "
+             "normal points to, in every field; up to 6, the option repeated (JSON: an array of [NX,NY,NZ,D], [] "
+             "for none)"},
     {.name = "size", .option = "size", .type = T::Numbers, .min = 1, .max = kMaxImageSide, .count = 2,
      .integer = true, .separator = 'x', .unit = "pixels", .defaultValue = "512x512",
      .help = "Image size WIDTHxHEIGHT (JSON: [width, height])"},
@@ -197,6 +206,8 @@ const char* expectation(const ParameterDescription& p) {
     case T::Choice: return "a string";
     case T::Numbers: return "an array of numbers";
     case T::NumberOrAuto: return "a number or \"auto\"";
+    case T::OptionalNumbers: return "an array of numbers, or []";
+    case T::NumberLists: return "an array of arrays of numbers";
     case T::TransferFunction: return "a preset name or a transfer-function object";
   }
   return "?";
@@ -227,11 +238,33 @@ ParameterValue fromJsonValue(const ParameterDescription& p, const nlohmann::json
       if (!isChoice(p, v.text)) throw ParameterError(name, "expected one of " + choicesText(p) + ", got " + shown(j));
       break;
     case T::Numbers:
+    case T::OptionalNumbers: {
+      const bool optional = p.type == T::OptionalNumbers;
+      if (optional && j.is_array() && j.empty()) break;  // none
       if (!j.is_array() || j.size() != std::size_t(p.count))
-        throw ParameterError(name, "expected an array of " + std::to_string(p.count) + " numbers, got " + shown(j));
+        throw ParameterError(name, "expected an array of " + std::to_string(p.count) + " numbers" +
+                                       (optional ? " or []" : "") + ", got " + shown(j));
       for (std::size_t i = 0; i < j.size(); ++i) {
         if (!j[i].is_number()) throw ParameterError(name, "value " + std::to_string(i + 1) + " is not a number");
         v.numbers.push_back(checked(p, j[i].get<double>(), p.integer, "value " + std::to_string(i + 1) + " "));
+      }
+      break;
+    }
+    case T::NumberLists:
+      if (!j.is_array()) throw wrongType();
+      if (j.size() > std::size_t(p.maxLists))
+        throw ParameterError(name, "at most " + std::to_string(p.maxLists) + " lists of " + std::to_string(p.count) +
+                                         " numbers, got " + std::to_string(j.size()));
+      for (std::size_t l = 0; l < j.size(); ++l) {
+        const std::string which = "list " + std::to_string(l + 1) + " ";
+        if (!j[l].is_array() || j[l].size() != std::size_t(p.count))
+          throw ParameterError(name, which + "must be an array of " + std::to_string(p.count) + " numbers, got " +
+                                         shown(j[l]));
+        for (std::size_t i = 0; i < j[l].size(); ++i) {
+          const std::string what = which + "value " + std::to_string(i + 1) + " ";
+          if (!j[l][i].is_number()) throw ParameterError(name, what + "is not a number");
+          v.numbers.push_back(checked(p, j[l][i].get<double>(), p.integer, what));
+        }
       }
       break;
     case T::TransferFunction:
@@ -267,6 +300,24 @@ double parseNumber(const ParameterDescription& p, std::string_view text, bool in
   return checked(p, v, integer, what);
 }
 
+// `count` numbers separated by the parameter's separator, appended to `out`; `which` names the
+// list in messages ("" or "list 2").
+void parseNumberList(const ParameterDescription& p, std::string_view text, const std::string& which,
+                     std::vector<double>& out) {
+  const std::string name(p.name);
+  std::string_view rest = text;
+  for (int i = 0; i < p.count; ++i) {
+    const std::size_t sep = rest.find(p.separator);
+    if ((sep == std::string_view::npos) != (i + 1 == p.count) || rest.substr(0, sep).empty())
+      throw ParameterError(name, (which.empty() ? "" : which + ": ") + "expected " + std::to_string(p.count) +
+                                     " numbers separated by '" + std::string(1, p.separator) + "', got " +
+                                     inQuotes(text));
+    out.push_back(parseNumber(p, rest.substr(0, sep), p.integer,
+                              (which.empty() ? "" : which + " ") + "value " + std::to_string(i + 1) + " "));
+    if (sep != std::string_view::npos) rest.remove_prefix(sep + 1);
+  }
+}
+
 ParameterValue fromTextValue(const ParameterDescription& p, std::string_view text) {
   const std::string name(p.name);
   ParameterValue v;
@@ -283,18 +334,21 @@ ParameterValue fromTextValue(const ParameterDescription& p, std::string_view tex
       if (!isChoice(p, text)) throw ParameterError(name, "expected one of " + choicesText(p) + ", got " + inQuotes(text));
       v.text = text;
       break;
-    case T::Numbers: {
+    case T::Numbers: parseNumberList(p, text, "", v.numbers); break;
+    case T::OptionalNumbers:
+      if (text != "none") parseNumberList(p, text, "", v.numbers);
+      break;
+    case T::NumberLists: {
+      if (text == "none") break;
       std::string_view rest = text;
-      for (int i = 0; i < p.count; ++i) {
-        const std::size_t sep = rest.find(p.separator);
-        if ((sep == std::string_view::npos) != (i + 1 == p.count))
-          throw ParameterError(name, "expected " + std::to_string(p.count) + " numbers separated by '" +
-                                         std::string(1, p.separator) + "', got " + inQuotes(text));
-        if (rest.substr(0, sep).empty())
-          throw ParameterError(name, "expected " + std::to_string(p.count) + " numbers separated by '" +
-                                         std::string(1, p.separator) + "', got " + inQuotes(text));
-        v.numbers.push_back(parseNumber(p, rest.substr(0, sep), p.integer, "value " + std::to_string(i + 1) + " "));
-        if (sep != std::string_view::npos) rest.remove_prefix(sep + 1);
+      for (int l = 0;; ++l) {
+        if (l == p.maxLists)
+          throw ParameterError(name, "at most " + std::to_string(p.maxLists) + " lists of " + std::to_string(p.count) +
+                                         " numbers, got more in " + inQuotes(text));
+        const std::size_t end = rest.find(';');
+        parseNumberList(p, rest.substr(0, end), p.maxLists > 1 ? "list " + std::to_string(l + 1) : "", v.numbers);
+        if (end == std::string_view::npos) break;
+        rest.remove_prefix(end + 1);
       }
       break;
     }

@@ -71,6 +71,24 @@ void checkValues(const RenderSettings& s, ImageSize size) {
   if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
     throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
   if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
+  if (s.cropped) {
+    for (int a = 0; a < 3; ++a)
+      if (!(std::isfinite(s.crop.lo[a]) && std::isfinite(s.crop.hi[a]) && s.crop.lo[a] < s.crop.hi[a]))
+        throw std::invalid_argument(std::string("crop: the box must have finite bounds with ") + "XYZ"[a] +
+                                    "0 < " + "XYZ"[a] + "1 (mm), got " + shortNumber(s.crop.lo[a]) + ", " +
+                                    shortNumber(s.crop.hi[a]));
+  }
+  if (s.clipPlanes.size() > std::size_t(kMaxClipPlanes))
+    throw std::invalid_argument("clip: at most " + std::to_string(kMaxClipPlanes) + " planes, got " +
+                                std::to_string(s.clipPlanes.size()));
+  for (std::size_t i = 0; i < s.clipPlanes.size(); ++i) {
+    const ClipPlane& c = s.clipPlanes[i];
+    const std::string which = "clip: plane " + std::to_string(i + 1) + " ";
+    if (!(std::isfinite(c.normal.x) && std::isfinite(c.normal.y) && std::isfinite(c.normal.z) &&
+          std::isfinite(c.offsetMm)))
+      throw std::invalid_argument(which + "must be finite numbers");
+    if (!(length(c.normal) > 0)) throw std::invalid_argument(which + "has a zero normal (NX,NY,NZ)");
+  }
 }
 
 // The fields after the first are drawn over it in composite mode only, sampled point by point.
