@@ -20,22 +20,30 @@ import bench_common  # noqa: E402
 
 
 def scenes(data, size):
-    out = [("built-in head, ct-glass", ["phantom:shepp-logan", "--tf", "ct-glass"], ["--dose", "phantom:head-dose"])]
+    out = [("built-in head, ct-glass", ["phantom:shepp-logan", "--tf", "ct-glass"], ["--dose", "phantom:head-dose"],
+            None)]
     hn = os.path.join(data, "hn-ct-dose")
     ct = os.path.join(hn, "ct_128x128x128_int16.raw.nhdr")
     if os.path.exists(ct):
+        names = "Brainstem,SpinalCord,RightParotid,LeftParotid,Esophagus,Larynx,Mandible,PTV56,PTV63,PTV70"
         out.append(("head-and-neck CT, ct-bone", [ct, "--tf", "ct-bone"],
-                    ["--dose", os.path.join(hn, "dose_Gy_128x128x128_float32.raw.nhdr"), "--prescription", "70"]))
+                    ["--dose", os.path.join(hn, "dose_Gy_128x128x128_float32.raw.nhdr"), "--prescription", "70"],
+                    ["--structures", os.path.join(hn, "structures_bitmask_128x128x128_uint16.raw.nhdr"),
+                     "--names", names]))
     else:
         print(f"fusion_cost: {hn} not found; the head-and-neck case is skipped")
     view = ["--size", size, "--azimuth", "30", "--elevation", "15", "--threads", "2"]
     cases = []
-    for name, anatomy, dose in out:
+    for name, anatomy, dose, structures in out:
         for skip in ("on", "off"):
             cases.append((name, "CT alone", skip, anatomy + view + ["--skip", skip]))
-            for style in ("isodose", "colormap"):
+            for style in ("isodose", "colormap", "surfaces"):
                 cases.append((name, f"+ dose, {style}", skip, anatomy + dose + ["--dose-style", style] + view +
                               ["--skip", skip]))
+            if structures:
+                cases.append((name, "+ 10 structures", skip, anatomy + structures + view + ["--skip", skip]))
+                cases.append((name, "+ dose, isodose, + 10 structures", skip,
+                              anatomy + dose + structures + view + ["--skip", skip]))
     return cases
 
 

@@ -23,6 +23,7 @@ add_executable(tilecast_tests
   engine/test_scene.cpp
   engine/test_fusion.cpp
   engine/test_clip.cpp
+  engine/test_surfaces.cpp
   engine/test_tile_grid.cpp
   engine/test_check.cpp
   engine/test_quality.cpp

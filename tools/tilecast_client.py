@@ -46,7 +46,7 @@ SNAPSHOT_BACKOFF_MIN_S, SNAPSHOT_BACKOFF_MAX_S = 0.025, 2.0
 
 # The protocol's parameters: name -> (request, type, min, max, count, integer, choices).
 # Types: "bool", "number", "integer", "string" (one of choices), "numbers" (count of them),
-# "numbers or []" (count of them, or none), "lists of numbers" (up to MAX_LISTS[name] lists of
+# "numbers or []" (count of them, or none), "list of numbers" (1 to count of them), "lists of numbers" (up to MAX_LISTS[name] lists of
 # count numbers each), "number or auto", "string or object" (a preset name or a
 # transfer-function object).
 PARAMETERS = {
@@ -64,10 +64,12 @@ PARAMETERS = {
     "window": ("set_params", "numbers", -1e30, 1e30, 2, False, None),
     "mu": ("set_params", "number", 0, 100, None, None, None),
     "muZero": ("set_params", "number", -1e30, 1e30, None, None, None),
-    "doseStyle": ("set_params", "string", None, None, None, None, ("isodose", "colormap")),
+    "doseStyle": ("set_params", "string", None, None, None, None, ("isodose", "colormap", "surfaces")),
     "prescription": ("set_params", "number", 0, 1e4, None, None, None),
     "doseOpacity": ("set_params", "number", 0, 20, None, None, None),
     "doseFloor": ("set_params", "number", 0, 99, None, None, None),
+    "isodose": ("set_params", "list of numbers", 1, 1000, 8, False, None),
+    "surfaceOpacity": ("set_params", "number", 0, 1, None, None, None),
     "crop": ("set_params", "numbers or []", -1e6, 1e6, 6, False, None),
     "clip": ("set_params", "lists of numbers", -1e6, 1e6, 4, False, None),
     "size": ("set_params", "numbers", 1, MAX_SIDE, 2, True, None),
@@ -110,6 +112,8 @@ def check_parameters(request: str, fields: dict) -> None:
             "integer": lambda: _number_ok(v, lo, hi, True),
             "string": lambda: isinstance(v, str) and v in choices,
             "numbers": lambda: isinstance(v, (list, tuple)) and len(v) == count and
+            all(_number_ok(x, lo, hi, integer) for x in v),
+            "list of numbers": lambda: isinstance(v, (list, tuple)) and 1 <= len(v) <= count and
             all(_number_ok(x, lo, hi, integer) for x in v),
             "numbers or []": lambda: isinstance(v, (list, tuple)) and len(v) in (0, count) and
             all(_number_ok(x, lo, hi, integer) for x in v),

@@ -1,5 +1,5 @@
 # End-to-end checks of the `tilecast` command: exit codes, messages, files written.
-set(cases help params keygen-serve render-default render-modes render-errors render-dose render-clip render-progressive render-repeat diff-reference phantom-info-convert load-errors raw-input info-json dvh render-annotate-session demo-headless)
+set(cases help params keygen-serve render-default render-modes render-errors render-dose render-surfaces render-clip render-progressive render-repeat diff-reference phantom-info-convert load-errors raw-input info-json dvh render-annotate-session demo-headless)
 foreach(case IN LISTS cases)
   add_test(NAME cli.${case}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${case} $<TARGET_FILE:tilecast_cli>

@@ -147,6 +147,26 @@ render-dose)
   grep -q "^space origin: (5000" far.nrrd || fail "far.nrrd has no space origin line to move"
   expect 2 "^tilecast: --dose: .*overlap" -- "$tc" render phantom:shepp-logan:32 --dose far.nrrd -o a.png
   ;;
+render-surfaces)
+  # Isodose surfaces and structures: each changes the image; what does not fit is refused by name.
+  "$tc" phantom shepp-logan --size 32 -o ct.nrrd || fail "phantom failed"
+  "$tc" render ct.nrrd --dose phantom:head-dose --size 24x24 -q -o bands.png || fail "bands failed"
+  expect 0 "" -- "$tc" render ct.nrrd --dose phantom:head-dose --dose-style surfaces --size 24x24 -q -o shells.png
+  expect 0 "" -- "$tc" render ct.nrrd --dose phantom:head-dose --dose-style surfaces --isodose 95 --size 24x24 -q -o one.png
+  cmp -s bands.png shells.png && fail "--dose-style surfaces changed nothing"
+  cmp -s shells.png one.png && fail "--isodose changed nothing"
+  # A label volume: a 48 mm cube of label 1 inside the head, in patient space.
+  printf 'NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 6 6 6\n' > labels.nrrd
+  printf 'space directions: (8,0,0) (0,8,0) (0,0,8)\nspace origin: (-20,-20,-20)\nencoding: raw\n\n' >> labels.nrrd
+  head -c 216 /dev/zero | tr '\0' '\1' >> labels.nrrd
+  expect 0 "" -- "$tc" render ct.nrrd --tf ct-glass --structures labels.nrrd --labels --names cube --size 24x24 -q -o st.png
+  "$tc" render ct.nrrd --tf ct-glass --size 24x24 -q -o plain.png || fail "plain render failed"
+  cmp -s plain.png st.png && fail "--structures changed nothing"
+  expect 2 "^tilecast: --names: needs --structures" -- "$tc" render ct.nrrd --names a,b -o a.png
+  expect 2 "^tilecast: --surface-opacity: has no meaning" -- "$tc" render ct.nrrd --surface-opacity 0.5 -o a.png
+  expect 2 "^tilecast: --isodose: has no meaning: the scene has no dose field" -- "$tc" render ct.nrrd --isodose 50 -o a.png
+  expect 1 "^tilecast: --structures: " -- "$tc" render ct.nrrd --structures nothere.nrrd -o a.png
+  ;;
 render-clip)
   # A repeated --clip is several planes; one plane through the middle halves what is drawn, two
   # cut more, and a crop box around the whole head changes nothing.

@@ -29,6 +29,12 @@ inline Scene sceneOf(const Volume& volume, const TransferFunction& tf = {}) {
   return Scene::single(std::shared_ptr<const Volume>(std::shared_ptr<const Volume>(), &volume), tf);
 }
 
+// A volume with its range updated, shared as the fields of a scene hold it.
+inline std::shared_ptr<const Volume> shared(Volume v) {
+  v.updateRange();
+  return std::make_shared<const Volume>(std::move(v));
+}
+
 // The one-shot renderers on one volume with one transfer function.
 inline Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
                     const RenderSettings& settings, ImageSize size, RenderStats* stats = nullptr) {

@@ -15,11 +15,6 @@ using namespace tilecast::test;
 
 namespace {
 
-std::shared_ptr<const Volume> shared(Volume v) {
-  v.updateRange();
-  return std::make_shared<const Volume>(std::move(v));
-}
-
 // Trilinear interpolation in double, clamped to the edge, written out again so that the test does
 // not share the engine's code.
 double trilinear(const Volume& v, Vec3 q) {
@@ -302,6 +297,16 @@ TEST_CASE("dose transfer functions: bands start at their levels, the colour map 
   }
   CHECK(bands.colour(61).x == 1.0);  // 100 %: yellow
   CHECK(bands.colour(59).z == 0.15);  // 95 %: green
+  // Levels of one's own: bands from each, coloured by their percentage.
+  DoseRendering own = d;
+  own.levelsPercent = {30, 90};
+  const TransferFunction two = doseTransferFunction(own, 0);
+  CHECK(two.alpha(0.3 * 60 - 1e-6) == 0);
+  CHECK(two.sigmaPerMm(0.3 * 60 + 1e-6) == Approx(0.2 * std::pow(0.3, 4)));
+  CHECK(two.sigmaPerMm(0.9 * 60 + 1e-6) == Approx(0.2 * std::pow(0.9, 4)));
+  CHECK(length(two.colour(55) - isodoseColour(90)) < 1e-9);
+  CHECK(length(isodoseColour(30) - kIsodoseColours[0]) == 0);  // below the first default: its colour
+  CHECK(length(isodoseColour(87.5) - (kIsodoseColours[1] * 0.5 + kIsodoseColours[2] * 0.5)) < 1e-12);
   d.style = DoseRendering::Style::Colormap;
   d.floorPercent = 20;
   const TransferFunction wash = doseTransferFunction(d, 0);

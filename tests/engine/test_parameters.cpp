@@ -209,6 +209,25 @@ TEST_CASE("crop boxes and clip planes: JSON, command line, none, and the refusal
   }
 }
 
+TEST_CASE("isodose levels: a list of ascending percentages, refused where it means nothing",
+          "[engine][parameters][surfaces]") {
+  const auto P = ParameterRequest::Params;
+  FrameParameters p = applied(json(R"({"isodose": [90, 100.5]})", P));
+  CHECK(p.settings.dose.levelsPercent == std::vector<double>{90, 100.5});
+  ParameterSet t;
+  t.setText("isodose", "20,50,107");
+  CHECK(applied(t).settings.dose.levelsPercent == std::vector<double>{20, 50, 107});
+  for (auto [body, says] : {std::pair{R"({"isodose": []})", "isodose: expected an array of 1 to 8 numbers"},
+                            std::pair{R"({"isodose": [1,2,3,4,5,6,7,8,9]})", "isodose: expected an array of 1 to 8"},
+                            std::pair{R"({"isodose": [50, 40]})", "isodose: levels must be ascending"},
+                            std::pair{R"({"isodose": [0]})", "isodose: value 1 must be in 1..1000"},
+                            std::pair{R"({"isodose": [95], "doseStyle": "colormap"})", "isodose: has no meaning for the colormap"}}) {
+    INFO(body);
+    CHECK_THAT(errorOf([&, b = body] { applied(json(b, P)); }), StartsWith(says));
+  }
+  CHECK_THAT(errorOf([&] { t.setText("isodose", "50,,60"); }), StartsWith("isodose: expected 1 to 8 numbers"));
+}
+
 TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever chose it",
           "[engine][parameters][step]") {
   // Finding 6 of issue 12: 1e-300 mm passed a >= 0 check, became 0 as a float and rendered

@@ -616,7 +616,7 @@ class ServerTest(unittest.TestCase):
         for p in json.loads(out):
             kind = p["type"]
             table[p["name"]] = (p["request"], kind, p.get("min"), p.get("max"), p.get("count"),
-                                p.get("integer") if kind in ("integer", "numbers", "numbers or []",
+                                p.get("integer") if kind in ("integer", "numbers", "numbers or []", "list of numbers",
                                                              "lists of numbers") else None,
                                 tuple(p["choices"]) if "choices" in p else None)
             if "maxLists" in p:

@@ -6,6 +6,11 @@
 
 #include <unistd.h>
 
+#include "tilecast/dvh.hpp"
+#include "tilecast/frame_of_reference.hpp"
+#include "tilecast/rasterize.hpp"
+#include "tilecast/rt_struct.hpp"
+
 namespace tilecast::cli {
 
 namespace {
@@ -105,18 +110,116 @@ Volume InputOptions::load(bool quiet) const {
   return open(options);
 }
 
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
+  return out;
+}
+
+Volume loadQuiet(const std::string& spec, bool quiet) {
+  Progress progress("loading " + spec, quiet);
+  LoadOptions options;
+  options.progress = progress.callback();
+  return openVolume(spec, options);
+}
+
+bool isRtStruct(const std::string& path) {
+  if (!isDicomFile(path)) return false;
+  try {
+    loadRtStruct(path);
+    return true;
+  } catch (const VolumeError&) {
+    return false;
+  }
+}
+
 void DoseInputOptions::addTo(CLI::App& app) {
   app.add_option("--dose", dose,
                  "Dose volume in Gy drawn over INPUT on its own grid (RTDOSE .dcm, .nrrd, .nii, ...); see "
                  "--dose-style, --prescription, --dose-opacity");
+  app.add_option("--structures", structures,
+                 "Structures drawn over INPUT as shaded surfaces, each in its colour (see --surface-opacity): a "
+                 "bit-mask volume (bit i = structure i), a label volume with --labels, or an RTSTRUCT (rasterised "
+                 "on INPUT's grid)");
+  app.add_option("--names", names,
+                 "--structures: comma-separated names of bits 0, 1, ... (bit mask), of labels 1, 2, ... "
+                 "(--labels), or the ROIs of an RTSTRUCT to draw");
+  app.add_flag("--labels", labels, "--structures holds labels (value v > 0 = structure v)");
   app.add_flag("--allow-frame-mismatch", allowFrameMismatch,
-               "Draw the dose even if its FrameOfReferenceUID differs from INPUT's (you vouch that they share "
-               "one patient space)");
+               "Draw the dose and structures even if their FrameOfReferenceUID differs from INPUT's (you vouch "
+               "that they share one patient space)");
 }
+
+void DoseInputOptions::addStructures(Scene& scene, bool quiet) const {
+  if (structures.empty()) {
+    if (!names.empty()) throw UsageError("--names: needs --structures");
+    if (labels) throw UsageError("--labels: needs --structures");
+    return;
+  }
+  const Volume& primary = *scene.primary().volume;
+  const std::vector<std::string> wanted = names.empty() ? std::vector<std::string>{} : splitList(names);
+  StructureMasks masks;
+  Volume mask;
+  std::string frame;
+  try {
+    if (isRtStruct(structures)) {
+      if (labels) throw UsageError("--labels: does not apply to an RTSTRUCT");
+      const StructureSet set = loadRtStruct(structures);
+      frame = set.frameOfReferenceUid;
+      std::vector<std::size_t> indices = findRois(set, wanted);
+      mask = rasterizeStructures(set, primary.grid(), indices);
+      if (indices.empty())
+        for (std::size_t i = 0; i < set.rois.size(); ++i) indices.push_back(i);
+      for (std::size_t i : indices) masks.names.push_back(set.rois[i].name);
+    } else {
+      mask = loadQuiet(structures, quiet);
+      frame = mask.metadata.frameOfReferenceUid;
+      masks.encoding = labels ? StructureEncoding::Labels : StructureEncoding::Bitmask;
+      masks.names = wanted;
+    }
+  } catch (const UsageError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--structures: ") + e.what());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("--structures: ") + e.what());
+  }
+  try {
+    const std::vector<std::string> warnings = checkSameFrameOfReference(
+        std::vector<FrameOfReferenceItem>{{"image", primary.metadata.frameOfReferenceUid}, {"structures", frame}},
+        allowFrameMismatch);
+    if (primary.grid().hasPatientSpace && mask.grid().hasPatientSpace)
+      checkGridsOverlap(mask.grid(), primary.grid(), "structures", "image");
+    else if (primary.grid().hasPatientSpace != mask.grid().hasPatientSpace)
+      throw GeometryMismatchError(std::string("the ") + (mask.grid().hasPatientSpace ? "image" : "structure volume") +
+                                  " has no patient space, so the structures cannot be placed on it");
+    if (!quiet && (!primary.metadata.frameOfReferenceUid.empty() || !frame.empty()))
+      for (const std::string& w : warnings) std::fprintf(stderr, "tilecast: --structures: %s\n", w.c_str());
+  } catch (const GeometryMismatchError& e) {
+    throw UsageError(std::string("--structures: ") + e.what());
+  }
+  std::vector<Field> fields;
+  try {
+    fields = structureFields(mask, masks);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--structures: ") + e.what());
+  }
+  if (fields.empty()) throw UsageError("--structures: " + structures + " holds no structure voxel");
+  if (scene.size() + int(fields.size()) > kMaxSceneFields)
+    throw UsageError("--structures: " + std::to_string(fields.size()) + " structures; a scene holds at most " +
+                     std::to_string(kMaxSceneFields - scene.size()) + " more fields");
+  for (Field& f : fields) {
+    if (scene.find(f.name)) f.name = "structure " + f.name;  // "dose" or the image's own name
+    scene.add(std::move(f));
+  }
+}
+
 
 void DoseInputOptions::addDose(Scene& scene, bool quiet) const {
   if (dose.empty()) {
-    if (allowFrameMismatch) throw UsageError("--allow-frame-mismatch: needs --dose");
+    if (allowFrameMismatch && structures.empty()) throw UsageError("--allow-frame-mismatch: needs --dose or --structures");
+    addStructures(scene, quiet);
     return;
   }
   Progress progress("loading " + dose, quiet);
@@ -150,6 +253,7 @@ void DoseInputOptions::addDose(Scene& scene, bool quiet) const {
     std::fprintf(stderr, "tilecast: --dose: %s holds %s, not Gy; the prescription is read in those units\n",
                  dose.c_str(), v.metadata.units.c_str());
   scene.add({"dose", FieldKind::Dose, std::make_shared<const Volume>(std::move(v)), {}});
+  addStructures(scene, quiet);
 }
 
 Progress::Progress(std::string label, bool quiet)

@@ -7,6 +7,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -36,17 +37,30 @@ struct InputOptions {
 
 // --dose FILE: a dose volume (RTDOSE, NRRD, NIfTI, ...) drawn over INPUT, on its own grid.
 struct DoseInputOptions {
-  std::string dose;
+  std::string dose, structures, names;
+  bool labels = false;
   bool allowFrameMismatch = false;
 
   void addTo(CLI::App& app);
   bool given() const { return !dose.empty(); }
   // Loads the dose and adds it to `scene` as the field "dose", after checking that it belongs
   // with the scene's primary field: the same frame of reference (unless allowFrameMismatch) and,
-  // in patient space, overlapping grids. Prints what it noticed unless quiet. Throws UsageError
-  // naming --dose for a dose that does not fit, std::runtime_error for one that cannot be read.
+  // in patient space, overlapping grids. Then the structures, one field each (structureFields()),
+  // checked the same way; an RTSTRUCT is rasterised on the primary field's grid. Prints what it
+  // noticed unless quiet. Throws UsageError naming --dose or --structures for a volume that does
+  // not fit, std::runtime_error for one that cannot be read.
   void addDose(Scene& scene, bool quiet) const;
+
+ private:
+  void addStructures(Scene& scene, bool quiet) const;
 };
+
+// "a,b,c" → {"a", "b", "c"}.
+std::vector<std::string> splitList(const std::string& text);
+// openVolume() with a progress line on a terminal (unless quiet).
+Volume loadQuiet(const std::string& spec, bool quiet);
+// Whether the file is a DICOM RTSTRUCT.
+bool isRtStruct(const std::string& path);
 
 // Progress on stderr for work that outlasts a second or two, and only on a terminal.
 class Progress {

@@ -25,6 +25,7 @@ std::string rangeText(const ParameterDescription& p) {
     case ParameterType::NumberOrAuto:
     case ParameterType::Numbers:
     case ParameterType::OptionalNumbers:
+    case ParameterType::NumberList:
     case ParameterType::NumberLists: s << p.min << ".." << p.max; break;
     case ParameterType::Choice: {
       std::string c(p.choices);

@@ -23,13 +23,6 @@ struct DvhCommandOptions {
   bool labels = false, json = false, csv = false, allowFrameMismatch = false, quiet = false;
 };
 
-std::vector<std::string> splitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
-  return out;
-}
-
 std::vector<double> parseThresholds(const std::string& text) {
   std::vector<double> out;
   for (const std::string& item : splitList(text)) {
@@ -47,23 +40,6 @@ std::string doseKey(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", x);
   return buf;
-}
-
-Volume loadQuiet(const std::string& spec, bool quiet) {
-  Progress progress("loading " + spec, quiet);
-  LoadOptions options;
-  options.progress = progress.callback();
-  return openVolume(spec, options);
-}
-
-bool isRtStruct(const std::string& path) {
-  if (!isDicomFile(path)) return false;
-  try {
-    loadRtStruct(path);
-    return true;
-  } catch (const VolumeError&) {
-    return false;
-  }
 }
 
 void checkFrames(const std::vector<FrameOfReferenceItem>& items, bool allow) {

@@ -18,6 +18,7 @@ const char* typeName(ParameterType t) {
     case ParameterType::Numbers: return "numbers";
     case ParameterType::NumberOrAuto: return "number or auto";
     case ParameterType::OptionalNumbers: return "numbers or []";
+    case ParameterType::NumberList: return "list of numbers";
     case ParameterType::NumberLists: return "lists of numbers";
     case ParameterType::TransferFunction: return "string or object";
   }
@@ -47,6 +48,7 @@ std::string range(const ParameterDescription& p) {
     case ParameterType::Numbers: return std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max);
     case ParameterType::OptionalNumbers:
       return std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max) + ", or []";
+    case ParameterType::NumberList: return "1 to " + std::to_string(p.count) + " × " + number(p.min) + " … " + number(p.max);
     case ParameterType::NumberLists:
       return "up to " + std::to_string(p.maxLists) + " × (" + std::to_string(p.count) + " × " + number(p.min) +
              " … " + number(p.max) + ")";
@@ -69,7 +71,7 @@ nlohmann::ordered_json asJson() {
                         BlendMode::Iso})
       if (p.modes & modeBit(m)) j["modes"].push_back(toString(m));
     const bool lists = p.type == ParameterType::Numbers || p.type == ParameterType::OptionalNumbers ||
-                       p.type == ParameterType::NumberLists;
+                       p.type == ParameterType::NumberList || p.type == ParameterType::NumberLists;
     if (lists || p.type == ParameterType::Number || p.type == ParameterType::Integer ||
         p.type == ParameterType::NumberOrAuto) {
       j["min"] = p.min;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tilecast/scene.hpp"
 #include "tilecast/volume.hpp"
 
 namespace tilecast {
@@ -58,6 +59,15 @@ struct StructureDvh {
 /// cells and 0 Gy outside them (dose is zero where it was not computed). NaN doses are left out.
 /// Throws std::invalid_argument for a structure volume whose values do not fit the encoding
 /// (f32 values, bits beyond 16, negative labels). Pure function; safe from any thread.
+/// One field per structure of `structures` (as `masks` encodes them), for drawing: kind
+/// Structure, an f32 mask of 1 inside and 0 outside smoothed by a binomial [1 2 1]/4 filter along
+/// each axis (its 0.5 surface follows the voxels' boundary without their staircase), on the
+/// sub-grid of the structure's voxels and two voxels of margin (the structure volume's spacing,
+/// direction and voxel centres, so the mask's world placement is the structure's), named as
+/// computeDvh() names it, coloured from a fixed palette in structure order. Structures without a voxel are left out. Throws
+/// std::invalid_argument for values that do not fit the encoding (as computeDvh()).
+std::vector<Field> structureFields(const Volume& structures, const StructureMasks& masks);
+
 std::vector<StructureDvh> computeDvh(const Volume& dose, const Volume& structures, const StructureMasks& masks,
                                      const DvhOptions& options = {});
 

@@ -39,6 +39,7 @@ enum class ParameterType {
   Numbers,           ///< `count` finite numbers, each in [min, max]; JSON an array, CLI "a,b,c"
   NumberOrAuto,      ///< a number in [min, max], or "auto"
   OptionalNumbers,   ///< like Numbers, or none: JSON [], command line "none"
+  NumberList,        ///< 1 to `count` numbers, each in [min, max]: JSON an array, CLI "a,b,c"
   NumberLists,       ///< up to `maxLists` lists of `count` numbers each in [min, max]: JSON an
                      ///< array of arrays ([] for none); command line a repeated option "a,b,c"
                      ///< (the text of several is "a,b,c;d,e,f"), or "none"

@@ -45,8 +45,11 @@ struct DoseRendering {
   enum class Style {
     Colormap,  ///< a continuous colour wash from floorPercent (blue) to 100 % and above (red)
     Isodose,   ///< bands of one colour each, from each of `levels` up to the next
+    Surfaces,  ///< a translucent surface at each level, shaded, over the anatomy
   };
   Style style = Style::Isodose;
+  /// Isodose and Surfaces: the levels, in % of the prescription, ascending (1..kMaxIsodoseLevels).
+  std::vector<double> levelsPercent{50, 80, 95, 100, 107};
   /// The prescribed dose the percentages refer to, in Gy; 0: the dose field's maximum.
   double prescriptionGy = 0;
   /// Extinction per mm of dose at and above the prescription (colour map: rising linearly from 0
@@ -54,12 +57,17 @@ struct DoseRendering {
   double opacityPerMm = 0.05;
   /// Colour map: doses below this percentage of the prescription are not drawn.
   double floorPercent = 10;
+  /// Surfaces (isodose surfaces, structures): the opacity of each surface a ray crosses, 0..1.
+  double surfaceOpacity = 0.3;
 };
+
+/// The most isodose levels a frame draws.
+inline constexpr int kMaxIsodoseLevels = 8;
 
 /// The densest dose: 20 per mm leaves 2·10⁻⁹ of the light through a millimetre.
 inline constexpr double kMaxDoseOpacityPerMm = 20;
 
-/// "colormap", "isodose".
+/// "colormap", "isodose", "surfaces".
 const char* toString(DoseRendering::Style style);
 /// The style of a name; throws std::invalid_argument naming the known styles for any other name.
 DoseRendering::Style parseDoseStyle(std::string_view name);

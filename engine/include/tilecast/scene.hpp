@@ -21,14 +21,21 @@
 
 namespace tilecast {
 
+/// The most fields a scene holds (an anatomy, a dose and a few dozen structures).
+inline constexpr int kMaxSceneFields = 48;
+
 /// What a field's values mean, which decides how it is classified and combined.
 enum class FieldKind {
   Scalar,  ///< anatomy (CT, MR): classified by its transfer function
   Dose,    ///< absorbed dose in Gy, shown through a colour map over the anatomy
   Labels,  ///< structure masks: bit i of a voxel set inside structure i
+  /// One structure's mask: 1 inside, 0 outside (any voxel type). Composite mode draws it as the
+  /// surface where its trilinear interpolation crosses 0.5, in Field::colour with
+  /// DoseRendering::surfaceOpacity; it adds no medium.
+  Structure,
 };
 
-/// "scalar", "dose", "labels".
+/// "scalar", "dose", "labels", "structure".
 const char* toString(FieldKind kind);
 /// The kind of a name; throws std::invalid_argument naming the known kinds for any other name.
 FieldKind parseFieldKind(std::string_view name);
@@ -42,10 +49,18 @@ struct Field {
   /// How the field looks. Empty (no points) is allowed where the blend mode needs none (MIP,
   /// MinIP, average, X-ray, iso); composite mode needs one.
   TransferFunction transferFunction;
+  /// A Structure's surface colour.
+  Vec3 colour{1, 1, 1};
 };
 
-/// The isodose levels of DoseRendering::Style::Isodose, in % of the prescription.
+/// The default isodose levels of DoseRendering::Style::Isodose and Surfaces, in % of the
+/// prescription (DoseRendering::levelsPercent).
 inline constexpr double kIsodoseLevelsPercent[] = {50, 80, 95, 100, 107};
+/// Their colours: blue, cyan, green, yellow, red.
+inline constexpr Vec3 kIsodoseColours[] = {{0, 0.35, 1}, {0, 0.85, 0.9}, {0.1, 0.85, 0.15}, {1, 0.85, 0}, {1, 0.1, 0.05}};
+/// The colour of an isodose level: kIsodoseColours at kIsodoseLevelsPercent, linear in the
+/// percentage between them, the end colours beyond.
+Vec3 isodoseColour(double percent);
 
 /// The share of DoseRendering::opacityPerMm an isodose band from `percent` of the prescription
 /// takes: (percent / 100)⁴, so the 50 % band is 1/16 as dense as the 100 % one.
@@ -56,12 +71,25 @@ double isodoseDensity(double percent);
 /// (unitLengthMm 1):
 /// - Colormap: 0 below floorPercent of the prescription, rising linearly to opacityPerMm at 100 %
 ///   and constant above; colour blue → cyan → green → yellow (floor … 100 %) → red (≥ 110 %).
-/// - Isodose: the band from each level of kIsodoseLevelsPercent to the next is one colour (blue,
-///   cyan, green, yellow, red) and has opacityPerMm × isodoseDensity(level): the outer, lower
+/// - Isodose: the band from each of display.levelsPercent to the next is one colour
+///   (isodoseColour(): blue, cyan, green, yellow, red at the default levels) and has opacityPerMm × isodoseDensity(level): the outer, lower
 ///   bands faint enough to see the higher ones inside them. Below the first level nothing is
 ///   drawn; a dose exactly at a level is in the band above it.
+/// - Surfaces: transparent (the dose is drawn by doseSurfaces() instead).
 /// Throws std::invalid_argument when there is no positive dose to refer to.
 TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy);
+
+/// A surface a composite frame draws where a field's value crosses `value` along a ray, whichever
+/// way: a translucent shell of `colour` and opacity `alpha`, shaded with the field's gradient.
+struct SurfaceLevel {
+  double value = 0;
+  Vec3 colour;
+  double alpha = 0;
+};
+/// The surfaces of a field in ascending order of value: for a dose in the Surfaces style one per
+/// level of settings.dose.levelsPercent, in the isodose bands' colours; for a Structure the one at 0.5;
+/// none otherwise. Throws like doseTransferFunction() for a dose with nothing to refer to.
+std::vector<SurfaceLevel> fieldSurfaces(const Field& field, const RenderSettings& settings);
 
 /// The function a composite frame classifies `field` with: a dose field's from
 /// settings.dose (doseTransferFunction over its maximum), any other field's own.
@@ -79,7 +107,8 @@ class Scene {
                       std::string name = "volume");
 
   /// Appends a field and returns it. Throws std::invalid_argument (naming the field) for an
-  /// empty name, a name already taken, or a missing or empty volume.
+  /// empty name, a name already taken, a missing or empty volume, or one field more than
+  /// kMaxSceneFields.
   Field& add(Field field);
   /// Removes the named field; false if there was none.
   bool remove(std::string_view name);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 
@@ -194,6 +195,86 @@ std::vector<StructureDvh> computeDvh(const Volume& dose, const Volume& structure
     std::string name = named ? masks.names[slot] : defaultName(masks.encoding, slot);
     out.push_back(dvhFromDoses(std::move(name), std::move(g.doses[slot]), voxelMm3, options.vGy));
     out.back().voxelsOutsideDose = g.outside[slot];
+  }
+  return out;
+}
+
+std::vector<Field> structureFields(const Volume& structures, const StructureMasks& masks) {
+  if (structures.empty()) throw std::invalid_argument("structures: an empty volume");
+  if (masks.encoding == StructureEncoding::Bitmask && structures.type() == VoxelType::F32)
+    throw std::invalid_argument("a bit mask must hold integers (u8 or u16), not f32");
+  // Each structure's voxel bounding box, in one pass.
+  struct Box {
+    std::int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {-1, -1, -1};
+  };
+  std::vector<Box> boxes;
+  const auto& d = structures.grid().dims;
+  auto forEachSlot = [&](double value, auto fn) {
+    if (!(value > 0)) return;
+    if (masks.encoding == StructureEncoding::Labels) {
+      if (value != std::floor(value) || value > 65535)
+        throw std::invalid_argument("structures: a label must be a whole number up to 65535, got " +
+                                    std::to_string(value));
+      fn(std::size_t(value) - 1);
+      return;
+    }
+    const auto bits = std::uint64_t(value);
+    for (std::size_t b = 0; b < kMaxBits; ++b)
+      if (bits >> b & 1) fn(b);
+  };
+  for (std::int64_t k = 0; k < d[2]; ++k)
+    for (std::int64_t j = 0; j < d[1]; ++j)
+      for (std::int64_t i = 0; i < d[0]; ++i)
+        forEachSlot(structures.value(i, j, k), [&](std::size_t slot) {
+          if (slot >= boxes.size()) boxes.resize(slot + 1);
+          const std::int64_t at[3] = {i, j, k};
+          for (int a = 0; a < 3; ++a)
+            boxes[slot].lo[a] = std::min(boxes[slot].lo[a], at[a]), boxes[slot].hi[a] = std::max(boxes[slot].hi[a], at[a]);
+        });
+  // Distinct colours for up to ten structures, then again.
+  static constexpr Vec3 kPalette[] = {{0.90, 0.30, 0.25}, {0.25, 0.60, 0.95}, {0.95, 0.75, 0.20}, {0.55, 0.85, 0.35},
+                                      {0.80, 0.45, 0.90}, {0.30, 0.85, 0.80}, {0.95, 0.55, 0.70}, {0.75, 0.75, 0.75},
+                                      {0.60, 0.40, 0.20}, {0.20, 0.45, 0.25}};
+  std::vector<Field> out;
+  for (std::size_t slot = 0; slot < boxes.size(); ++slot) {
+    const Box& b = boxes[slot];
+    if (b.hi[0] < 0) continue;  // no voxel
+    // Two voxels of margin: the smoothing below spreads the mask by one.
+    constexpr std::int64_t m = 2;
+    Grid g = structures.grid();
+    for (int a = 0; a < 3; ++a) g.dims[std::size_t(a)] = b.hi[a] - b.lo[a] + 1 + 2 * m;
+    g.originMm = structures.grid().worldFromVoxel({double(b.lo[0] - m), double(b.lo[1] - m), double(b.lo[2] - m)});
+    Volume mask(g, VoxelType::F32);
+    std::span<float> v = mask.voxels<float>();
+    const std::int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+    for (std::int64_t k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (std::int64_t j = b.lo[1]; j <= b.hi[1]; ++j)
+        for (std::int64_t i = b.lo[0]; i <= b.hi[0]; ++i)
+          forEachSlot(structures.value(i, j, k), [&](std::size_t s) {
+            if (s == slot) v[std::size_t((i - b.lo[0] + m) + nx * ((j - b.lo[1] + m) + ny * (k - b.lo[2] + m)))] = 1;
+          });
+    // A binomial [1 2 1]/4 filter along each axis: the 0.5 surface of a voxel mask without its
+    // staircase, as far from the mask's boundary faces as a voxel's rounding.
+    const std::int64_t strides[3] = {1, nx, nx * ny}, dims[3] = {nx, ny, nz};
+    std::vector<float> line;
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t s = strides[a], n = dims[a];
+      line.resize(std::size_t(n));
+      for (std::int64_t start = 0; start < nx * ny * nz; ++start) {
+        if ((start / s) % n != 0) continue;  // the first voxel of each line along axis a
+        for (std::int64_t x = 0; x < n; ++x) line[std::size_t(x)] = v[std::size_t(start + x * s)];
+        for (std::int64_t x = 1; x + 1 < n; ++x)
+          v[std::size_t(start + x * s)] =
+              0.25f * line[std::size_t(x - 1)] + 0.5f * line[std::size_t(x)] + 0.25f * line[std::size_t(x + 1)];
+      }
+    }
+    mask.metadata = structures.metadata;
+    mask.updateRange();
+    const bool named = slot < masks.names.size() && !masks.names[slot].empty();
+    Field f{named ? masks.names[slot] : defaultName(masks.encoding, slot), FieldKind::Structure,
+            std::make_shared<const Volume>(std::move(mask)), {}};
+    f.colour = kPalette[out.size() % std::size(kPalette)];
+    out.push_back(std::move(f));
   }
   return out;
 }

@@ -147,9 +147,63 @@ template <bool Shade> struct FusedCompositeIntegrator {
     const double ert = double(f.ertTransmission);
     Accumulator acc;
     std::uint32_t taken = 0;
+    // Surfaces (isodose shells, structures): each surface field's value at the last sample it was
+    // read at, so that a crossing between samples k − 1 and k is found at k, before k's medium.
+    // Skipping passes neither sample of a crossing (frame_setup.cpp, keepOverlaysVisible); should
+    // it pass k − 1 all the same, k − 1 is read again rather than taken from an older sample.
+    std::int64_t lastK[kMaxSceneFields];
+    float lastV[kMaxSceneFields];
+    std::fill(lastK, lastK + kMaxSceneFields, std::int64_t(-2));
+    auto crossSurfaces = [&](std::int64_t k, float t) {
+      struct Hit {
+        float t;
+        const OverlayField* field;
+        const OverlaySurface* surface;
+      };
+      constexpr int kMaxHits = 16;
+      Hit hits[kMaxHits];
+      int n = 0;
+      const float ta = k > 0 ? seg.tAt(k - 1) : t;
+      for (std::size_t i = 0; i < f.overlays.size(); ++i) {
+        const OverlayField& o = f.overlays[i];
+        if (o.surfaces.empty()) continue;
+        const float vb = o.surfaceValueAt(ray.at(t));
+        const float va = k == 0 ? vb : lastK[i] == k - 1 ? lastV[i] : o.surfaceValueAt(ray.at(ta));
+        lastK[i] = k, lastV[i] = vb;
+        if (!(va == va) || !(vb == vb) || va == vb) continue;  // NaN: no surface; equal: no crossing
+        for (const OverlaySurface& l : o.surfaces) {
+          if ((va < l.value) == (vb < l.value)) continue;
+          // Regula falsi on the field along the ray: a secant, then a second in the half that
+          // still holds the crossing.
+          float lo = ta, hi = t, flo = va - l.value, fhi = vb - l.value;
+          const float tm = lo + (hi - lo) * (flo / (flo - fhi));
+          const float fm = o.surfaceValueAt(ray.at(tm)) - l.value;
+          if ((fm < 0.f) == (flo < 0.f)) lo = tm, flo = fm;
+          else hi = tm, fhi = fm;
+          const Hit h{flo == fhi ? tm : lo + (hi - lo) * (flo / (flo - fhi)), &o, &l};
+          // In order along the ray (ties in field and level order); beyond kMaxHits in one step,
+          // the farthest are dropped.
+          if (n == kMaxHits && !(h.t < hits[n - 1].t)) continue;
+          int at = n < kMaxHits ? n++ : kMaxHits - 1;
+          while (at > 0 && h.t < hits[at - 1].t) hits[at] = hits[at - 1], --at;
+          hits[at] = h;
+        }
+      }
+      for (int j = 0; j < n; ++j) {
+        Vec3f c = hits[j].surface->colour;
+        if constexpr (Shade) {
+          const Vec3 q = hits[j].field->voxelOf(ray.at(hits[j].t));
+          c = shadeColourWorld(f, c, hits[j].field->inside(q) ? hits[j].field->worldGradientAt(q) : Vec3f{0, 0, 0},
+                               ray.light);
+        }
+        if (!acc.add(hits[j].surface->alpha, c, ert)) return false;
+      }
+      return true;
+    };
     auto sample = [&](std::int64_t k) {
       ++taken;
       const float t = seg.tAt(k);
+      if (f.surfaceFields > 0 && !crossSurfaces(k, t)) return false;
       const Vec3f p = ray.at(t);
       const bool last = k + 1 == seg.count;
       const float lastScale = last ? seg.lastLen / seg.step : 1.f;
@@ -170,6 +224,7 @@ template <bool Shade> struct FusedCompositeIntegrator {
         if (w > densestW) densestW = w, densest = field, densestAt = at;
       };
       for (const OverlayField& o : f.overlays) {
+        if (!o.medium) continue;  // a surface only
         const Vec3 q = o.voxelOf(p);
         if (!o.inside(q)) continue;  // the field is absent outside its cell box
         TfEntry e = o.table.lookup(o.valueAt(q));

@@ -144,6 +144,8 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
     for (const ColourPoint& p : tf.colourPoints()) num(p.value), num(p.rgb.x), num(p.rgb.y), num(p.rgb.z);
     key += "|";
     for (const OpacityPoint& p : tf.opacityPoints()) num(p.value), num(p.alpha);
+    key += "|surfaces,";
+    for (const SurfaceLevel& l : fieldSurfaces(field, s)) num(l.value), num(l.colour.x), num(l.colour.y), num(l.colour.z), num(l.alpha);
   }
   return key;
 }

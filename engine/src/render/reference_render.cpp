@@ -151,11 +151,64 @@ bool singleSample(const Reference& ref, const RefRay& ray, Vec3 p, double segLen
   return true;
 }
 
+// A surface field's value at a primary-voxel point, 0 outside its box (NaN: missing data).
+double surfaceValue(const RefOverlay& o, Vec3 p) {
+  const Vec3 q = o.o.fromPrimary * p + o.o.offset;
+  return o.o.inside(q) ? o.dv.sample(q) : 0.0;
+}
+
+// The surfaces crossed between samples k − 1 and k, in order along the ray, each composited as a
+// translucent shell (the same regula falsi as the fast path, in double). False once the ray is
+// opaque enough to stop.
+bool crossSurfaces(const Reference& ref, const RefRay& ray, std::int64_t k, double& r, double& g, double& b,
+                   double& tr) {
+  if (k == 0) return true;
+  struct Hit {
+    double t;
+    const RefOverlay* field;
+    const detail::OverlaySurface* surface;
+  };
+  std::vector<Hit> hits;
+  const double ta = ray.tAt(k - 1, ref.step), tb = ray.tAt(k, ref.step);
+  for (const RefOverlay& o : ref.overlays) {
+    if (o.o.surfaces.empty()) continue;
+    const double va = surfaceValue(o, ray.at(ta)), vb = surfaceValue(o, ray.at(tb));
+    if (std::isnan(va) || std::isnan(vb) || va == vb) continue;
+    for (const detail::OverlaySurface& l : o.o.surfaces) {
+      if ((va < l.value) == (vb < l.value)) continue;
+      double lo = ta, hi = tb, flo = va - l.value, fhi = vb - l.value;
+      const double tm = lo + (hi - lo) * (flo / (flo - fhi));
+      const double fm = surfaceValue(o, ray.at(tm)) - l.value;
+      if ((fm < 0) == (flo < 0)) lo = tm, flo = fm;
+      else hi = tm, fhi = fm;
+      hits.push_back({flo == fhi ? tm : lo + (hi - lo) * (flo / (flo - fhi)), &o, &l});
+    }
+  }
+  std::stable_sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) { return x.t < y.t; });
+  for (const Hit& h : hits) {
+    const detail::OverlaySurface& l = *h.surface;
+    Vec3 c{l.colour.x, l.colour.y, l.colour.z};
+    if (ref.s.shade) {
+      const Vec3 q = h.field->o.fromPrimary * ray.at(h.t) + h.field->o.offset;
+      c = ref.shadeWorld(c, h.field->o.inside(q) ? h.field->gradientToWorld * h.field->dv.gradient(q) : Vec3{},
+                         ray.light);
+    }
+    const double a = l.alpha;
+    r += tr * a * c.x, g += tr * a * c.y, b += tr * a * c.z;
+    tr *= 1 - a;
+    if (tr <= ref.ertTransmission) return false;
+  }
+  return true;
+}
+
 struct RefComposite {
   static RefPixel integrate(const Reference& ref, const RefRay& ray) {
     double r = 0, g = 0, b = 0, tr = 1;
     const auto sampleAt = ref.overlays.empty() ? singleSample : fusedSample;
+    const bool surfaces = std::any_of(ref.overlays.begin(), ref.overlays.end(),
+                                      [](const RefOverlay& o) { return !o.o.surfaces.empty(); });
     for (std::int64_t k = 0; k < ray.count; ++k) {
+      if (surfaces && !crossSurfaces(ref, ray, k, r, g, b, tr)) break;
       double alpha = 0;
       Vec3 c;
       if (!sampleAt(ref, ray, ray.at(ray.tAt(k, ref.step)), ray.segLen(k, ref.step), alpha, c)) continue;

@@ -61,6 +61,15 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   if (given.has("prescription")) s.dose.prescriptionGy = number(given, "prescription");
   if (given.has("doseOpacity")) s.dose.opacityPerMm = number(given, "doseOpacity");
   if (given.has("doseFloor")) s.dose.floorPercent = number(given, "doseFloor");
+  if (given.has("surfaceOpacity")) s.dose.surfaceOpacity = number(given, "surfaceOpacity");
+  if (given.has("isodose")) {
+    const auto& l = given.get("isodose").numbers;
+    for (std::size_t i = 1; i < l.size(); ++i)
+      if (!(l[i] > l[i - 1]))
+        throw ParameterError("isodose", "levels must be ascending, got " + shortText(l[i]) + " after " +
+                                            shortText(l[i - 1]));
+    s.dose.levelsPercent = l;
+  }
   if (given.has("crop")) {
     const auto& c = given.get("crop").numbers;  // X0,X1,Y0,Y1,Z0,Z1, or none
     s.cropped = !c.empty();
@@ -174,6 +183,8 @@ void applyParameters(const ParameterSet& given, FrameParameters& state) {
   }
   if (given.has("blockSize") && next.layout != VoxelLayout::Blocked)
     throw ParameterError("blockSize", "has no meaning with the linear layout (give layout blocked)");
+  if (given.has("isodose") && next.settings.dose.style == DoseRendering::Style::Colormap)
+    throw ParameterError("isodose", "has no meaning for the colormap style (it applies to isodose and surfaces)");
   if (given.has("doseFloor") && next.settings.dose.style != DoseRendering::Style::Colormap)
     throw ParameterError("doseFloor", "has no meaning for isodose bands (it applies to the colormap style)");
   if (given.has("macrocell") && !next.settings.skipEmptySpace)
@@ -220,15 +231,25 @@ Camera makeCamera(const ViewParameters& v, const Grid& grid) {
   }
 }
 
-// Dose parameters changed from their defaults where there is no dose to draw.
+// Dose parameters changed from their defaults where there is no dose to draw, and a surface
+// opacity where no surface is drawn.
 void checkDoseParameters(const RenderSettings& s, const Scene& scene) {
-  for (const Field& f : scene.fields())
-    if (f.kind == FieldKind::Dose) return;
   const DoseRendering d, &given = s.dose;
+  bool dose = false, surfaces = false;
+  for (const Field& f : scene.fields()) {
+    dose = dose || f.kind == FieldKind::Dose;
+    surfaces = surfaces || f.kind == FieldKind::Structure ||
+               (f.kind == FieldKind::Dose && given.style == DoseRendering::Style::Surfaces);
+  }
+  if (!surfaces && given.surfaceOpacity != d.surfaceOpacity)
+    throw ParameterError("surfaceOpacity", "has no meaning: the scene has no structure and the dose style is not "
+                                           "surfaces");
+  if (dose) return;
   const char* name = given.style != d.style                  ? "doseStyle"
                      : given.prescriptionGy != d.prescriptionGy ? "prescription"
                      : given.opacityPerMm != d.opacityPerMm     ? "doseOpacity"
                      : given.floorPercent != d.floorPercent     ? "doseFloor"
+                     : given.levelsPercent != d.levelsPercent   ? "isodose"
                                                                 : nullptr;
   if (name) throw ParameterError(name, "has no meaning: the scene has no dose field");
 }

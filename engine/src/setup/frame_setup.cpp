@@ -89,10 +89,16 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.fromPrimary = voxelFromWorld * worldFromPrimary;
     o.offset = voxelFromWorld * (primary.originMm - grid.originMm);
     o.box = grid.voxelBounds();
-    o.table = TfTable(classifyingFunction(field, s), field.volume->range(), s.stepMm);
+    const TransferFunction tf = classifyingFunction(field, s);
+    o.table = TfTable(tf, field.volume->range(), s.stepMm);
+    o.medium = std::any_of(tf.opacityPoints().begin(), tf.opacityPoints().end(),
+                           [](const OpacityPoint& p) { return p.alpha > 0; });
+    for (const SurfaceLevel& l : fieldSurfaces(field, s))
+      o.surfaces.push_back({float(l.value), {float(l.colour.x), float(l.colour.y), float(l.colour.z)}, float(l.alpha)});
     o.worldGradientFromVoxel = worldGradientFromIndex(grid);
     o.sample = overlaySampler(field.volume->type());
     o.gradient = overlayGradient(field.volume->type());
+    f.surfaceFields += o.surfaces.empty() ? 0 : 1;
     f.overlays.push_back(std::move(o));
   }
 }
@@ -100,17 +106,30 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
 // The primary's cells where an overlay may be visible are not empty: each of the overlay's own
 // visible cells, clipped to its cell box, carried into the primary's voxel coordinates (the box of
 // its eight corners) and grown by a voxel for the rounding of sample positions.
-void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s) {
+//
+// A surface lies where the field crosses its value: in the cells whose range holds the value
+// (the edge cells also hold the 0 outside the box). The sample after a crossing, where the
+// integrator finds it, is at most a step further on: those cells' boxes grow by a step too.
+void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& primary) {
   std::vector<Bounds3> boxes;
+  const double stepVoxels = s.stepMm / minComponent(primary.spacingMm);
   for (const OverlayField& o : f.overlays) {
-    const EmptyCells own(*VolumeCache::macrocells(*o.volume, s.macrocellSize), o.table, false);
+    const auto cells = VolumeCache::macrocells(*o.volume, s.macrocellSize);
+    const EmptyCells own(*cells, o.table, false);
     const CellGrid& g = own.grid();
     const Mat3 toPrimary = o.fromPrimary.inverse();
     std::int64_t cell = 0;
     for (std::int64_t k = 0; k < g.n[2]; ++k)
       for (std::int64_t j = 0; j < g.n[1]; ++j)
         for (std::int64_t i = 0; i < g.n[0]; ++i, ++cell) {
-          if (own.empty(cell)) continue;
+          const bool edge = i == 0 || j == 0 || k == 0 || i + 1 == g.n[0] || j + 1 == g.n[1] || k + 1 == g.n[2];
+          const float lo = edge ? std::min(cells->minOf(cell), 0.f) : cells->minOf(cell);
+          const float hi = edge ? std::max(cells->maxOf(cell), 0.f) : cells->maxOf(cell);
+          const bool surface = std::any_of(o.surfaces.begin(), o.surfaces.end(), [&](const OverlaySurface& l) {
+            return !(l.value < lo) && !(l.value > hi);  // NaN ranges hold every value
+          });
+          if (own.empty(cell) && !surface) continue;
+          const double grow = 1 + (surface ? stepVoxels : 0.0);
           const std::int64_t idx[3] = {i, j, k};
           Bounds3 q;
           for (int a = 0; a < 3; ++a) {
@@ -121,7 +140,8 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s) {
           for (int c = 0; c < 8; ++c) {
             const Vec3 corner{c & 1 ? q.hi.x : q.lo.x, c & 2 ? q.hi.y : q.lo.y, c & 4 ? q.hi.z : q.lo.z};
             const Vec3 p = toPrimary * (corner - o.offset);
-            for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], p[a] - 1), b.hi[a] = std::max(b.hi[a], p[a] + 1);
+            for (int a = 0; a < 3; ++a)
+              b.lo[a] = std::min(b.lo[a], p[a] - grow), b.hi[a] = std::max(b.hi[a], p[a] + grow);
           }
           boxes.push_back(b);
         }
@@ -149,7 +169,7 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
   switch (s.mode) {
     case BlendMode::Composite:
       f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table, f.preint.enabled());
-      keepOverlaysVisible(f, s);
+      keepOverlaysVisible(f, s, volume.grid());
       break;
     case BlendMode::Mip:
     case BlendMode::MinIp:

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "core/float_math.hpp"
 #include "setup/tf_table.hpp"
@@ -21,6 +22,13 @@ using OverlayGradientFn = Vec3 (*)(const Volume& v, Vec3 ijk);
 OverlaySampleFn overlaySampler(VoxelType type);
 OverlayGradientFn overlayGradient(VoxelType type);
 
+// A surface of the field at `value` (tilecast::SurfaceLevel in the frame's floats).
+struct OverlaySurface {
+  float value = 0;
+  Vec3f colour;
+  float alpha = 0;
+};
+
 struct OverlayField {
   std::shared_ptr<const Volume> volume;
   // The field's voxel coordinates of a point given in the primary field's: fromPrimary · p + offset.
@@ -31,6 +39,8 @@ struct OverlayField {
   Mat3 worldGradientFromVoxel;  // ∇_world = D S⁻¹ ∇_index of the field's grid
   OverlaySampleFn sample = nullptr;  // for the volume's voxel type
   OverlayGradientFn gradient = nullptr;
+  bool medium = true;                    // whether `table` is anywhere not transparent
+  std::vector<OverlaySurface> surfaces;  // ascending values; none for most fields
 
   // The field's voxel coordinates of a primary-voxel point.
   Vec3 voxelOf(Vec3f primary) const {
@@ -42,6 +52,12 @@ struct OverlayField {
   }
   // The field's value at a point of its own voxel coordinates (inside the box).
   float valueAt(Vec3 q) const { return float(sample(*volume, q)); }
+  // The value whose crossings make the surfaces, at a primary-voxel point: outside the box the
+  // field is 0 (no dose, outside every structure).
+  float surfaceValueAt(Vec3f primary) const {
+    const Vec3 q = voxelOf(primary);
+    return inside(q) ? valueAt(q) : 0.f;
+  }
   // Its world-space gradient there.
   Vec3f worldGradientAt(Vec3 q) const {
     const Vec3 g = worldGradientFromVoxel * gradient(*volume, q);

@@ -66,9 +66,9 @@ const ParameterDescription kParameters[] = {
     {.name = "muZero", .option = "mu-zero", .modes = kXray, .min = -kDataLimit, .max = kDataLimit,
      .defaultValue = "(the data minimum)", .help = "X-ray: the data value of zero attenuation"},
     {.name = "doseStyle", .option = "dose-style", .type = T::Choice, .modes = kComposite,
-     .choices = "isodose|colormap", .defaultValue = "isodose",
-     .help = "A dose field: isodose bands from 50, 80, 95, 100 and 107 % of the prescription, or a "
-             "continuous colour map"},
+     .choices = "isodose|colormap|surfaces", .defaultValue = "isodose",
+     .help = "A dose field: isodose bands from 50, 80, 95, 100 and 107 % of the prescription, a "
+             "continuous colour map, or translucent shaded isodose surfaces at those levels"},
     {.name = "prescription", .option = "prescription", .modes = kComposite, .min = 0, .max = 1e4, .unit = "Gy",
      .defaultValue = "0", .help = "A dose field: the prescribed dose its percentages refer to (0: its maximum)"},
     {.name = "doseOpacity", .option = "dose-opacity", .modes = kComposite, .min = 0, .max = kMaxDoseOpacityPerMm,
@@ -78,6 +78,12 @@ const ParameterDescription kParameters[] = {
     {.name = "doseFloor", .option = "dose-floor", .modes = kComposite, .min = 0, .max = 99, .unit = "%",
      .defaultValue = "10", .help = "A dose field, colour map: doses below this share of the prescription are "
                                    "not drawn"},
+    {.name = "isodose", .option = "isodose", .type = T::NumberList, .modes = kComposite, .min = 1, .max = 1000,
+     .count = kMaxIsodoseLevels, .unit = "%", .defaultValue = "50,80,95,100,107",
+     .help = "A dose field, isodose bands and surfaces: the levels in % of the prescription, ascending, up to 8"},
+    {.name = "surfaceOpacity", .option = "surface-opacity", .modes = kComposite, .min = 0, .max = 1,
+     .defaultValue = "0.3",
+     .help = "Isodose surfaces (dose style surfaces) and structures: the opacity of each surface a ray crosses"},
     {.name = "crop", .option = "crop", .type = T::OptionalNumbers, .min = -kWorldLimitMm, .max = kWorldLimitMm,
      .count = 6, .unit = "mm", .defaultValue = "none",
      .help = "Crop box X0,X1,Y0,Y1,Z0,Z1 in world (LPS) coordinates, X0 < X1 and so on: only what lies inside "
@@ -207,6 +213,7 @@ const char* expectation(const ParameterDescription& p) {
     case T::Numbers: return "an array of numbers";
     case T::NumberOrAuto: return "a number or \"auto\"";
     case T::OptionalNumbers: return "an array of numbers, or []";
+    case T::NumberList: return "an array of numbers";
     case T::NumberLists: return "an array of arrays of numbers";
     case T::TransferFunction: return "a preset name or a transfer-function object";
   }
@@ -250,6 +257,14 @@ ParameterValue fromJsonValue(const ParameterDescription& p, const nlohmann::json
       }
       break;
     }
+    case T::NumberList:
+      if (!j.is_array() || j.empty() || j.size() > std::size_t(p.count))
+        throw ParameterError(name, "expected an array of 1 to " + std::to_string(p.count) + " numbers, got " + shown(j));
+      for (std::size_t i = 0; i < j.size(); ++i) {
+        if (!j[i].is_number()) throw ParameterError(name, "value " + std::to_string(i + 1) + " is not a number");
+        v.numbers.push_back(checked(p, j[i].get<double>(), p.integer, "value " + std::to_string(i + 1) + " "));
+      }
+      break;
     case T::NumberLists:
       if (!j.is_array()) throw wrongType();
       if (j.size() > std::size_t(p.maxLists))
@@ -338,6 +353,19 @@ ParameterValue fromTextValue(const ParameterDescription& p, std::string_view tex
     case T::OptionalNumbers:
       if (text != "none") parseNumberList(p, text, "", v.numbers);
       break;
+    case T::NumberList: {
+      std::string_view rest = text;
+      for (int i = 0;; ++i) {
+        const std::size_t sep = rest.find(p.separator);
+        if (i == p.count || rest.substr(0, sep).empty())
+          throw ParameterError(name, "expected 1 to " + std::to_string(p.count) + " numbers separated by '" +
+                                         std::string(1, p.separator) + "', got " + inQuotes(text));
+        v.numbers.push_back(parseNumber(p, rest.substr(0, sep), p.integer, "value " + std::to_string(i + 1) + " "));
+        if (sep == std::string_view::npos) break;
+        rest.remove_prefix(sep + 1);
+      }
+      break;
+    }
     case T::NumberLists: {
       if (text == "none") break;
       std::string_view rest = text;

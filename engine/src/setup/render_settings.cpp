@@ -32,13 +32,19 @@ BlendMode parseBlendMode(std::string_view name) {
 }
 
 const char* toString(DoseRendering::Style style) {
-  return style == DoseRendering::Style::Colormap ? "colormap" : "isodose";
+  switch (style) {
+    case DoseRendering::Style::Colormap: return "colormap";
+    case DoseRendering::Style::Isodose: return "isodose";
+    case DoseRendering::Style::Surfaces: return "surfaces";
+  }
+  return "?";
 }
 
 DoseRendering::Style parseDoseStyle(std::string_view name) {
-  for (DoseRendering::Style st : {DoseRendering::Style::Colormap, DoseRendering::Style::Isodose})
+  for (DoseRendering::Style st :
+       {DoseRendering::Style::Colormap, DoseRendering::Style::Isodose, DoseRendering::Style::Surfaces})
     if (name == toString(st)) return st;
-  throw std::invalid_argument("unknown dose style '" + std::string(name) + "' (known: colormap, isodose)");
+  throw std::invalid_argument("unknown dose style '" + std::string(name) + "' (known: colormap, isodose, surfaces)");
 }
 
 namespace {
@@ -71,6 +77,15 @@ void checkValues(const RenderSettings& s, ImageSize size) {
   if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
     throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
   if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
+  if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
+  if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))
+    throw std::invalid_argument("isodose: 1 to " + std::to_string(kMaxIsodoseLevels) + " levels, got " +
+                                std::to_string(d.levelsPercent.size()));
+  for (std::size_t i = 0; i < d.levelsPercent.size(); ++i)
+    if (!(d.levelsPercent[i] > 0 && d.levelsPercent[i] <= 1000) ||
+        (i > 0 && !(d.levelsPercent[i] > d.levelsPercent[i - 1])))
+      throw std::invalid_argument("isodose: levels must be ascending percentages in (0, 1000], got " +
+                                  shortNumber(d.levelsPercent[i]) + " at " + std::to_string(i + 1));
   if (s.cropped) {
     for (int a = 0; a < 3; ++a)
       if (!(std::isfinite(s.crop.lo[a]) && std::isfinite(s.crop.hi[a]) && s.crop.lo[a] < s.crop.hi[a]))
@@ -105,7 +120,8 @@ void checkFields(const RenderSettings& s, const Scene& scene) {
       throw std::invalid_argument("prescription: the " + name + " holds no positive dose to draw against; give "
                                   "the prescription in Gy");
     if (field.kind == FieldKind::Labels)
-      throw std::invalid_argument("render: " + name + " holds structure labels, which are not drawn yet");
+      throw std::invalid_argument("render: " + name + " holds packed structure labels; give each structure as a "
+                                  "field of kind structure (a 0/1 mask) to draw it");
     if (field.kind == FieldKind::Scalar &&
         (field.transferFunction.colourPoints().empty() || field.transferFunction.opacityPoints().empty()))
       throw std::invalid_argument("render: composite mode needs a transfer function (" + name + ")");

@@ -13,14 +13,15 @@ const char* toString(FieldKind kind) {
     case FieldKind::Scalar: return "scalar";
     case FieldKind::Dose: return "dose";
     case FieldKind::Labels: return "labels";
+    case FieldKind::Structure: return "structure";
   }
   return "?";
 }
 
 FieldKind parseFieldKind(std::string_view name) {
-  for (FieldKind k : {FieldKind::Scalar, FieldKind::Dose, FieldKind::Labels})
+  for (FieldKind k : {FieldKind::Scalar, FieldKind::Dose, FieldKind::Labels, FieldKind::Structure})
     if (name == toString(k)) return k;
-  throw std::invalid_argument("unknown field kind '" + std::string(name) + "' (known: scalar, dose, labels)");
+  throw std::invalid_argument("unknown field kind '" + std::string(name) + "' (known: scalar, dose, labels, structure)");
 }
 
 namespace {
@@ -35,6 +36,18 @@ void checkField(const Field& field) {
 
 double isodoseDensity(double percent) { return std::pow(percent / 100, 4); }
 
+Vec3 isodoseColour(double percent) {
+  const double* at = kIsodoseLevelsPercent;
+  constexpr int n = int(std::size(kIsodoseLevelsPercent));
+  if (!(percent > at[0])) return kIsodoseColours[0];
+  for (int i = 1; i < n; ++i)
+    if (percent <= at[i]) {
+      const double f = (percent - at[i - 1]) / (at[i] - at[i - 1]);
+      return kIsodoseColours[i - 1] * (1 - f) + kIsodoseColours[i] * f;
+    }
+  return kIsodoseColours[n - 1];
+}
+
 TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy) {
   const double rx = display.prescriptionGy > 0 ? display.prescriptionGy : maxDoseGy;
   if (!(rx > 0) || !std::isfinite(rx))
@@ -45,7 +58,10 @@ TransferFunction doseTransferFunction(const DoseRendering& display, double maxDo
   const double sigma = display.opacityPerMm;
   std::vector<ColourPoint> colour;
   std::vector<OpacityPoint> opacity;
-  if (display.style == DoseRendering::Style::Colormap) {
+  if (display.style == DoseRendering::Style::Surfaces) {
+    colour = {{0, {1, 1, 1}}};
+    opacity = {{0, 0.0}};
+  } else if (display.style == DoseRendering::Style::Colormap) {
     const double floor = display.floorPercent / 100 * rx;
     const Vec3 wash[] = {{0, 0.2, 1}, {0, 0.85, 1}, {0.1, 0.9, 0.2}, {1, 0.9, 0}, {1, 0.1, 0.05}};
     const double at[] = {display.floorPercent / 100, 0.4, 0.7, 1.0, 1.1};
@@ -53,16 +69,16 @@ TransferFunction doseTransferFunction(const DoseRendering& display, double maxDo
     std::sort(colour.begin(), colour.end(), [](const ColourPoint& a, const ColourPoint& b) { return a.value < b.value; });
     opacity = {{floor, 0.0}, {rx, alphaOf(sigma)}};
   } else {
-    const Vec3 bands[] = {{0, 0.35, 1}, {0, 0.85, 0.9}, {0.1, 0.85, 0.15}, {1, 0.85, 0}, {1, 0.1, 0.05}};
+    const std::vector<double>& levels = display.levelsPercent;
     opacity.push_back({0, 0.0});
-    colour.push_back({0, bands[0]});
-    for (int i = 0; i < 5; ++i) {
-      const double level = kIsodoseLevelsPercent[i] / 100 * rx;
+    colour.push_back({0, isodoseColour(levels.front())});
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      const double level = levels[i] / 100 * rx;
       // A step at the level: the band below keeps its look up to the level, the band above starts there.
       opacity.push_back({level, opacity.back().alpha});
-      opacity.push_back({level, alphaOf(sigma * isodoseDensity(kIsodoseLevelsPercent[i]))});
-      if (i > 0) colour.push_back({level, bands[i - 1]});
-      colour.push_back({level, bands[i]});
+      opacity.push_back({level, alphaOf(sigma * isodoseDensity(levels[i]))});
+      if (i > 0) colour.push_back({level, isodoseColour(levels[i - 1])});
+      colour.push_back({level, isodoseColour(levels[i])});
     }
   }
   TransferFunction tf(std::move(colour), std::move(opacity), 1.0);
@@ -71,8 +87,27 @@ TransferFunction doseTransferFunction(const DoseRendering& display, double maxDo
 }
 
 TransferFunction classifyingFunction(const Field& field, const RenderSettings& settings) {
+  if (field.kind == FieldKind::Structure) {  // a surface only: no medium
+    TransferFunction none({{0, field.colour}}, {{0, 0.0}}, 1.0);
+    none.name = "structure";
+    return none;
+  }
   if (field.kind != FieldKind::Dose) return field.transferFunction;
   return doseTransferFunction(settings.dose, field.volume->range().hi);
+}
+
+std::vector<SurfaceLevel> fieldSurfaces(const Field& field, const RenderSettings& settings) {
+  const double alpha = settings.dose.surfaceOpacity;
+  if (field.kind == FieldKind::Structure) return {{0.5, field.colour, alpha}};
+  if (field.kind != FieldKind::Dose || settings.dose.style != DoseRendering::Style::Surfaces) return {};
+  const double maxGy = field.volume->range().hi;
+  const double rx = settings.dose.prescriptionGy > 0 ? settings.dose.prescriptionGy : maxGy;
+  if (!(rx > 0) || !std::isfinite(rx))
+    throw std::invalid_argument("dose: no prescription to draw the dose against (prescription 0 and the dose field's "
+                                "maximum is " + std::to_string(maxGy) + " Gy)");
+  std::vector<SurfaceLevel> out;
+  for (double pct : settings.dose.levelsPercent) out.push_back({pct / 100 * rx, isodoseColour(pct), alpha});
+  return out;
 }
 
 Scene Scene::single(std::shared_ptr<const Volume> volume, TransferFunction transferFunction, std::string name) {
@@ -84,6 +119,9 @@ Scene Scene::single(std::shared_ptr<const Volume> volume, TransferFunction trans
 Field& Scene::add(Field field) {
   checkField(field);
   if (find(field.name)) throw std::invalid_argument("scene: there is already a field named '" + field.name + "'");
+  if (size() >= kMaxSceneFields)
+    throw std::invalid_argument("scene: at most " + std::to_string(kMaxSceneFields) + " fields, so not '" +
+                                field.name + "'");
   return m_fields.emplace_back(std::move(field));
 }
 
