@@ -68,6 +68,8 @@ PARAMETERS = {
     "prescription": ("set_params", "number", 0, 1e4, None, None, None),
     "doseOpacity": ("set_params", "number", 0, 20, None, None, None),
     "doseFloor": ("set_params", "number", 0, 99, None, None, None),
+    "doseInBody": ("set_params", "bool", None, None, None, None, None),
+    "bodyValue": ("set_params", "number or auto", -1e30, 1e30, None, None, None),
     "isodose": ("set_params", "list of numbers", 1, 1000, 8, False, None),
     "surfaceOpacity": ("set_params", "number", 0, 1, None, None, None),
     "crop": ("set_params", "numbers or []", -1e6, 1e6, 6, False, None),

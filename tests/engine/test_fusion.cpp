@@ -215,6 +215,43 @@ TEST_CASE("a homogeneous dose alone integrates to Beer–Lambert's closed form",
   }
 }
 
+TEST_CASE("a dose drawn inside the body only is cut where the anatomy falls below the body value",
+          "[engine][fusion][analytic]") {
+  // A transparent CT box [−4, 4]³ mm, 0 for z < 0 and 1 above (its trilinear value crosses 0.5 at
+  // z = 0), in a homogeneous 50 Gy dose: rays along z cross 4 mm of body, and at these steps
+  // exactly 4 mm of samples lie in it.
+  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
+  ct.grid().originMm = {-3.5, -3.5, -3.5};
+  for (std::int64_t k = 4; k < 8; ++k)
+    for (std::int64_t j = 0; j < 8; ++j)
+      for (std::int64_t i = 0; i < 8; ++i) ct.setValue(i, j, k, 1);
+  Volume dose = makeBox({12, 12, 12}, {1, 1, 1}, 50.0);
+  dose.grid().originMm = {-5.5, -5.5, -5.5};
+  Scene scene = Scene::single(shared(ct), constantTf({1, 1, 1}, 0.0), "ct");
+  scene.add({"dose", FieldKind::Dose, shared(std::move(dose)), {}});
+  for (double step : {0.5, 1.0, 2.0}) {
+    RenderSettings s = fixedSampling(step);
+    s.ertAlpha = 1;
+    s.shade = false;
+    s.dose.style = DoseRendering::Style::Colormap;
+    s.dose.opacityPerMm = 0.1;
+    s.dose.insideBody = true;
+    s.dose.bodyValue = 0.5;
+    const Image img = render(scene, orthoAlongZ(6), s, {6, 6});
+    const Image ref = renderReference(scene, orthoAlongZ(6), s, {6, 6});
+    const double alpha = 1 - std::exp(-0.1 * 4);
+    INFO("step " << step);
+    for (int y = 0; y < 6; ++y)
+      for (int x = 0; x < 6; ++x) {
+        CHECK(img.pixel(x, y)[3] == Approx(alpha).epsilon(1e-4));
+        CHECK(ref.pixel(x, y)[3] == Approx(alpha).epsilon(2e-3));
+      }
+    RenderSettings whole = s;
+    whole.dose.insideBody = false;
+    CHECK(render(scene, orthoAlongZ(6), whole, {6, 6}).pixel(3, 3)[3] == Approx(1 - std::exp(-0.1 * 8)).epsilon(1e-4));
+  }
+}
+
 TEST_CASE("the media of the fields add up in every sample", "[engine][fusion][analytic]") {
   // A blue CT medium and a red dose band over the same 8 mm: σ = σ_ct + σ_dose, and the colour is
   // the extinction-weighted mean.

@@ -226,6 +226,11 @@ TEST_CASE("isodose levels: a list of ascending percentages, refused where it mea
     CHECK_THAT(errorOf([&, b = body] { applied(json(b, P)); }), StartsWith(says));
   }
   CHECK_THAT(errorOf([&] { t.setText("isodose", "50,,60"); }), StartsWith("isodose: expected 1 to 8 numbers"));
+  // The body: a flag, and its value only with it.
+  FrameParameters body = applied(json(R"({"doseInBody": true, "bodyValue": 600})", P));
+  CHECK(body.settings.dose.insideBody);
+  CHECK(body.settings.dose.bodyValue == 600);
+  CHECK_THAT(errorOf([&] { applied(json(R"({"bodyValue": 600})", P)); }), StartsWith("bodyValue: has no meaning"));
 }
 
 TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever chose it",

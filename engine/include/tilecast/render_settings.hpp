@@ -59,6 +59,12 @@ struct DoseRendering {
   double floorPercent = 10;
   /// Surfaces (isodose surfaces, structures): the opacity of each surface a ray crosses, 0..1.
   double surfaceOpacity = 0.3;
+  /// Draw the dose only inside the body: where the first field's value is at least bodyValue
+  /// (its data units). Bands and the colour map are cut there, isodose surfaces too.
+  bool insideBody = false;
+  /// NaN: −400 HU (guessHuOffset() − 400) where that lies inside the first field's range, else
+  /// 5 % up its range.
+  double bodyValue = NAN;
 };
 
 /// The most isodose levels a frame draws.

@@ -181,6 +181,7 @@ template <bool Shade> struct FusedCompositeIntegrator {
           if ((fm < 0.f) == (flo < 0.f)) lo = tm, flo = fm;
           else hi = tm, fhi = fm;
           const Hit h{flo == fhi ? tm : lo + (hi - lo) * (flo / (flo - fhi)), &o, &l};
+          if (o.insideBodyOnly && !(ray.valueAt(h.t) >= f.bodyValue)) continue;
           // In order along the ray (ties in field and level order); beyond kMaxHits in one step,
           // the farthest are dropped.
           if (n == kMaxHits && !(h.t < hits[n - 1].t)) continue;
@@ -207,7 +208,9 @@ template <bool Shade> struct FusedCompositeIntegrator {
       const Vec3f p = ray.at(t);
       const bool last = k + 1 == seg.count;
       const float lastScale = last ? seg.lastLen / seg.step : 1.f;
-      TfEntry te = f.table.lookup(ray.sampler.sample(p.x, p.y, p.z));
+      const float primaryValue = ray.sampler.sample(p.x, p.y, p.z);
+      const bool inBody = primaryValue >= f.bodyValue;
+      TfEntry te = f.table.lookup(primaryValue);
       if (last) te.alpha = rescaleAlpha(te.alpha, lastScale);
       // The first visible field's classification is kept as it is; the weights (two logarithms)
       // are needed only once a second field is visible at the same point.
@@ -224,7 +227,7 @@ template <bool Shade> struct FusedCompositeIntegrator {
         if (w > densestW) densestW = w, densest = field, densestAt = at;
       };
       for (const OverlayField& o : f.overlays) {
-        if (!o.medium) continue;  // a surface only
+        if (!o.medium || (o.insideBodyOnly && !inBody)) continue;  // a surface only, or outside the body
         const Vec3 q = o.voxelOf(p);
         if (!o.inside(q)) continue;  // the field is absent outside its cell box
         TfEntry e = o.table.lookup(o.valueAt(q));

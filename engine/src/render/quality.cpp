@@ -121,6 +121,7 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
                    s.lighting.shininess, s.isoValue, s.background.x, s.background.y, s.background.z, s.window.lo,
                    s.window.hi, s.muPerMm, s.muZeroValue})
     num(v);
+  if (s.dose.insideBody) key += "body,", num(s.dose.bodyValue);
   if (s.cropped)
     for (int a = 0; a < 3; ++a) key += "crop,", num(s.crop.lo[a]), num(s.crop.hi[a]);
   for (const ClipPlane& c : s.clipPlanes) key += "clip,", num(c.normal.x), num(c.normal.y), num(c.normal.z), num(c.offsetMm);

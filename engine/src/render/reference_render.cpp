@@ -124,6 +124,7 @@ bool fusedSample(const Reference& ref, const RefRay& ray, Vec3 p, double segLen,
     primaryDensest = densest > 0;
   }
   for (const RefOverlay& o : ref.overlays) {
+    if (o.o.insideBodyOnly && !(v >= ref.s.dose.bodyValue)) continue;
     const Vec3 q = o.o.fromPrimary * p + o.o.offset;
     if (!o.o.inside(q)) continue;
     const double w = o.dv.sample(q);
@@ -181,7 +182,9 @@ bool crossSurfaces(const Reference& ref, const RefRay& ray, std::int64_t k, doub
       const double fm = surfaceValue(o, ray.at(tm)) - l.value;
       if ((fm < 0) == (flo < 0)) lo = tm, flo = fm;
       else hi = tm, fhi = fm;
-      hits.push_back({flo == fhi ? tm : lo + (hi - lo) * (flo / (flo - fhi)), &o, &l});
+      const double th = flo == fhi ? tm : lo + (hi - lo) * (flo / (flo - fhi));
+      if (o.o.insideBodyOnly && !(ref.dv.sample(ray.at(th)) >= ref.s.dose.bodyValue)) continue;
+      hits.push_back({th, &o, &l});
     }
   }
   std::stable_sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) { return x.t < y.t; });

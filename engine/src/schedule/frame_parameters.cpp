@@ -62,6 +62,8 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   if (given.has("doseOpacity")) s.dose.opacityPerMm = number(given, "doseOpacity");
   if (given.has("doseFloor")) s.dose.floorPercent = number(given, "doseFloor");
   if (given.has("surfaceOpacity")) s.dose.surfaceOpacity = number(given, "surfaceOpacity");
+  if (given.has("doseInBody")) s.dose.insideBody = given.get("doseInBody").flag;
+  if (given.has("bodyValue")) s.dose.bodyValue = number(given, "bodyValue");  // NaN: auto
   if (given.has("isodose")) {
     const auto& l = given.get("isodose").numbers;
     for (std::size_t i = 1; i < l.size(); ++i)
@@ -183,6 +185,8 @@ void applyParameters(const ParameterSet& given, FrameParameters& state) {
   }
   if (given.has("blockSize") && next.layout != VoxelLayout::Blocked)
     throw ParameterError("blockSize", "has no meaning with the linear layout (give layout blocked)");
+  if (given.has("bodyValue") && !next.settings.dose.insideBody)
+    throw ParameterError("bodyValue", "has no meaning with doseInBody off");
   if (given.has("isodose") && next.settings.dose.style == DoseRendering::Style::Colormap)
     throw ParameterError("isodose", "has no meaning for the colormap style (it applies to isodose and surfaces)");
   if (given.has("doseFloor") && next.settings.dose.style != DoseRendering::Style::Colormap)
@@ -250,6 +254,7 @@ void checkDoseParameters(const RenderSettings& s, const Scene& scene) {
                      : given.opacityPerMm != d.opacityPerMm     ? "doseOpacity"
                      : given.floorPercent != d.floorPercent     ? "doseFloor"
                      : given.levelsPercent != d.levelsPercent   ? "isodose"
+                     : given.insideBody != d.insideBody         ? "doseInBody"
                                                                 : nullptr;
   if (name) throw ParameterError(name, "has no meaning: the scene has no dose field");
 }

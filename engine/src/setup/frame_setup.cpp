@@ -80,6 +80,7 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
   if (s.mode != BlendMode::Composite) return;
   const Grid& primary = scene.primary().volume->grid();
   const Mat3 worldFromPrimary = primary.worldFromVoxelLinear();
+  f.bodyValue = float(s.dose.bodyValue);
   for (int i = 1; i < scene.size(); ++i) {
     const Field& field = scene.fields()[std::size_t(i)];
     const Grid& grid = field.volume->grid();
@@ -98,6 +99,7 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.worldGradientFromVoxel = worldGradientFromIndex(grid);
     o.sample = overlaySampler(field.volume->type());
     o.gradient = overlayGradient(field.volume->type());
+    o.insideBodyOnly = field.kind == FieldKind::Dose && s.dose.insideBody;
     f.surfaceFields += o.surfaces.empty() ? 0 : 1;
     f.overlays.push_back(std::move(o));
   }

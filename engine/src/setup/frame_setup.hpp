@@ -38,6 +38,7 @@ struct FrameSetup {
   // Composite: the scene's other fields, each drawn over the first (in scene order).
   std::vector<OverlayField> overlays;
   int surfaceFields = 0;  // how many of them have surfaces
+  float bodyValue = 0;    // the primary's value at and above which a dose drawn inside the body shows
   PreIntegratedTable preint;  // composite with pre-integration (else disabled)
   // Skipping: composite reads which cells are transparent, MIP, MinIP, iso and X-ray the cells'
   // value ranges. Both empty when skipping is off.

@@ -40,6 +40,7 @@ struct OverlayField {
   OverlaySampleFn sample = nullptr;  // for the volume's voxel type
   OverlayGradientFn gradient = nullptr;
   bool medium = true;                    // whether `table` is anywhere not transparent
+  bool insideBodyOnly = false;           // drawn only where the primary is at least FrameSetup::bodyValue
   std::vector<OverlaySurface> surfaces;  // ascending values; none for most fields
 
   // The field's voxel coordinates of a primary-voxel point.

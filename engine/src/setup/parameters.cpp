@@ -78,6 +78,12 @@ const ParameterDescription kParameters[] = {
     {.name = "doseFloor", .option = "dose-floor", .modes = kComposite, .min = 0, .max = 99, .unit = "%",
      .defaultValue = "10", .help = "A dose field, colour map: doses below this share of the prescription are "
                                    "not drawn"},
+    {.name = "doseInBody", .option = "dose-in-body", .type = T::Flag, .modes = kComposite, .defaultValue = "off",
+     .help = "A dose field: drawn only inside the body, where the first field's value is at least bodyValue"},
+    {.name = "bodyValue", .option = "body-value", .type = T::NumberOrAuto, .modes = kComposite, .min = -kDataLimit,
+     .max = kDataLimit, .defaultValue = "auto",
+     .help = "doseInBody: the first field's value at the skin, in its data units (auto: -400 HU for CT data, else "
+             "5 % up its range)"},
     {.name = "isodose", .option = "isodose", .type = T::NumberList, .modes = kComposite, .min = 1, .max = 1000,
      .count = kMaxIsodoseLevels, .unit = "%", .defaultValue = "50,80,95,100,107",
      .help = "A dose field, isodose bands and surfaces: the levels in % of the prescription, ascending, up to 8"},

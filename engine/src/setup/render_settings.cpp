@@ -78,6 +78,7 @@ void checkValues(const RenderSettings& s, ImageSize size) {
     throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
   if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
   if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
+  if (std::isinf(d.bodyValue)) throw std::invalid_argument("bodyValue: must be finite (or NaN: chosen for the data)");
   if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))
     throw std::invalid_argument("isodose: 1 to " + std::to_string(kMaxIsodoseLevels) + " levels, got " +
                                 std::to_string(d.levelsPercent.size()));
@@ -168,6 +169,10 @@ RenderSettings resolveSettings(const RenderSettings& settings, const Scene& scen
   if (s.stepMm != 0) checkStep(s.stepMm, grid);  // a chosen step is bounded where it is chosen
   if (!(s.window.hi > s.window.lo)) s.window = range;
   if (std::isnan(s.muZeroValue)) s.muZeroValue = range.lo;
+  if (std::isnan(s.dose.bodyValue)) {
+    const double skin = guessHuOffset(*field.volume) - 400;
+    s.dose.bodyValue = skin > range.lo && skin < range.hi ? skin : range.lo + 0.05 * (range.hi - range.lo);
+  }
   return s;
 }
 
