@@ -90,6 +90,17 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.fromPrimary = voxelFromWorld * worldFromPrimary;
     o.offset = voxelFromWorld * (primary.originMm - grid.originMm);
     o.box = grid.voxelBounds();
+    {
+      const Mat3 toPrimary = o.fromPrimary.inverse();
+      Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 corner{c & 1 ? o.box.hi.x : o.box.lo.x, c & 2 ? o.box.hi.y : o.box.lo.y,
+                          c & 4 ? o.box.hi.z : o.box.lo.z};
+        const Vec3 q = toPrimary * (corner - o.offset);
+        for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], q[a] - 1), b.hi[a] = std::max(b.hi[a], q[a] + 1);
+      }
+      o.primaryBox = {{float(b.lo.x), float(b.lo.y), float(b.lo.z)}, {float(b.hi.x), float(b.hi.y), float(b.hi.z)}};
+    }
     const TransferFunction tf = classifyingFunction(field, s);
     o.table = TfTable(tf, field.volume->range(), s.stepMm);
     o.medium = std::any_of(tf.opacityPoints().begin(), tf.opacityPoints().end(),

@@ -35,6 +35,9 @@ struct OverlayField {
   Mat3 fromPrimary;
   Vec3 offset;
   Bounds3 box;  // the field's cell box in its own voxel coordinates: outside it the field is absent
+  struct {
+    Vec3f lo, hi;
+  } primaryBox;  // a box of the primary's voxel coordinates holding all of `box`
   TfTable table;  // the field's classification at the frame's step
   Mat3 worldGradientFromVoxel;  // ∇_world = D S⁻¹ ∇_index of the field's grid
   OverlaySampleFn sample = nullptr;  // for the volume's voxel type
@@ -56,6 +59,11 @@ struct OverlayField {
   // The value whose crossings make the surfaces, at a primary-voxel point: outside the box the
   // field is 0 (no dose, outside every structure).
   float surfaceValueAt(Vec3f primary) const {
+    // Most samples miss a structure's small box: the box of its box in primary coordinates
+    // (grown a voxel for rounding) answers first, with the same 0.
+    if (!(primary.x >= primaryBox.lo.x && primary.x <= primaryBox.hi.x && primary.y >= primaryBox.lo.y &&
+          primary.y <= primaryBox.hi.y && primary.z >= primaryBox.lo.z && primary.z <= primaryBox.hi.z))
+      return 0.f;
     const Vec3 q = voxelOf(primary);
     return inside(q) ? valueAt(q) : 0.f;
   }
