@@ -71,6 +71,11 @@ TEST_CASE("a served frame of a CT with a dose equals the offline render, through
   RenderSettings s = o.initial.settings;
   CHECK(v.image().rgba8() == reference(scene, s, o, 30, 10, 1.2));
   CHECK(v.image().rgba8() != reference(Scene::single(phantom(), defaultTransferFunction(*phantom())), s, o, 30, 10, 1.2));
+  // A viewer learns of the dose from the histogram reply's fields (its dose bar needs one).
+  const json fields = json::parse(v.request(R"({"type": "histogram"})", 5000))["fields"];
+  REQUIRE(fields.size() == 2);
+  CHECK(fields[0]["name"] == "ct");
+  CHECK(fields[1]["kind"] == "dose");
   const json reply = json::parse(
       v.request(R"({"type": "set_params", "doseStyle": "colormap", "doseFloor": 20, "prescription": 40})", 5000));
   REQUIRE(reply["type"] == "ok");

@@ -90,6 +90,11 @@ TEST_CASE("histogram: every voxel counted once, with the grid, transfer function
   // ... and step, under set_params' name for it.
   ask(s, {{"type", "set_params"}, {"step", 0.5}});
   CHECK(ask(s, {{"type", "histogram"}})["params"]["step"] == 0.5);
+  // The scene's fields: here the one volume.
+  const json fields = ask(s, {{"type", "histogram"}})["fields"];
+  REQUIRE(fields.size() == 1);
+  CHECK(fields[0]["kind"] == "scalar");
+  CHECK(fields[0]["range"][1].get<double>() == phantom()->range().hi);
   // ... and crop and clip, in the forms set_params takes.
   CHECK(ask(s, {{"type", "histogram"}})["params"]["crop"] == json::array());
   const json crop = {-5, 5, -6, 6, -7, 7}, clip = {{0, 0, 1, 2.5}, {1, 1, 0, -3}};

@@ -115,6 +115,9 @@ TEST_CASE("the link describes the volume, sends the camera and hands every recor
   // The server's quality target, with the early termination left to it (null on the wire).
   CHECK(v.volume->settings.qualityDb == RenderSettings{}.qualityDb);
   CHECK(std::isnan(v.volume->settings.ertAlpha));
+  REQUIRE(v.volume->fields.size() == 1);  // the scene's one field: no dose for the dose bar
+  CHECK(v.volume->fields[0].kind == "scalar");
+  CHECK_FALSE(v.volume->hasDose());
   v.link.sendCamera(cameraRequests(&v.volume->grid, OrbitView{40, 10, 1.1}, nullptr), Clock::now());
   REQUIRE(v.waitFor([&] { return v.newestReply > 0 && v.frame.epoch() >= v.newestReply && v.frame.complete(); }, 20000));
   CHECK(v.frame.image().rgba8() == reference(40, 10, 1.1));

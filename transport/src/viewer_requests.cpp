@@ -39,6 +39,17 @@ json paramsJson(const RenderSettings& s) {
           {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}, {"crop", crop}, {"clip", clip}};
 }
 
+// Every field of the scene the frame draws: its name, kind, value range and units.
+json fieldsJson(const Scene& scene) {
+  json out = json::array();
+  for (const Field& f : scene.fields())
+    out.push_back({{"name", f.name},
+                   {"kind", toString(f.kind)},
+                   {"range", {f.volume->range().lo, f.volume->range().hi}},
+                   {"units", f.volume->metadata.units}});
+  return out;
+}
+
 }  // namespace
 
 json histogramReply(const Volume& volume, const FrameRequest& current, const json& request) {
@@ -61,7 +72,8 @@ json histogramReply(const Volume& volume, const FrameRequest& current, const jso
           {"units", volume.metadata.units},
           {"grid", gridJson(volume.grid())},
           {"tf", json::parse(transferFunctionJson(current.scene.primary().transferFunction))},
-          {"params", paramsJson(current.settings)}};
+          {"params", paramsJson(current.settings)},
+          {"fields", fieldsJson(current.scene)}};
 }
 
 json frameStatsReply(const RenderHandle& current) {

@@ -53,7 +53,8 @@ struct DoseBar {
   std::string title;  ///< "dose (Gy)", or why there is none
   bool active = false;
 };
-/// `hasDoseField`: whether the scene has a dose to show (none does yet: the bar says so).
+/// `hasDoseField`: whether the scene has a dose to show (the server's `fields`); without one the
+/// bar says so.
 DoseBar doseBar(const DoseDisplay& dose, bool hasDoseField);
 
 /// Where the marker and the bar go in an image of width × height pixels (render --annotate).

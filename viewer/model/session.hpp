@@ -22,8 +22,9 @@ class SessionError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// How the dose is shown. Kept in sessions already; no server renders a dose field yet, so the
-/// viewer's controls for it are disabled.
+/// How the dose is shown. Kept in sessions; the viewer does not send these to the server yet (its
+/// set_params doseStyle, prescription, isodose, doseOpacity), so the controls are disabled. The
+/// dose bar knows from the server's `fields` whether there is a dose at all.
 struct DoseDisplay {
   bool enabled = false;
   std::string style = "colour-wash";  ///< or "isodose"
@@ -32,7 +33,8 @@ struct DoseDisplay {
   double prescriptionGy = 70;
 };
 
-/// A box of the volume, as fractions 0..1 of each voxel axis. Not rendered yet (see DoseDisplay).
+/// A box of the volume, as fractions 0..1 of each voxel axis. Not sent to the server yet (its
+/// set_params crop, in world millimetres), like DoseDisplay.
 struct CropBox {
   bool enabled = false;
   Vec3 lo{0, 0, 0}, hi{1, 1, 1};

@@ -95,6 +95,16 @@ VolumeInfo parseVolumeInfo(const json& r) {
     throw std::runtime_error(e.what());
   }
   info.settings = parseSettings(r.value("params", json()));
+  if (r.contains("fields")) {
+    const json& fields = r["fields"];
+    if (!fields.is_array()) bad("fields");
+    for (const json& f : fields) {
+      if (!f.is_object() || !f.contains("name") || !f["name"].is_string() || !f.contains("kind") ||
+          !f["kind"].is_string())
+        bad("fields");
+      info.fields.push_back({f["name"].get<std::string>(), f["kind"].get<std::string>()});
+    }
+  }
   return info;
 }
 

@@ -25,6 +25,16 @@ struct VolumeInfo {
   /// The server's frame when it replied: what the editor and the panels start from.
   TransferFunction tf;
   RenderSettings settings;
+  /// The scene's fields (the reply's `fields`; none from an older server): name and kind.
+  struct FieldInfo {
+    std::string name, kind;
+  };
+  std::vector<FieldInfo> fields;
+  bool hasDose() const {
+    for (const FieldInfo& f : fields)
+      if (f.kind == "dose") return true;
+    return false;
+  }
 
   /// The value at the lower edge of bin b.
   double binValue(double b) const {

@@ -100,7 +100,7 @@ void drawMarker(ViewerApp& app, const Layout& layout) {
 }
 
 void drawDoseBar(ViewerApp& app, const Layout& layout) {
-  const DoseBar bar = doseBar(app.settings().dose, false);
+  const DoseBar bar = doseBar(app.settings().dose, app.volume() && app.volume()->hasDose());
   ImDrawList* dl = ImGui::GetForegroundDrawList();
   const float w = 14, h = std::min(260.f, float(layout.viewHeight) * 0.45f);
   const float x = float(layout.viewX + layout.viewWidth) - 110, y = float(layout.viewY + layout.viewHeight) / 2 - h / 2;
