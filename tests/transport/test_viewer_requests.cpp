@@ -10,6 +10,8 @@
 #include "tilecast/transport/server.hpp"
 #include "tilecast/transport/subscriber.hpp"
 
+#include "loopback_server.hpp"
+
 using namespace tilecast;
 using namespace tilecast::transport;
 using nlohmann::json;
@@ -21,26 +23,16 @@ std::shared_ptr<const Volume> phantom() {
   return v;
 }
 
-class RunningServer {
- public:
-  explicit RunningServer(ServerOptions o) {
-    o.controlEndpoint = "tcp://127.0.0.1:*";
-    o.threads = 2;
-    server = std::make_unique<Server>(Scene::single(phantom()), o);
-    thread = std::thread([this] { server->run(); });
-  }
-  ~RunningServer() {
-    server->stop();
-    thread.join();
-  }
-  std::unique_ptr<Server> server;
-  std::thread thread;
+// The shared loopback server, on this file's phantom.
+struct RunningServer : test::RunningServer {
+  explicit RunningServer(ServerOptions o) : test::RunningServer(std::move(o), phantom()) {}
 };
 
 ServerOptions smallFrames() {
   ServerOptions o;
   o.initial.size = {64, 48};
   o.initial.refinement = Refinement::fromLevels(3);
+  o.threads = 2;
   return o;
 }
 
