@@ -152,6 +152,11 @@ inline constexpr double kMaxSamplesPerPixel = 262144;
 /// smallest spacing, or what takes kMaxSamplesPerPixel samples across its diagonal, the larger.
 double smallestStepMm(const Grid& grid);
 
+/// The checks of resolveSettings() that need neither the scene nor the size: the dose rendering,
+/// the crop box and the clip planes. Throws std::invalid_argument naming the field ("crop: X0
+/// must be below X1 ..."). Applying parameters runs it too, so a refusal comes before any frame.
+void checkDoseAndRegion(const RenderSettings& settings);
+
 /// The settings a frame of `scene` at `size` is rendered with: every value checked and the
 /// defaults that do not need the renderer made concrete for the scene's first field (window,
 /// muZeroValue; with qualityDb 0 also stepMm and ertAlpha). Under a quality target, stepMm 0 and

@@ -1,7 +1,6 @@
 #include "tilecast/frame_parameters.hpp"
 
 #include <initializer_list>
-#include <sstream>
 #include <string>
 
 namespace tilecast {
@@ -13,12 +12,6 @@ const char* firstOf(const ParameterSet& given, std::initializer_list<const char*
   for (const char* n : names)
     if (given.has(n)) return n;
   return nullptr;
-}
-
-std::string shortText(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
 }
 
 double number(const ParameterSet& given, const char* name) { return given.get(name).numbers.at(0); }
@@ -64,35 +57,19 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   if (given.has("surfaceOpacity")) s.dose.surfaceOpacity = number(given, "surfaceOpacity");
   if (given.has("doseInBody")) s.dose.insideBody = given.get("doseInBody").flag;
   if (given.has("bodyValue")) s.dose.bodyValue = number(given, "bodyValue");  // NaN: auto
-  if (given.has("isodose")) {
-    const auto& l = given.get("isodose").numbers;
-    for (std::size_t i = 1; i < l.size(); ++i)
-      if (!(l[i] > l[i - 1]))
-        throw ParameterError("isodose", "levels must be ascending, got " + shortText(l[i]) + " after " +
-                                            shortText(l[i - 1]));
-    s.dose.levelsPercent = l;
-  }
+  if (given.has("isodose")) s.dose.levelsPercent = given.get("isodose").numbers;
   if (given.has("crop")) {
     const auto& c = given.get("crop").numbers;  // X0,X1,Y0,Y1,Z0,Z1, or none
     s.cropped = !c.empty();
-    for (std::size_t a = 0; a < c.size() / 2; ++a) {
-      if (!(c[2 * a] < c[2 * a + 1]))
-        throw ParameterError("crop", std::string(1, "XYZ"[a]) + "0 must be below " + "XYZ"[a] + "1, got " +
-                                         shortText(c[2 * a]) + " and " + shortText(c[2 * a + 1]));
-      s.crop.lo[int(a)] = c[2 * a];
-      s.crop.hi[int(a)] = c[2 * a + 1];
-    }
+    for (std::size_t a = 0; a < c.size() / 2; ++a) s.crop.lo[int(a)] = c[2 * a], s.crop.hi[int(a)] = c[2 * a + 1];
   }
   if (given.has("clip")) {
     const auto& c = given.get("clip").numbers;  // NX,NY,NZ,D per plane
     s.clipPlanes.clear();
-    for (std::size_t i = 0; i + 3 < c.size(); i += 4) {
-      const ClipPlane plane{{c[i], c[i + 1], c[i + 2]}, c[i + 3]};
-      if (!(length(plane.normal) > 0))
-        throw ParameterError("clip", "plane " + std::to_string(i / 4 + 1) + " has a zero normal (NX,NY,NZ)");
-      s.clipPlanes.push_back(plane);
-    }
+    for (std::size_t i = 0; i + 3 < c.size(); i += 4) s.clipPlanes.push_back({{c[i], c[i + 1], c[i + 2]}, c[i + 3]});
   }
+  // Levels in order, boxes with extent, planes with a normal: the engine's own checks.
+  checkDoseAndRegion(s);
 }
 
 void applyFrame(const ParameterSet& given, FrameParameters& p) {

@@ -35,6 +35,16 @@ void setGrid(FrameSetup& f, const Grid& grid) {
     for (int j = 0; j < 3; ++j) f.worldGradientFromVoxel.m[i][j] = float(g.m[i][j]);
 }
 
+// The box of the eight corners of `box` carried by `map`, grown by `grow` on every side.
+template <class Map> Bounds3 cornerBounds(const Bounds3& box, Map map, double grow = 0) {
+  Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p = map(Vec3{c & 1 ? box.hi.x : box.lo.x, c & 2 ? box.hi.y : box.lo.y, c & 4 ? box.hi.z : box.lo.z});
+    for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], p[a] - grow), b.hi[a] = std::max(b.hi[a], p[a] + grow);
+  }
+  return b;
+}
+
 // A world half-space n·w ≥ D in voxel coordinates: w = W (v − g) with W = worldFromVoxel and g
 // the world origin in voxel space, so (Wᵀn)·v ≥ D + (Wᵀn)·g.
 HalfSpace voxelHalfSpace(const FrameSetup& f, Vec3 normal, double offsetMm) {
@@ -54,12 +64,7 @@ void setKeptRegion(FrameSetup& f, const RenderSettings& s) {
       f.kept.push_back(voxelHalfSpace(f, n, -c.hi[a]));
     }
     // The box of the crop box's corners in voxel space, within the cell box.
-    Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
-    for (int corner = 0; corner < 8; ++corner) {
-      const Vec3 w{corner & 1 ? c.hi.x : c.lo.x, corner & 2 ? c.hi.y : c.lo.y, corner & 4 ? c.hi.z : c.lo.z};
-      const Vec3 v = f.voxelFromWorld * w + f.worldOriginInVoxel;
-      for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], v[a]), b.hi[a] = std::max(b.hi[a], v[a]);
-    }
+    const Bounds3 b = cornerBounds(c, [&](Vec3 w) { return f.voxelFromWorld * w + f.worldOriginInVoxel; });
     for (int a = 0; a < 3; ++a)
       f.keptBox.lo[a] = std::max(f.keptBox.lo[a], b.lo[a]), f.keptBox.hi[a] = std::min(f.keptBox.hi[a], b.hi[a]);
   }
@@ -90,17 +95,9 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.fromPrimary = voxelFromWorld * worldFromPrimary;
     o.offset = voxelFromWorld * (primary.originMm - grid.originMm);
     o.box = grid.voxelBounds();
-    {
-      const Mat3 toPrimary = o.fromPrimary.inverse();
-      Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
-      for (int c = 0; c < 8; ++c) {
-        const Vec3 corner{c & 1 ? o.box.hi.x : o.box.lo.x, c & 2 ? o.box.hi.y : o.box.lo.y,
-                          c & 4 ? o.box.hi.z : o.box.lo.z};
-        const Vec3 q = toPrimary * (corner - o.offset);
-        for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], q[a] - 1), b.hi[a] = std::max(b.hi[a], q[a] + 1);
-      }
-      o.primaryBox = {{float(b.lo.x), float(b.lo.y), float(b.lo.z)}, {float(b.hi.x), float(b.hi.y), float(b.hi.z)}};
-    }
+    const Mat3 toPrimary = o.fromPrimary.inverse();
+    const Bounds3 b = cornerBounds(o.box, [&](Vec3 q) { return toPrimary * (q - o.offset); }, 1);
+    o.primaryBox = {{float(b.lo.x), float(b.lo.y), float(b.lo.z)}, {float(b.hi.x), float(b.hi.y), float(b.hi.z)}};
     const TransferFunction tf = classifyingFunction(field, s);
     o.table = TfTable(tf, field.volume->range(), s.stepMm);
     o.medium = std::any_of(tf.opacityPoints().begin(), tf.opacityPoints().end(),
@@ -149,14 +146,7 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& pri
             q.lo[a] = std::max(double(g.lowerFace(idx[a])), o.box.lo[a]);
             q.hi[a] = std::min(double(g.lowerFace(idx[a] + 1)), o.box.hi[a]);
           }
-          Bounds3 b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
-          for (int c = 0; c < 8; ++c) {
-            const Vec3 corner{c & 1 ? q.hi.x : q.lo.x, c & 2 ? q.hi.y : q.lo.y, c & 4 ? q.hi.z : q.lo.z};
-            const Vec3 p = toPrimary * (corner - o.offset);
-            for (int a = 0; a < 3; ++a)
-              b.lo[a] = std::min(b.lo[a], p[a] - grow), b.hi[a] = std::max(b.hi[a], p[a] + grow);
-          }
-          boxes.push_back(b);
+          boxes.push_back(cornerBounds(q, [&](Vec3 corner) { return toPrimary * (corner - o.offset); }, grow));
         }
   }
   f.empty.keepVisible(boxes);

@@ -60,6 +60,7 @@ void checkValues(const RenderSettings& s, ImageSize size) {
       size.height > kMaxImageSide)
     throw std::invalid_argument("size: " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                                 " is outside 1.." + std::to_string(kMaxImageSide) + " a side");
+  checkDoseAndRegion(s);
   if (!(s.stepMm >= 0) || !std::isfinite(s.stepMm)) throw std::invalid_argument("step: must be a number >= 0 (mm)");
   if (!std::isnan(s.ertAlpha) && !(s.ertAlpha > 0 && s.ertAlpha <= 1))
     throw std::invalid_argument("ert: early termination alpha must be in (0, 1] (or NaN: chosen for the quality)");
@@ -71,40 +72,6 @@ void checkValues(const RenderSettings& s, ImageSize size) {
     throw std::invalid_argument("render: macrocell size must be in 2..64, got " + std::to_string(s.macrocellSize));
   if (!std::isfinite(s.isoValue)) throw std::invalid_argument("render: iso value must be finite");
   if (!(s.muPerMm >= 0) || !std::isfinite(s.muPerMm)) throw std::invalid_argument("render: mu must be a non-negative number");
-  const DoseRendering& d = s.dose;
-  if (!(d.prescriptionGy >= 0) || !std::isfinite(d.prescriptionGy))
-    throw std::invalid_argument("prescription: must be a dose >= 0 Gy (0: the dose field's maximum)");
-  if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
-    throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
-  if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
-  if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
-  if (std::isinf(d.bodyValue)) throw std::invalid_argument("bodyValue: must be finite (or NaN: chosen for the data)");
-  if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))
-    throw std::invalid_argument("isodose: 1 to " + std::to_string(kMaxIsodoseLevels) + " levels, got " +
-                                std::to_string(d.levelsPercent.size()));
-  for (std::size_t i = 0; i < d.levelsPercent.size(); ++i)
-    if (!(d.levelsPercent[i] > 0 && d.levelsPercent[i] <= 1000) ||
-        (i > 0 && !(d.levelsPercent[i] > d.levelsPercent[i - 1])))
-      throw std::invalid_argument("isodose: levels must be ascending percentages in (0, 1000], got " +
-                                  shortNumber(d.levelsPercent[i]) + " at " + std::to_string(i + 1));
-  if (s.cropped) {
-    for (int a = 0; a < 3; ++a)
-      if (!(std::isfinite(s.crop.lo[a]) && std::isfinite(s.crop.hi[a]) && s.crop.lo[a] < s.crop.hi[a]))
-        throw std::invalid_argument(std::string("crop: the box must have finite bounds with ") + "XYZ"[a] +
-                                    "0 < " + "XYZ"[a] + "1 (mm), got " + shortNumber(s.crop.lo[a]) + ", " +
-                                    shortNumber(s.crop.hi[a]));
-  }
-  if (s.clipPlanes.size() > std::size_t(kMaxClipPlanes))
-    throw std::invalid_argument("clip: at most " + std::to_string(kMaxClipPlanes) + " planes, got " +
-                                std::to_string(s.clipPlanes.size()));
-  for (std::size_t i = 0; i < s.clipPlanes.size(); ++i) {
-    const ClipPlane& c = s.clipPlanes[i];
-    const std::string which = "clip: plane " + std::to_string(i + 1) + " ";
-    if (!(std::isfinite(c.normal.x) && std::isfinite(c.normal.y) && std::isfinite(c.normal.z) &&
-          std::isfinite(c.offsetMm)))
-      throw std::invalid_argument(which + "must be finite numbers");
-    if (!(length(c.normal) > 0)) throw std::invalid_argument(which + "has a zero normal (NX,NY,NZ)");
-  }
 }
 
 // The fields after the first are drawn over it in composite mode only, sampled point by point.
@@ -145,6 +112,44 @@ void checkStep(double stepMm, const Grid& grid) {
 }
 
 }  // namespace
+
+void checkDoseAndRegion(const RenderSettings& s) {
+  const DoseRendering& d = s.dose;
+  if (!(d.prescriptionGy >= 0) || !std::isfinite(d.prescriptionGy))
+    throw std::invalid_argument("prescription: must be a dose >= 0 Gy (0: the dose field's maximum)");
+  if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
+    throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
+  if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
+  if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
+  if (std::isinf(d.bodyValue)) throw std::invalid_argument("bodyValue: must be finite (or NaN: chosen for the data)");
+  if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))
+    throw std::invalid_argument("isodose: 1 to " + std::to_string(kMaxIsodoseLevels) + " levels, got " +
+                                std::to_string(d.levelsPercent.size()));
+  for (std::size_t i = 0; i < d.levelsPercent.size(); ++i)
+    if (!(d.levelsPercent[i] > 0 && d.levelsPercent[i] <= 1000) ||
+        (i > 0 && !(d.levelsPercent[i] > d.levelsPercent[i - 1])))
+      throw std::invalid_argument("isodose: levels must be ascending percentages in (0, 1000], got " +
+                                  shortNumber(d.levelsPercent[i]) +
+                                  (i > 0 ? " after " + shortNumber(d.levelsPercent[i - 1]) : std::string()));
+  if (s.cropped) {
+    for (int a = 0; a < 3; ++a)
+      if (!(std::isfinite(s.crop.lo[a]) && std::isfinite(s.crop.hi[a]) && s.crop.lo[a] < s.crop.hi[a]))
+        throw std::invalid_argument(std::string("crop: ") + "XYZ"[a] + "0 must be below " + "XYZ"[a] +
+                                    "1 (finite bounds, " + "XYZ"[a] + "0 < " + "XYZ"[a] + "1, in mm), got " +
+                                    shortNumber(s.crop.lo[a]) + " and " + shortNumber(s.crop.hi[a]));
+  }
+  if (s.clipPlanes.size() > std::size_t(kMaxClipPlanes))
+    throw std::invalid_argument("clip: at most " + std::to_string(kMaxClipPlanes) + " planes, got " +
+                                std::to_string(s.clipPlanes.size()));
+  for (std::size_t i = 0; i < s.clipPlanes.size(); ++i) {
+    const ClipPlane& c = s.clipPlanes[i];
+    const std::string which = "clip: plane " + std::to_string(i + 1) + " ";
+    if (!(std::isfinite(c.normal.x) && std::isfinite(c.normal.y) && std::isfinite(c.normal.z) &&
+          std::isfinite(c.offsetMm)))
+      throw std::invalid_argument(which + "must be finite numbers");
+    if (!(length(c.normal) > 0)) throw std::invalid_argument(which + "has a zero normal (NX,NY,NZ)");
+  }
+}
 
 double smallestStepMm(const Grid& grid) {
   return std::max(kMinStepVoxels * minComponent(grid.spacingMm), 2 * grid.radiusMm() / kMaxSamplesPerPixel);

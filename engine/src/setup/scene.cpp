@@ -48,11 +48,21 @@ Vec3 isodoseColour(double percent) {
   return kIsodoseColours[n - 1];
 }
 
-TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy) {
+namespace {
+
+// The dose the percentages refer to: the prescription, or the dose's maximum without one.
+double prescriptionFor(const DoseRendering& display, double maxDoseGy) {
   const double rx = display.prescriptionGy > 0 ? display.prescriptionGy : maxDoseGy;
   if (!(rx > 0) || !std::isfinite(rx))
     throw std::invalid_argument("dose: no prescription to draw the dose against (prescription 0 and the dose field's "
                                 "maximum is " + std::to_string(maxDoseGy) + " Gy)");
+  return rx;
+}
+
+}  // namespace
+
+TransferFunction doseTransferFunction(const DoseRendering& display, double maxDoseGy) {
+  const double rx = prescriptionFor(display, maxDoseGy);
   // Extinction per mm → opacity over unitLengthMm = 1 mm.
   auto alphaOf = [](double sigmaPerMm) { return -std::expm1(-sigmaPerMm); };
   const double sigma = display.opacityPerMm;
@@ -100,11 +110,7 @@ std::vector<SurfaceLevel> fieldSurfaces(const Field& field, const RenderSettings
   const double alpha = settings.dose.surfaceOpacity;
   if (field.kind == FieldKind::Structure) return {{0.5, field.colour, alpha}};
   if (field.kind != FieldKind::Dose || settings.dose.style != DoseRendering::Style::Surfaces) return {};
-  const double maxGy = field.volume->range().hi;
-  const double rx = settings.dose.prescriptionGy > 0 ? settings.dose.prescriptionGy : maxGy;
-  if (!(rx > 0) || !std::isfinite(rx))
-    throw std::invalid_argument("dose: no prescription to draw the dose against (prescription 0 and the dose field's "
-                                "maximum is " + std::to_string(maxGy) + " Gy)");
+  const double rx = prescriptionFor(settings.dose, field.volume->range().hi);
   std::vector<SurfaceLevel> out;
   for (double pct : settings.dose.levelsPercent) out.push_back({pct / 100 * rx, isodoseColour(pct), alpha});
   return out;
