@@ -47,8 +47,8 @@ SNAPSHOT_BACKOFF_MIN_S, SNAPSHOT_BACKOFF_MAX_S = 0.025, 2.0
 # The protocol's parameters: name -> (request, type, min, max, count, integer, choices).
 # Types: "bool", "number", "integer", "string" (one of choices), "numbers" (count of them),
 # "numbers or []" (count of them, or none), "list of numbers" (1 to count of them), "lists of numbers" (up to MAX_LISTS[name] lists of
-# count numbers each), "number or auto", "string or object" (a preset name or a
-# transfer-function object).
+# count numbers each), "number or auto", "string or object" (a preset name, one of choices where
+# it has them, or a transfer-function object).
 PARAMETERS = {
     "mode": ("set_params", "string", None, None, None, None, ("composite", "mip", "minip", "average", "xray", "iso")),
     "iso": ("set_params", "number", -1e30, 1e30, None, None, None),
@@ -67,11 +67,13 @@ PARAMETERS = {
     "doseStyle": ("set_params", "string", None, None, None, None, ("isodose", "colormap", "surfaces")),
     "prescription": ("set_params", "number", 0, 1e4, None, None, None),
     "doseOpacity": ("set_params", "number", 0, 20, None, None, None),
+    "doseTf": ("set_params", "string or object", None, None, None, None, ("wash", "hot", "red")),
     "doseFloor": ("set_params", "number", 0, 99, None, None, None),
     "doseInBody": ("set_params", "bool", None, None, None, None, None),
     "bodyValue": ("set_params", "number or auto", -1e30, 1e30, None, None, None),
     "isodose": ("set_params", "list of numbers", 1, 1000, 8, False, None),
     "surfaceOpacity": ("set_params", "number", 0, 1, None, None, None),
+    "structureStyle": ("set_params", "string", None, None, None, None, ("surfaces", "outlines")),
     "crop": ("set_params", "numbers or []", -1e6, 1e6, 6, False, None),
     "clip": ("set_params", "lists of numbers", -1e6, 1e6, 4, False, None),
     "size": ("set_params", "numbers", 1, MAX_SIDE, 2, True, None),
@@ -123,7 +125,7 @@ def check_parameters(request: str, fields: dict) -> None:
             all(isinstance(g, (list, tuple)) and len(g) == count and all(_number_ok(x, lo, hi, integer) for x in g)
                 for g in v),
             "number or auto": lambda: v == "auto" or _number_ok(v, lo, hi, False),
-            "string or object": lambda: isinstance(v, (str, dict)),
+            "string or object": lambda: isinstance(v, dict) or (isinstance(v, str) and (not choices or v in choices)),
         }[kind]()
         if not ok:
             want = f"{kind}" + (f" in {lo}..{hi}" if lo is not None else "") + (f", {count} of them" if count else "") + \

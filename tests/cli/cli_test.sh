@@ -130,8 +130,26 @@ render-dose)
   # What does not fit is refused by name: a usage error (2), an unreadable dose file 1.
   expect 2 "^tilecast: --dose-style: has no meaning: the scene has no dose field" -- \
     "$tc" render phantom:shepp-logan:32 --dose-style colormap -o a.png
-  expect 2 "^tilecast: --dose-floor: has no meaning for isodose bands" -- \
+  expect 2 "^tilecast: --dose-floor: has no meaning for the isodose style" -- \
     "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-floor 5 -o a.png
+  # --dose-tf: a preset colour map, or a function over % of the prescription from a file.
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --prescription 30 --dose-opacity 1 \
+    --dose-style colormap --dose-floor 20 --dose-tf hot --size 24x24 -q -o hot.png
+  cmp -s wash.png hot.png && fail "--dose-tf hot changed nothing"
+  printf '{"colour": [[20, 0, 1, 0], [120, 1, 0, 1]], "opacity": [[20, 0], [100, 0.6]]}' > dose-tf.json
+  expect 0 "" -- "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --prescription 30 \
+    --dose-style colormap --dose-tf dose-tf.json --size 24x24 -q -o own.png
+  cmp -s wash.png own.png && fail "--dose-tf FILE changed nothing"
+  expect 2 "^tilecast: --dose-tf: has no meaning for the isodose style" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-tf hot -o a.png
+  expect 2 "^tilecast: --dose-tf: unknown preset 'cold' .known: wash, hot, red." -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-style colormap --dose-tf cold -o a.png
+  expect 2 "^tilecast: --dose-opacity: has no meaning with a dose transfer function" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-style colormap --dose-tf dose-tf.json \
+    --dose-opacity 2 -o a.png
+  printf '{"colour": [[20, 0, 1, 0]], "opacity": [[20, 0], [10, 0.6]]}' > unsorted.json
+  expect 2 "^tilecast: --dose-tf: unsorted.json" -- \
+    "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --dose-style colormap --dose-tf unsorted.json -o a.png
   expect 2 "^tilecast: --mode: mip projects one field.*'dose'" -- \
     "$tc" render phantom:shepp-logan:32 --dose phantom:shepp-logan:32 --mode mip -o a.png
   expect 2 "^tilecast: --preintegrate: .*'dose'" -- \
@@ -162,6 +180,13 @@ render-surfaces)
   expect 0 "" -- "$tc" render ct.nrrd --tf ct-glass --structures labels.nrrd --labels --names cube --size 24x24 -q -o st.png
   "$tc" render ct.nrrd --tf ct-glass --size 24x24 -q -o plain.png || fail "plain render failed"
   cmp -s plain.png st.png && fail "--structures changed nothing"
+  expect 0 "" -- "$tc" render ct.nrrd --tf ct-glass --structures labels.nrrd --labels --names cube \
+    --structure-style outlines --size 24x24 -q -o outline.png
+  cmp -s st.png outline.png && fail "--structure-style outlines changed nothing"
+  expect 2 "^tilecast: --surface-opacity: has no meaning: the scene has no structure drawn as a surface" -- \
+    "$tc" render ct.nrrd --structures labels.nrrd --labels --structure-style outlines --surface-opacity 0.5 -o a.png
+  expect 2 "^tilecast: --structure-style: has no meaning: the scene has no structure" -- \
+    "$tc" render ct.nrrd --structure-style outlines -o a.png
   expect 2 "^tilecast: --names: needs --structures" -- "$tc" render ct.nrrd --names a,b -o a.png
   expect 2 "^tilecast: --surface-opacity: has no meaning" -- "$tc" render ct.nrrd --surface-opacity 0.5 -o a.png
   expect 2 "^tilecast: --isodose: has no meaning: the scene has no dose field" -- "$tc" render ct.nrrd --isodose 50 -o a.png

@@ -215,6 +215,46 @@ TEST_CASE("a homogeneous dose alone integrates to Beer–Lambert's closed form",
   }
 }
 
+TEST_CASE("a dose transfer function of one's own reads the dose in % of the prescription", "[engine][fusion][analytic]") {
+  // The slab of the test above: 8 mm of 30 Gy along every ray. The function draws doses from 70 %
+  // of the prescription at 0.3 opacity per mm, in one colour; given as JSON through the parameters,
+  // in percent and as fractions ("relative").
+  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
+  ct.grid().originMm = {-3.5, -3.5, -3.5};
+  Volume d = makeBox({12, 12, 12}, {1, 1, 1}, 0.0);
+  d.grid().originMm = {-5.5, -5.5, -5.5};
+  for (float& v : d.voxels<float>()) v = 30.f;
+  d.updateRange();
+  Scene scene = Scene::single(shared(ct), constantTf({1, 1, 1}, 0.0), "ct");
+  scene.add({"dose", FieldKind::Dose, shared(std::move(d)), {}});
+  const Vec3 rgb{0.2, 0.6, 1};
+  for (const char* json : {R"({"colour": [[0, 0.2, 0.6, 1]], "opacity": [[70, 0], [70, 0.3]]})",
+                           R"({"relative": true, "colour": [[0, 0.2, 0.6, 1]], "opacity": [[0.7, 0], [0.7, 0.3]]})"}) {
+    FrameParameters p;
+    applyParameters(ParameterSet::fromJson(std::string(R"({"doseStyle": "colormap", "doseTf": )") + json + "}",
+                                           ParameterRequest::Params),
+                    p);
+    REQUIRE(p.settings.dose.transferFunction.opacityPoints().size() == 2);
+    for (auto [rx, drawn] : {std::pair{40.0, true}, std::pair{42.5, true}, std::pair{45.0, false}}) {
+      RenderSettings s = p.settings;
+      s.dose.prescriptionGy = rx;  // 30 Gy is 75 %, 70.6 %, 66.7 % of it
+      s.stepMm = 0.7;
+      s.ertAlpha = 1;
+      s.shade = false;
+      const Image img = render(scene, orthoAlongZ(6), s, {6, 6});
+      const Image ref = renderReference(scene, orthoAlongZ(6), s, {6, 6});
+      const double alpha = drawn ? 1 - std::pow(0.7, 8) : 0;
+      INFO(json << ", prescription " << rx);
+      for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 6; ++x) {
+          CHECK(img.pixel(x, y)[3] == Approx(alpha).epsilon(1e-4));
+          CHECK(ref.pixel(x, y)[3] == Approx(alpha).epsilon(1e-6));
+          for (int c = 0; c < 3; ++c) CHECK(img.pixel(x, y)[c] == Approx(alpha * rgb[c]).margin(2e-4));
+        }
+    }
+  }
+}
+
 TEST_CASE("a dose drawn inside the body only is cut where the anatomy falls below the body value",
           "[engine][fusion][analytic]") {
   // A transparent CT box [−4, 4]³ mm, 0 for z < 0 and 1 above (its trilinear value crosses 0.5 at
@@ -351,6 +391,25 @@ TEST_CASE("dose transfer functions: bands start at their levels, the colour map 
   CHECK(wash.sigmaPerMm(60) == Approx(0.2));
   CHECK(wash.sigmaPerMm(90) == Approx(0.2));
   CHECK(wash.sigmaPerMm(36) == Approx(0.2 * 0.5).epsilon(0.05));  // alpha is linear between the points
+  // The other colour maps: the same opacity, their own colours.
+  d.colourMap = "hot";
+  const TransferFunction hot = doseTransferFunction(d, 0);
+  CHECK(hot.opacityPoints().size() == wash.opacityPoints().size());
+  CHECK(hot.sigmaPerMm(36) == wash.sigmaPerMm(36));
+  CHECK(length(hot.colour(66) - Vec3{1, 1, 0.85}) < 1e-12);  // 110 %: white
+  CHECK(length(hot.colour(12) - Vec3{0.35, 0, 0}) < 1e-12);  // the floor: dark red
+  d.colourMap = "red";
+  CHECK(length(doseTransferFunction(d, 0).colour(40) - doseTransferFunction(d, 0).colour(70)) == 0);
+  // A function of one's own, in % of the prescription, in place of all that.
+  d.transferFunction = TransferFunction({{50, {0, 1, 0}}, {100, {1, 0, 1}}}, {{80, 0.0}, {120, 0.5}}, 2.0);
+  const TransferFunction mine = doseTransferFunction(d, 0);
+  CHECK(mine.unitLengthMm() == 2.0);
+  CHECK(mine.alpha(0.8 * 60) == 0);
+  CHECK(mine.alpha(1.2 * 60) == Approx(0.5));
+  CHECK(mine.alpha(60) == Approx(0.25));
+  CHECK(length(mine.colour(45) - Vec3{0.5, 0.5, 0.5}) < 1e-12);  // 75 %: halfway
+  d.transferFunction = {};
+  d.colourMap = "wash";
   d.prescriptionGy = 0;
   CHECK(doseTransferFunction(d, 70).sigmaPerMm(70) == Approx(0.2));  // the field's maximum stands in
   CHECK_THROWS_WITH(doseTransferFunction(d, 0), Catch::Contains("prescription"));

@@ -233,6 +233,54 @@ TEST_CASE("isodose levels: a list of ascending percentages, refused where it mea
   CHECK_THAT(errorOf([&] { applied(json(R"({"bodyValue": 600})", P)); }), StartsWith("bodyValue: has no meaning"));
 }
 
+TEST_CASE("a dose transfer function: a colour map by name or a function, refused where it means nothing",
+          "[engine][parameters][fusion]") {
+  const auto P = ParameterRequest::Params;
+  FrameParameters hot = applied(json(R"({"doseStyle": "colormap", "doseTf": "hot", "doseOpacity": 0.2})", P));
+  CHECK(hot.settings.dose.colourMap == "hot");
+  CHECK(hot.settings.dose.transferFunction.colourPoints().empty());
+  const char* own = R"({"doseStyle": "colormap", "doseTf": {"colour": [[0, 1, 0, 0]], "opacity": [[50, 0], [100, 0.4]]}})";
+  FrameParameters fn = applied(json(own, P));
+  REQUIRE(fn.settings.dose.transferFunction.opacityPoints().size() == 2);
+  CHECK(fn.settings.dose.transferFunction.opacityPoints()[1].value == 100);  // in %, as given
+  // A preset name after a function puts the function away.
+  applyParameters(json(R"({"doseTf": "red"})", P), fn);
+  CHECK(fn.settings.dose.transferFunction.colourPoints().empty());
+  CHECK(fn.settings.dose.colourMap == "red");
+  ParameterSet t;
+  t.setText("doseTf", "wash");
+  t.setText("doseStyle", "colormap");
+  CHECK(applied(t).settings.dose.colourMap == "wash");
+  for (auto [body, says] :
+       {std::pair{R"({"doseTf": "hot"})", "doseTf: has no meaning for the isodose style"},
+        std::pair{R"({"doseStyle": "surfaces", "doseTf": "hot"})", "doseTf: has no meaning for the surfaces style"},
+        std::pair{R"({"doseStyle": "colormap", "doseTf": "ct-bone"})", "doseTf: unknown preset \"ct-bone\" (known: wash, hot, red)"},
+        std::pair{R"({"doseStyle": "colormap", "doseTf": 3})", "doseTf: expected a preset name or a transfer-function object"},
+        std::pair{R"({"doseStyle": "colormap", "doseTf": {"colour": [[0, 2, 0, 0]], "opacity": [[0, 0]]}})",
+                  "doseTf: doseTf: colour"},
+        std::pair{R"({"doseStyle": "colormap", "doseTf": {"colour": [[0, 1, 0, 0]], "opacity": [[0, 0]]}, "doseFloor": 5})",
+                  "doseFloor: has no meaning with a dose transfer function"}}) {
+    INFO(body);
+    CHECK_THAT(errorOf([&, b = body] { applied(json(b, P)); }), StartsWith(says));
+  }
+  FrameParameters fn2 = applied(json(own, P));
+  CHECK_THAT(errorOf([&] { applyParameters(json(R"({"doseOpacity": 0.3})", P), fn2); }),
+             StartsWith("doseOpacity: has no meaning with a dose transfer function"));
+  // Without a dose field, a colour map other than the default means nothing.
+  auto ct = std::make_shared<const Volume>(makeSheppLogan(16));
+  CHECK_THAT(errorOf([&] { makeFrameRequest(applied(json(R"({"doseTf": "hot", "doseStyle": "colormap"})", P)),
+                                            Scene::single(ct, {}, "ct")); }),
+             StartsWith("doseStyle: has no meaning: the scene has no dose field"));
+  RenderSettings noDose;
+  noDose.dose.colourMap = "hot";
+  FrameParameters only;
+  only.settings = noDose;
+  CHECK_THAT(errorOf([&] { makeFrameRequest(only, Scene::single(ct, {}, "ct")); }),
+             StartsWith("doseTf: has no meaning: the scene has no dose field"));
+  noDose.dose.colourMap = "cold";
+  CHECK_THAT(errorOf([&] { checkDoseAndRegion(noDose); }), StartsWith("doseTf: unknown dose colour map 'cold'"));
+}
+
 TEST_CASE("a tiny or budget-breaking step is refused by resolveSettings, whoever chose it",
           "[engine][parameters][step]") {
   // Finding 6 of issue 12: 1e-300 mm passed a >= 0 check, became 0 as a float and rendered

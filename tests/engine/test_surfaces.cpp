@@ -165,6 +165,76 @@ TEST_CASE("a structure is drawn where its smoothed mask crosses one half, in its
   CHECK(outside > 3000);
 }
 
+TEST_CASE("a structure's outline is opaque where the ray grazes it and gone where it faces the ray",
+          "[engine][surfaces][analytic]") {
+  // A structure whose value falls linearly through 0.5 at r = 15 mm: a sphere. Orthographic rays
+  // along z at distance rho from its centre cross it twice, where the normal makes
+  // cos θ = sqrt(1 − (rho / 15)²) with the ray; each crossing is an outline of opacity
+  // outlineOpacity(cos θ), unshaded. The view is 3.6 mm wide about x = 13.6 mm, the rim and inside it, and the
+  // structure's grid (of 0.25 mm, so that trilinear interpolation moves the sphere by under 1 µm)
+  // covers what its rays cross of it.
+  Grid g;
+  g.dims = {21, 25, 97};
+  g.spacingMm = {0.25, 0.25, 0.25};
+  g.originMm = {11.5, -3, -12};
+  g.hasPatientSpace = true;
+  Volume ball(g, VoxelType::F32);
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        const double r = length(g.worldFromVoxel({double(i), double(j), double(k)}));
+        ball.setValue(i, j, k, std::clamp(0.5 + (15 - r) / 4, 0.0, 1.0));
+      }
+  ball.updateRange();
+  Scene scene = emptyAnatomy();
+  Field structure{"ball", FieldKind::Structure, shared(std::move(ball)), {}};
+  structure.colour = {1, 0.5, 0.25};
+  scene.add(structure);
+  RenderSettings s;
+  s.dose.structureStyle = DoseRendering::StructureStyle::Outlines;
+  s.stepMm = 0.25;
+  s.ertAlpha = 1;
+  const double x0 = 13.6, height = 3.6;
+  Camera camera = Camera::lookAtCamera({x0, 0, -200}, {x0, 0, 0}, {0, 1, 0}, Projection::Orthographic);
+  camera.orthoHeightMm = height;
+  const int size = 97;
+  s.shade = false;
+  const Image img = render(scene, camera, s, {size, size});
+  s.shade = true;
+  CHECK(bitEqual(render(scene, camera, s, {size, size}), img));  // outlines are not shaded
+  int rim = 0, facing = 0;
+  for (int py = 0; py < size; ++py)
+    for (int px = 0; px < size; ++px) {
+      const Vec3 p = orthoPixelPoint(px, py, size, size, height);
+      const double rho = std::hypot(x0 + p.x, p.y);
+      INFO("pixel " << px << "," << py << " rho " << rho);
+      const float* got = img.pixel(px, py);
+      if (rho > 15.01) {
+        REQUIRE(got[3] == 0.f);
+        continue;
+      }
+      if (rho > 14.99) continue;  // within the interpolation's reach of the rim
+      const double cosine = std::sqrt(1 - rho * rho / 225);
+      // Where the chord is shorter than a step or two the crossings may fall between samples.
+      if (2 * 15 * cosine < 2 * s.stepMm) continue;
+      const double a = outlineOpacity(cosine), both = a + (1 - a) * a;
+      if (a == 0) {
+        if (cosine > kOutlineCosine + 0.01) {
+          ++facing;
+          REQUIRE(got[3] == 0.f);
+        }
+        continue;
+      }
+      ++rim;
+      REQUIRE(got[3] == Approx(both).margin(0.01));
+      REQUIRE(got[0] == Approx(both * 1).margin(0.01));
+      REQUIRE(got[1] == Approx(both * 0.5).margin(0.01));
+      REQUIRE(got[2] == Approx(both * 0.25).margin(0.01));
+    }
+  CHECK(rim > 1000);
+  CHECK(facing > 1000);
+}
+
 TEST_CASE("with surfaces, skipping stays exact and frames are the same on any threads, tiles and schedule",
           "[engine][surfaces][invariance]") {
   auto ct = std::make_shared<const Volume>(makeSheppLogan(64));  // voxels of 3.125 mm
@@ -188,16 +258,19 @@ TEST_CASE("with surfaces, skipping stays exact and frames are the same on any th
   const ImageSize size{46, 38};
   // A fine step, and one of about four voxels of the CT: a crossing's next sample may then lie
   // cells away (of 2 voxels, below), and the sample before it in a skipped cell.
-  for (auto [shade, step] : {std::pair{true, 1.3}, std::pair{false, 1.3}, std::pair{true, 12.0}, std::pair{false, 20.0}}) {
+  for (auto [shade, step, outlines] : {std::tuple{true, 1.3, false}, std::tuple{false, 1.3, false},
+                                       std::tuple{true, 12.0, false}, std::tuple{false, 20.0, false},
+                                       std::tuple{true, 1.3, true}, std::tuple{false, 12.0, true}}) {
     RenderSettings s;
     s.shade = shade;
     s.stepMm = step;
     s.ertAlpha = 0.99;
     s.dose.style = DoseRendering::Style::Surfaces;
+    if (outlines) s.dose.structureStyle = DoseRendering::StructureStyle::Outlines;
     s.threads = 1;
     const Image base = render(scene, camera, s, size);
     const Scene alone = Scene::single(ct, scene.primary().transferFunction, "ct");
-    INFO("shade " << shade << " step " << step);
+    INFO("shade " << shade << " step " << step << " outlines " << outlines);
     CHECK_FALSE(bitEqual(render(alone, camera, s, size), base));  // the surfaces show
     RenderSettings noSkip = s;
     noSkip.skipEmptySpace = false;
@@ -234,6 +307,24 @@ TEST_CASE("surfaces at the quality target agree with the reference renderer", "[
   const Image fast = render(scene, camera, s, {48, 48});
   const Image ref = renderReference(scene, camera, s, {48, 48});
   CHECK(compareImages(fast, ref).psnrDb >= 40);
+  // A structure outlined: a ball of 40 mm on a rotated grid of its own.
+  Grid g;
+  g.dims = {36, 36, 36};
+  g.spacingMm = {2.5, 2.5, 2.5};
+  g.direction = rotation({0, 1, 1}, 35);
+  g.originMm = ct->grid().centreMm() - g.worldFromVoxelLinear() * Vec3{17.3, 17.6, 17.5};
+  Volume ball(g, VoxelType::U8);
+  for (std::int64_t k = 0; k < 36; ++k)
+    for (std::int64_t j = 0; j < 36; ++j)
+      for (std::int64_t i = 0; i < 36; ++i)
+        if (length(g.worldFromVoxel({double(i), double(j), double(k)}) - ct->grid().centreMm()) < 40)
+          ball.setValue(i, j, k, 1);
+  ball.updateRange();
+  for (Field& f : structureFields(ball, StructureMasks{})) scene.add(std::move(f));
+  s.dose.structureStyle = DoseRendering::StructureStyle::Outlines;
+  const Image outlined = render(scene, camera, s, {48, 48});
+  CHECK_FALSE(bitEqual(outlined, fast));
+  CHECK(compareImages(outlined, renderReference(scene, camera, s, {48, 48})).psnrDb >= 40);
 }
 
 TEST_CASE("a surface opacity without a surface to draw, and packed labels, are refused by name",
@@ -248,6 +339,18 @@ TEST_CASE("a surface opacity without a surface to draw, and packed labels, are r
   CHECK_THROWS_WITH(makeFrameRequest(p, withDose), Catch::StartsWith("surfaceOpacity: has no meaning"));
   applyParameters(ParameterSet::fromJson(R"({"doseStyle": "surfaces"})", ParameterRequest::Params), p);
   CHECK_NOTHROW(makeFrameRequest(p, withDose));
+  // Structures drawn as outlines only: no surface opacity to speak of; a structure style needs a structure.
+  FrameParameters outlines;
+  applyParameters(ParameterSet::fromJson(R"({"structureStyle": "outlines"})", ParameterRequest::Params), outlines);
+  CHECK_THROWS_WITH(makeFrameRequest(outlines, alone), Catch::StartsWith("structureStyle: has no meaning"));
+  Scene withStructure = alone;
+  withStructure.add({"s", FieldKind::Structure, ct, {}});
+  CHECK_NOTHROW(makeFrameRequest(outlines, withStructure));
+  applyParameters(ParameterSet::fromJson(R"({"surfaceOpacity": 0.5})", ParameterRequest::Params), outlines);
+  CHECK_THROWS_WITH(makeFrameRequest(outlines, withStructure), Catch::StartsWith("surfaceOpacity: has no meaning"));
+  CHECK_THROWS_WITH(applyParameters(ParameterSet::fromJson(R"({"structureStyle": "lines"})", ParameterRequest::Params),
+                                    outlines),
+                    Catch::Contains("surfaces,outlines"));
   Scene withLabels = Scene::single(ct, defaultTransferFunction(*ct), "ct");
   withLabels.add({"labels", FieldKind::Labels, ct, {}});
   CHECK_THROWS_WITH(render(withLabels, Camera::orbit(ct->grid(), 0, 0), RenderSettings{}, {8, 8}),

@@ -34,8 +34,8 @@ std::vector<std::uint8_t> tileMessage(std::uint64_t epoch, std::uint64_t sequenc
   header.type = type;
   header.epoch = epoch;
   header.sequence = sequence;
-  header.width = w;
-  header.height = h;
+  header.width = std::uint16_t(w);
+  header.height = std::uint16_t(h);
   header.refinement = refinement;
   b.begin(header);
   const TileGrid grid(w, h, refinement.tileSize);

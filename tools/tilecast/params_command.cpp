@@ -2,6 +2,8 @@
 // tools/tilecast_client.py to check theirs against) or as the Markdown of docs/PROTOCOL.md.
 #include <cstdio>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_common.hpp"
 
@@ -31,16 +33,25 @@ std::string number(double v) {
   return s.str();
 }
 
+std::string choiceList(const ParameterDescription& p) {
+  std::string out;
+  for (char ch : p.choices) out += ch == '|' ? std::string(", ") : std::string(1, ch);
+  return out;
+}
+
+std::vector<std::string> choiceItems(const ParameterDescription& p) {
+  std::vector<std::string> out;
+  std::stringstream ss{std::string(p.choices)};
+  for (std::string item; std::getline(ss, item, '|');) out.push_back(item);
+  return out;
+}
+
 std::string range(const ParameterDescription& p) {
   switch (p.type) {
     case ParameterType::Flag: return "true, false";
-    case ParameterType::Choice: {
-      std::string c(p.choices);
-      std::string out;
-      for (char ch : c) out += ch == '|' ? std::string(", ") : std::string(1, ch);
-      return out;
-    }
+    case ParameterType::Choice: return choiceList(p);
     case ParameterType::TransferFunction: {
+      if (!p.choices.empty()) return choiceList(p) + ", {...}";
       std::string out = "auto";
       for (const auto& n : presetNames()) out += ", " + n;
       return out + ", {...}";
@@ -83,13 +94,9 @@ nlohmann::ordered_json asJson() {
     }
     if (p.type == ParameterType::NumberLists) j["maxLists"] = p.maxLists;
     if (p.type == ParameterType::Integer) j["integer"] = true;
-    if (p.type == ParameterType::Choice) {
-      j["choices"] = nlohmann::ordered_json::array();
-      std::string c(p.choices);
-      std::stringstream ss(c);
-      for (std::string item; std::getline(ss, item, '|');) j["choices"].push_back(item);
-    }
-    if (p.type == ParameterType::TransferFunction) j["presets"] = presetNames();
+    // A transfer function's presets are its choices where it has them (the dose's colour maps).
+    if (!p.choices.empty()) j["choices"] = choiceItems(p);
+    if (p.type == ParameterType::TransferFunction) j["presets"] = p.choices.empty() ? presetNames() : choiceItems(p);
     all.push_back(j);
   }
   return all;

@@ -2,12 +2,16 @@
 /// How a frame is rendered: the blend mode, sampling, shading, skipping, and their defaults.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "tilecast/geometry.hpp"
 #include "tilecast/image.hpp"
+#include "tilecast/transfer_function.hpp"
 #include "tilecast/volume.hpp"
 
 namespace tilecast {
@@ -48,6 +52,22 @@ struct DoseRendering {
     Surfaces,  ///< a translucent surface at each level, shaded, over the anatomy
   };
   Style style = Style::Isodose;
+  /// Colormap: the colours, one of doseColourMapNames(), over floorPercent … 110 % of the
+  /// prescription (dose-colour-maps in docs/ARCHITECTURE.md).
+  std::string colourMap = "wash";
+  /// Colormap: a transfer function over the dose in % of the prescription (its value axis: 100 is
+  /// the prescription), colour and opacity, in place of colourMap, opacityPerMm and floorPercent.
+  /// None while it has no points.
+  TransferFunction transferFunction;
+  /// How structures (FieldKind::Structure) are drawn.
+  enum class StructureStyle {
+    Surfaces,  ///< a translucent shaded shell of surfaceOpacity
+    /// Only where the surface is seen edge on: its opacity outlineOpacity(cos θ), θ between the
+    /// ray and the surface's normal, in the structure's colour unshaded. Seen from any side, a
+    /// structure is outlined along its silhouette and leaves what it encloses in view.
+    Outlines,
+  };
+  StructureStyle structureStyle = StructureStyle::Surfaces;
   /// Isodose and Surfaces: the levels, in % of the prescription, ascending (1..kMaxIsodoseLevels).
   std::vector<double> levelsPercent{50, 80, 95, 100, 107};
   /// The prescribed dose the percentages refer to, in Gy; 0: the dose field's maximum.
@@ -77,6 +97,22 @@ inline constexpr double kMaxDoseOpacityPerMm = 20;
 const char* toString(DoseRendering::Style style);
 /// The style of a name; throws std::invalid_argument naming the known styles for any other name.
 DoseRendering::Style parseDoseStyle(std::string_view name);
+/// "surfaces", "outlines".
+const char* toString(DoseRendering::StructureStyle style);
+/// The structure style of a name; throws std::invalid_argument naming the known ones otherwise.
+DoseRendering::StructureStyle parseStructureStyle(std::string_view name);
+
+/// The dose colour maps DoseRendering::colourMap names: "wash" (blue, cyan, green, yellow, red),
+/// "hot" (dark red, red, orange, yellow, white) and "red" (one colour; the opacity shows the dose).
+std::span<const std::string_view> doseColourMapNames();
+
+/// Outlines: the cosine of the angle between ray and surface normal below which a structure's
+/// outline is drawn (60°).
+inline constexpr double kOutlineCosine = 0.5;
+/// An outline's opacity where the ray meets the surface at `cosine` (of the angle to its normal):
+/// 1 − |cosine| / kOutlineCosine, 0 from kOutlineCosine on. Opaque where the surface is seen edge
+/// on; a sphere of radius R seen orthographically is outlined over its outer 13 % (ρ > 0.866 R).
+inline double outlineOpacity(double cosine) { return std::max(0.0, 1 - std::abs(cosine) / kOutlineCosine); }
 
 /// A clip plane in world (LPS) millimetres: the points p with normal·p ≥ offsetMm are kept, the
 /// side the normal points to. The normal need not be a unit vector (offsetMm is in its units).

@@ -70,7 +70,9 @@ double isodoseDensity(double percent);
 /// `maxDoseGy` standing for the prescription when display.prescriptionGy is 0. Extinction per mm
 /// (unitLengthMm 1):
 /// - Colormap: 0 below floorPercent of the prescription, rising linearly to opacityPerMm at 100 %
-///   and constant above; colour blue → cyan → green → yellow (floor … 100 %) → red (≥ 110 %).
+///   and constant above; colours of display.colourMap at the floor, 40, 70, 100 and 110 % (wash:
+///   blue → cyan → green → yellow → red). With display.transferFunction, that function instead,
+///   its values in % of the prescription.
 /// - Isodose: the band from each of display.levelsPercent to the next is one colour
 ///   (isodoseColour(): blue, cyan, green, yellow, red at the default levels) and has opacityPerMm × isodoseDensity(level): the outer, lower
 ///   bands faint enough to see the higher ones inside them. Below the first level nothing is
@@ -85,10 +87,13 @@ struct SurfaceLevel {
   double value = 0;
   Vec3 colour;
   double alpha = 0;
+  /// An outline (DoseRendering::StructureStyle::Outlines): the shell's opacity is alpha times
+  /// outlineOpacity() of the angle the ray meets it at, its colour unshaded.
+  bool outline = false;
 };
 /// The surfaces of a field in ascending order of value: for a dose in the Surfaces style one per
-/// level of settings.dose.levelsPercent, in the isodose bands' colours; for a Structure the one at 0.5;
-/// none otherwise. Throws like doseTransferFunction() for a dose with nothing to refer to.
+/// level of settings.dose.levelsPercent, in the isodose bands' colours; for a Structure the one at 0.5
+/// (an outline of alpha 1 in the outlines style); none otherwise. Throws like doseTransferFunction() for a dose with nothing to refer to.
 std::vector<SurfaceLevel> fieldSurfaces(const Field& field, const RenderSettings& settings);
 
 /// The function a composite frame classifies `field` with: a dose field's from

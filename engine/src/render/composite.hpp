@@ -191,13 +191,16 @@ template <bool Shade> struct FusedCompositeIntegrator {
         }
       }
       for (int j = 0; j < n; ++j) {
-        Vec3f c = hits[j].surface->colour;
-        if constexpr (Shade) {
+        const OverlaySurface& l = *hits[j].surface;
+        Vec3f c = l.colour;
+        float alpha = l.alpha;
+        if (Shade || l.outline) {
           const Vec3 q = hits[j].field->voxelOf(ray.at(hits[j].t));
-          c = shadeColourWorld(f, c, hits[j].field->inside(q) ? hits[j].field->worldGradientAt(q) : Vec3f{0, 0, 0},
-                               ray.light);
+          const Vec3f g = hits[j].field->inside(q) ? hits[j].field->worldGradientAt(q) : Vec3f{0, 0, 0};
+          if (l.outline) alpha *= outlineOpacityOf(g, ray.light);
+          else c = shadeColourWorld(f, c, g, ray.light);
         }
-        if (!acc.add(hits[j].surface->alpha, c, ert)) return false;
+        if (alpha > 0.f && !acc.add(alpha, c, ert)) return false;
       }
       return true;
     };

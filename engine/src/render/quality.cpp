@@ -146,7 +146,7 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
     key += "|";
     for (const OpacityPoint& p : tf.opacityPoints()) num(p.value), num(p.alpha);
     key += "|surfaces,";
-    for (const SurfaceLevel& l : fieldSurfaces(field, s)) num(l.value), num(l.colour.x), num(l.colour.y), num(l.colour.z), num(l.alpha);
+    for (const SurfaceLevel& l : fieldSurfaces(field, s)) num(l.value), num(l.colour.x), num(l.colour.y), num(l.colour.z), num(l.alpha), key += l.outline ? "outline," : "";
   }
   return key;
 }

@@ -191,12 +191,13 @@ bool crossSurfaces(const Reference& ref, const RefRay& ray, std::int64_t k, doub
   for (const Hit& h : hits) {
     const detail::OverlaySurface& l = *h.surface;
     Vec3 c{l.colour.x, l.colour.y, l.colour.z};
-    if (ref.s.shade) {
+    double a = l.alpha;
+    if (ref.s.shade || l.outline) {
       const Vec3 q = h.field->o.fromPrimary * ray.at(h.t) + h.field->o.offset;
-      c = ref.shadeWorld(c, h.field->o.inside(q) ? h.field->gradientToWorld * h.field->dv.gradient(q) : Vec3{},
-                         ray.light);
+      const Vec3 grad = h.field->o.inside(q) ? h.field->gradientToWorld * h.field->dv.gradient(q) : Vec3{};
+      if (l.outline) a *= length(grad) > 0 ? outlineOpacity(dot(grad, ray.light) / length(grad)) : 0.0;
+      else c = ref.shadeWorld(c, grad, ray.light);
     }
-    const double a = l.alpha;
     r += tr * a * c.x, g += tr * a * c.y, b += tr * a * c.z;
     tr *= 1 - a;
     if (tr <= ref.ertTransmission) return false;

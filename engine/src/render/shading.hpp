@@ -1,6 +1,7 @@
 // Blinn–Phong shading of a sample from its gradient, with a headlight.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/float_math.hpp"
@@ -35,6 +36,15 @@ TILECAST_HOT Vec3f shadeColourWorld(const FrameSetup& f, Vec3f rgb, Vec3f g, Vec
   }
   float diff = ka + kd * ndl;
   return {minOf(rgb.x * diff + spec, 1.f), minOf(rgb.y * diff + spec, 1.f), minOf(rgb.z * diff + spec, 1.f)};
+}
+
+// An outline's opacity (outlineOpacity()) where a surface of world gradient g meets a ray
+// towards lightDir (a unit vector); 0 where the gradient vanishes and the surface has no normal.
+TILECAST_HOT float outlineOpacityOf(Vec3f g, Vec3f lightDir) {
+  const float len2 = g.x * g.x + g.y * g.y + g.z * g.z;
+  if (!(len2 > 1e-20f)) return 0.f;
+  const float cosine = std::fabs(g.x * lightDir.x + g.y * lightDir.y + g.z * lightDir.z) / std::sqrt(len2);
+  return std::max(0.f, 1.f - cosine * float(1 / kOutlineCosine));
 }
 
 // gVoxel: the primary field's gradient in its index space.

@@ -58,6 +58,19 @@ void applySettings(const ParameterSet& given, RenderSettings& s) {
   if (given.has("doseInBody")) s.dose.insideBody = given.get("doseInBody").flag;
   if (given.has("bodyValue")) s.dose.bodyValue = number(given, "bodyValue");  // NaN: auto
   if (given.has("isodose")) s.dose.levelsPercent = given.get("isodose").numbers;
+  if (given.has("doseTf")) {
+    const ParameterValue& v = given.get("doseTf");
+    s.dose.colourMap = v.json ? "wash" : v.text;
+    s.dose.transferFunction = {};
+    if (v.json) {
+      try {  // values in % of the prescription; "relative" ones are fractions of it
+        s.dose.transferFunction = parseTransferFunction(v.text, {0, 100}, v.source.empty() ? "doseTf" : v.source);
+      } catch (const TransferFunctionError& e) {
+        throw ParameterError("doseTf", e.what());
+      }
+    }
+  }
+  if (given.has("structureStyle")) s.dose.structureStyle = parseStructureStyle(given.get("structureStyle").text);
   if (given.has("crop")) {
     const auto& c = given.get("crop").numbers;  // X0,X1,Y0,Y1,Z0,Z1, or none
     s.cropped = !c.empty();
@@ -166,8 +179,15 @@ void applyParameters(const ParameterSet& given, FrameParameters& state) {
     throw ParameterError("bodyValue", "has no meaning with doseInBody off");
   if (given.has("isodose") && next.settings.dose.style == DoseRendering::Style::Colormap)
     throw ParameterError("isodose", "has no meaning for the colormap style (it applies to isodose and surfaces)");
-  if (given.has("doseFloor") && next.settings.dose.style != DoseRendering::Style::Colormap)
-    throw ParameterError("doseFloor", "has no meaning for isodose bands (it applies to the colormap style)");
+  for (const char* name : {"doseFloor", "doseTf"})
+    if (given.has(name) && next.settings.dose.style != DoseRendering::Style::Colormap)
+      throw ParameterError(name, std::string("has no meaning for the ") + toString(next.settings.dose.style) +
+                                     " style (it applies to the colormap style: give doseStyle colormap)");
+  if (!next.settings.dose.transferFunction.colourPoints().empty())
+    for (const char* name : {"doseFloor", "doseOpacity"})
+      if (given.has(name))
+        throw ParameterError(name, "has no meaning with a dose transfer function (doseTf): its own points set "
+                                   "where and how densely the dose is drawn");
   if (given.has("macrocell") && !next.settings.skipEmptySpace)
     throw ParameterError("macrocell", "has no meaning with skip off");
   state = next;
@@ -216,21 +236,26 @@ Camera makeCamera(const ViewParameters& v, const Grid& grid) {
 // opacity where no surface is drawn.
 void checkDoseParameters(const RenderSettings& s, const Scene& scene) {
   const DoseRendering d, &given = s.dose;
-  bool dose = false, surfaces = false;
+  bool dose = false, surfaces = false, structures = false;
   for (const Field& f : scene.fields()) {
     dose = dose || f.kind == FieldKind::Dose;
-    surfaces = surfaces || f.kind == FieldKind::Structure ||
+    structures = structures || f.kind == FieldKind::Structure;
+    surfaces = surfaces ||
+               (f.kind == FieldKind::Structure && given.structureStyle == DoseRendering::StructureStyle::Surfaces) ||
                (f.kind == FieldKind::Dose && given.style == DoseRendering::Style::Surfaces);
   }
   if (!surfaces && given.surfaceOpacity != d.surfaceOpacity)
-    throw ParameterError("surfaceOpacity", "has no meaning: the scene has no structure and the dose style is not "
-                                           "surfaces");
+    throw ParameterError("surfaceOpacity", "has no meaning: the scene has no structure drawn as a surface and the "
+                                           "dose style is not surfaces");
+  if (!structures && given.structureStyle != d.structureStyle)
+    throw ParameterError("structureStyle", "has no meaning: the scene has no structure");
   if (dose) return;
   const char* name = given.style != d.style                  ? "doseStyle"
                      : given.prescriptionGy != d.prescriptionGy ? "prescription"
                      : given.opacityPerMm != d.opacityPerMm     ? "doseOpacity"
                      : given.floorPercent != d.floorPercent     ? "doseFloor"
                      : given.levelsPercent != d.levelsPercent   ? "isodose"
+                     : given.colourMap != d.colourMap || !given.transferFunction.colourPoints().empty() ? "doseTf"
                      : given.insideBody != d.insideBody         ? "doseInBody"
                                                                 : nullptr;
   if (name) throw ParameterError(name, "has no meaning: the scene has no dose field");

@@ -103,7 +103,8 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     o.medium = std::any_of(tf.opacityPoints().begin(), tf.opacityPoints().end(),
                            [](const OpacityPoint& p) { return p.alpha > 0; });
     for (const SurfaceLevel& l : fieldSurfaces(field, s))
-      o.surfaces.push_back({float(l.value), {float(l.colour.x), float(l.colour.y), float(l.colour.z)}, float(l.alpha)});
+      o.surfaces.push_back(
+          {float(l.value), {float(l.colour.x), float(l.colour.y), float(l.colour.z)}, float(l.alpha), l.outline});
     o.worldGradientFromVoxel = worldGradientFromIndex(grid);
     o.sample = overlaySampler(field.volume->type());
     o.gradient = overlayGradient(field.volume->type());

@@ -27,6 +27,7 @@ struct OverlaySurface {
   float value = 0;
   Vec3f colour;
   float alpha = 0;
+  bool outline = false;  // SurfaceLevel::outline
 };
 
 struct OverlayField {

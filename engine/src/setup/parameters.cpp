@@ -75,6 +75,11 @@ const ParameterDescription kParameters[] = {
      .unit = "1/mm", .defaultValue = "0.05",
      .help = "A dose field: extinction at the prescription (bands: times (level/100)^4; colour map: rising "
              "from 0 at the floor)"},
+    {.name = "doseTf", .option = "dose-tf", .type = T::TransferFunction, .modes = kComposite,
+     .choices = "wash|hot|red", .defaultValue = "wash",
+     .help = "A dose field, colour map: wash (blue, cyan, green, yellow, red), hot (dark red to white), red (one "
+             "colour), or a transfer function over the dose in % of the prescription, colour and opacity (JSON: "
+             "an object; command line: a .json file), in place of doseOpacity and doseFloor"},
     {.name = "doseFloor", .option = "dose-floor", .modes = kComposite, .min = 0, .max = 99, .unit = "%",
      .defaultValue = "10", .help = "A dose field, colour map: doses below this share of the prescription are "
                                    "not drawn"},
@@ -90,6 +95,11 @@ const ParameterDescription kParameters[] = {
     {.name = "surfaceOpacity", .option = "surface-opacity", .modes = kComposite, .min = 0, .max = 1,
      .defaultValue = "0.3",
      .help = "Isodose surfaces (dose style surfaces) and structures: the opacity of each surface a ray crosses"},
+    {.name = "structureStyle", .option = "structure-style", .type = T::Choice, .modes = kComposite,
+     .choices = "surfaces|outlines", .defaultValue = "surfaces",
+     .help = "Structures: translucent shaded surfaces (surfaceOpacity), or outlines, drawn only where the surface is "
+             "seen edge on (opaque at its silhouette, fading to nothing where the ray meets it at 60 degrees from its "
+             "normal)"},
     {.name = "crop", .option = "crop", .type = T::OptionalNumbers, .min = -kWorldLimitMm, .max = kWorldLimitMm,
      .count = 6, .unit = "mm", .defaultValue = "none",
      .help = "Crop box X0,X1,Y0,Y1,Z0,Z1 in world (LPS) coordinates, X0 < X1 and so on: only what lies inside "
@@ -188,15 +198,22 @@ std::string choicesText(const ParameterDescription& p) {
   return out;
 }
 
-bool isPreset(std::string_view text) {
+// A TransferFunction parameter's presets: its choices, or (without any) auto and the volume presets.
+bool isPreset(const ParameterDescription& p, std::string_view text) {
+  if (!p.choices.empty()) return isChoice(p, text);
   if (text == "auto") return true;
   for (const std::string& n : presetNames())
     if (n == text) return true;
   return false;
 }
 
-std::string presetsText() {
+std::string presetsText(const ParameterDescription& p) {
   std::string out = "auto";
+  if (!p.choices.empty()) {
+    out = choicesText(p);
+    for (std::size_t at = out.find(','); at != std::string::npos; at = out.find(',', at + 2)) out.insert(at + 1, " ");
+    return out;
+  }
   for (const std::string& n : presetNames()) out += ", " + n;
   return out;
 }
@@ -291,7 +308,8 @@ ParameterValue fromJsonValue(const ParameterDescription& p, const nlohmann::json
     case T::TransferFunction:
       if (j.is_string()) {
         v.text = j.get<std::string>();
-        if (!isPreset(v.text)) throw ParameterError(name, "unknown preset " + shown(j) + " (known: " + presetsText() + ")");
+        if (!isPreset(p, v.text))
+          throw ParameterError(name, "unknown preset " + shown(j) + " (known: " + presetsText(p) + ")");
       } else if (j.is_object()) {
         v.text = j.dump();
         v.json = true;
@@ -388,11 +406,11 @@ ParameterValue fromTextValue(const ParameterDescription& p, std::string_view tex
     }
     case T::TransferFunction:
       v.text = text;
-      if (isPreset(text)) break;
+      if (isPreset(p, text)) break;
       // Not a preset: a file. Only names that look like one are read, so a mistyped preset is
       // reported as such rather than as a missing file.
       if (std::filesystem::path(text).extension() != ".json" && !std::filesystem::exists(text))
-        throw ParameterError(name, "unknown preset " + inQuotes(text) + " (known: " + presetsText() +
+        throw ParameterError(name, "unknown preset " + inQuotes(text) + " (known: " + presetsText(p) +
                                        "), and no such .json file");
       v.text = readFile(name, text);
       v.json = true;

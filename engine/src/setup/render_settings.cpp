@@ -47,6 +47,21 @@ DoseRendering::Style parseDoseStyle(std::string_view name) {
   throw std::invalid_argument("unknown dose style '" + std::string(name) + "' (known: colormap, isodose, surfaces)");
 }
 
+const char* toString(DoseRendering::StructureStyle style) {
+  return style == DoseRendering::StructureStyle::Outlines ? "outlines" : "surfaces";
+}
+
+DoseRendering::StructureStyle parseStructureStyle(std::string_view name) {
+  for (auto st : {DoseRendering::StructureStyle::Surfaces, DoseRendering::StructureStyle::Outlines})
+    if (name == toString(st)) return st;
+  throw std::invalid_argument("unknown structure style '" + std::string(name) + "' (known: surfaces, outlines)");
+}
+
+std::span<const std::string_view> doseColourMapNames() {
+  static constexpr std::string_view kNames[] = {"wash", "hot", "red"};
+  return kNames;
+}
+
 namespace {
 
 std::string shortNumber(double v) {
@@ -120,6 +135,9 @@ void checkDoseAndRegion(const RenderSettings& s) {
   if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
     throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
   if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
+  const auto maps = doseColourMapNames();
+  if (d.transferFunction.colourPoints().empty() && std::find(maps.begin(), maps.end(), d.colourMap) == maps.end())
+    throw std::invalid_argument("doseTf: unknown dose colour map '" + d.colourMap + "' (known: wash, hot, red)");
   if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
   if (std::isinf(d.bodyValue)) throw std::invalid_argument("bodyValue: must be finite (or NaN: chosen for the data)");
   if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))

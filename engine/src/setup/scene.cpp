@@ -71,11 +71,22 @@ TransferFunction doseTransferFunction(const DoseRendering& display, double maxDo
   if (display.style == DoseRendering::Style::Surfaces) {
     colour = {{0, {1, 1, 1}}};
     opacity = {{0, 0.0}};
+  } else if (display.style == DoseRendering::Style::Colormap && !display.transferFunction.colourPoints().empty()) {
+    // The user's function, its value axis from % of the prescription to Gy.
+    const TransferFunction& user = display.transferFunction;
+    for (const ColourPoint& p : user.colourPoints()) colour.push_back({p.value / 100 * rx, p.rgb});
+    for (const OpacityPoint& p : user.opacityPoints()) opacity.push_back({p.value / 100 * rx, p.alpha});
+    TransferFunction tf(std::move(colour), std::move(opacity), user.unitLengthMm());
+    tf.name = user.name.empty() ? "dose-function" : "dose-" + user.name;
+    return tf;
   } else if (display.style == DoseRendering::Style::Colormap) {
     const double floor = display.floorPercent / 100 * rx;
     const Vec3 wash[] = {{0, 0.2, 1}, {0, 0.85, 1}, {0.1, 0.9, 0.2}, {1, 0.9, 0}, {1, 0.1, 0.05}};
+    const Vec3 hot[] = {{0.35, 0, 0}, {0.85, 0.1, 0}, {1, 0.5, 0}, {1, 0.9, 0.1}, {1, 1, 0.85}};
+    const Vec3 red[] = {{1, 0.15, 0.1}, {1, 0.15, 0.1}, {1, 0.15, 0.1}, {1, 0.15, 0.1}, {1, 0.15, 0.1}};
+    const Vec3* map = display.colourMap == "hot" ? hot : display.colourMap == "red" ? red : wash;
     const double at[] = {display.floorPercent / 100, 0.4, 0.7, 1.0, 1.1};
-    for (int i = 0; i < 5; ++i) colour.push_back({std::max(at[i] * rx, i == 0 ? 0.0 : floor), wash[i]});
+    for (int i = 0; i < 5; ++i) colour.push_back({std::max(at[i] * rx, i == 0 ? 0.0 : floor), map[i]});
     std::sort(colour.begin(), colour.end(), [](const ColourPoint& a, const ColourPoint& b) { return a.value < b.value; });
     opacity = {{floor, 0.0}, {rx, alphaOf(sigma)}};
   } else {
@@ -93,6 +104,7 @@ TransferFunction doseTransferFunction(const DoseRendering& display, double maxDo
   }
   TransferFunction tf(std::move(colour), std::move(opacity), 1.0);
   tf.name = std::string("dose-") + toString(display.style);
+  if (display.style == DoseRendering::Style::Colormap) tf.name += "-" + display.colourMap;
   return tf;
 }
 
@@ -108,7 +120,10 @@ TransferFunction classifyingFunction(const Field& field, const RenderSettings& s
 
 std::vector<SurfaceLevel> fieldSurfaces(const Field& field, const RenderSettings& settings) {
   const double alpha = settings.dose.surfaceOpacity;
-  if (field.kind == FieldKind::Structure) return {{0.5, field.colour, alpha}};
+  if (field.kind == FieldKind::Structure) {
+    if (settings.dose.structureStyle == DoseRendering::StructureStyle::Outlines) return {{0.5, field.colour, 1.0, true}};
+    return {{0.5, field.colour, alpha}};
+  }
   if (field.kind != FieldKind::Dose || settings.dose.style != DoseRendering::Style::Surfaces) return {};
   const double rx = prescriptionFor(settings.dose, field.volume->range().hi);
   std::vector<SurfaceLevel> out;
