@@ -4,9 +4,10 @@
 #   WORK_DIR             scratch space, emptied first: WORK_DIR/prefix and WORK_DIR/build
 #   CONFIG               the build type (empty for none), GENERATOR, MAKE_PROGRAM, CXX_COMPILER
 #   SANITIZE             the sanitizers the package was built with (its users must link them too)
+#   SERIES_WRITER        tilecast_write_series, which writes the DICOM series the program loads
 cmake_minimum_required(VERSION 3.25)
 
-foreach(var TILECAST_BINARY_DIR CONSUMER_SOURCE_DIR WORK_DIR GENERATOR)
+foreach(var TILECAST_BINARY_DIR CONSUMER_SOURCE_DIR WORK_DIR GENERATOR SERIES_WRITER)
   if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
     message(FATAL_ERROR "run_consumer.cmake: -D${var}=... is required")
   endif()
@@ -15,7 +16,7 @@ endforeach()
 set(prefix "${WORK_DIR}/prefix")
 set(build "${WORK_DIR}/build")
 # A previous run's install or cache must not make this one pass.
-file(REMOVE_RECURSE "${prefix}" "${build}")
+file(REMOVE_RECURSE "${prefix}" "${build}" "${WORK_DIR}/series")
 file(MAKE_DIRECTORY "${prefix}" "${build}")
 
 set(config_args)
@@ -69,5 +70,7 @@ set(program "${build}/tilecast_consumer")
 if(NOT EXISTS "${program}" AND EXISTS "${build}/${CONFIG}/tilecast_consumer")
   set(program "${build}/${CONFIG}/tilecast_consumer")
 endif()
-message(STATUS "consumer: running ${program}")
-execute_process(COMMAND "${program}" COMMAND_ERROR_IS_FATAL ANY)
+set(series "${WORK_DIR}/series")
+execute_process(COMMAND "${SERIES_WRITER}" "${series}" COMMAND_ERROR_IS_FATAL ANY)
+message(STATUS "consumer: running ${program} ${series}")
+execute_process(COMMAND "${program}" "${series}" COMMAND_ERROR_IS_FATAL ANY)

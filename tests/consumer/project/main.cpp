@@ -1,6 +1,9 @@
 // A program written against the installed package, as an embedder would: a one-shot render, a
 // progressive Engine feeding its own TileSink, an engine in the program's own oneTBB arena, and
-// the wire codec from encoding a tile-level to the viewer's model. Exit 0 when every check holds.
+// the wire codec from encoding a tile-level to the viewer's model, and a DICOM series loaded from
+// the folder given as the argument (tests/consumer/write_series.cpp writes it). Exit 0 when every
+// check holds.
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -60,8 +63,29 @@ class WireSink : public tilecast::TileSink {
 
 }  // namespace
 
-int main() {
+// The series tilecast_write_series writes: 4 axial slices of 3 × 4, slice k −24 + 10k HU.
+void checkDicomSeries(const char* folder) {
+  const tilecast::Volume v = tilecast::loadVolume(folder);
+  const tilecast::Grid& g = v.grid();
+  std::printf("DICOM series: %lld x %lld x %lld, spacing %.2f %.2f %.2f mm, %s\n", (long long)g.dims[0],
+              (long long)g.dims[1], (long long)g.dims[2], g.spacingMm.x, g.spacingMm.y, g.spacingMm.z,
+              v.metadata.modality.c_str());
+  check(g.dims[0] == 3 && g.dims[1] == 4 && g.dims[2] == 4, "the series is 3 x 4 x 4");
+  auto near = [](double a, double b) { return std::abs(a - b) < 1e-6; };
+  check(near(g.spacingMm.x, 0.75) && near(g.spacingMm.y, 0.5) && near(g.spacingMm.z, 2.5),
+        "the series is spaced 0.75, 0.5 (PixelSpacing) and 2.5 mm (the positions)");
+  check(near(g.originMm.x, -10) && near(g.originMm.y, 20) && near(g.originMm.z, -30), "the series starts at its first position");
+  check(g.hasPatientSpace && v.metadata.modality == "CT" && v.metadata.units == "HU", "the series is CT in HU, in patient space");
+  for (int k = 0; k < 4; ++k) check(v.value(1, 2, k) == -24 + 10 * k, "slice k holds -24 + 10k HU");
+}
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: tilecast_consumer DICOM_FOLDER\n");
+    return 2;
+  }
   try {
+    checkDicomSeries(argv[1]);
     check(std::string(tilecast::versionString()) == TILECAST_VERSION_STRING, "the library's version is the headers'");
     auto volume = std::make_shared<const tilecast::Volume>(tilecast::makePhantom("sphere", 32));
     const tilecast::ValueRange range = volume->range();
