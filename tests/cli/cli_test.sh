@@ -294,6 +294,10 @@ raw-input)
   expect 1 "r.raw" -- "$tc" info r.raw --raw-dims 10x10x11 --raw-type u16
   expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10
   expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type double
+  # The raw layout is typed and ranged by the one parameter description, like a frame's options.
+  expect 2 "^tilecast: --raw-dims: value 1 must be in 1..1e\+09 voxels, got 0" -- "$tc" info r.raw --raw-dims 0x10x10 --raw-type u16
+  expect 2 "^tilecast: --raw-dims: value 3 must be a whole number" -- "$tc" info r.raw --raw-dims 10x10x2.5 --raw-type u16
+  expect 2 "^tilecast: --raw-spacing: value 2 must be in" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type u16 --raw-spacing 1,0,1
   if [ -f "$data/ct-head/CThead_256x256x113_int16_BE.raw" ]; then
     expect 0 "range: +0 .. 3272" -- "$tc" info "$data/ct-head/CThead_256x256x113_int16_BE.raw" \
       --raw-dims 256x256x113 --raw-type i16 --raw-endian big --raw-spacing 1,1,2

@@ -43,6 +43,20 @@ TEST_CASE("the description is one consistent table", "[engine][parameters]") {
       CHECK(p.min < p.max);
     if (p.type == ParameterType::Numbers) CHECK(p.count >= 2);
   }
+  // The command line's inputs: described alike, carried by no request, their options distinct.
+  for (const ParameterDescription& p : inputParameterDescriptions()) {
+    INFO(p.name);
+    CHECK(names.insert(p.name).second);
+    CHECK(options.insert(p.option).second);
+    CHECK(!p.help.empty());
+    CHECK(p.request == ParameterRequest::Input);
+    CHECK(findInputParameter(p.name) == &p);
+    CHECK(findParameter(p.name) == nullptr);
+    CHECK_THROWS_WITH(ParameterSet::fromJson("{\"" + std::string(p.name) + "\": 1}", ParameterRequest::Params),
+                      StartsWith(std::string(p.name) + ": "));
+  }
+  for (const char* n : {"series", "dose", "structures", "names", "labels", "allowFrameMismatch", "rawDims"})
+    CHECK(findInputParameter(n));
   // The parameters the other issues need live here too.
   for (const char* n : {"quality", "light", "tile", "window", "size"}) CHECK(findParameter(n));
   CHECK(findParameter("size")->max == kMaxImageSide);

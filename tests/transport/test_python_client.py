@@ -614,6 +614,8 @@ class ServerTest(unittest.TestCase):
         out = subprocess.run([BINARY, "params", "--json"], capture_output=True, text=True, timeout=10, check=True).stdout
         table = {}
         for p in json.loads(out):
+            if p["request"] == "command line":  # the command line's inputs: not on the wire
+                continue
             kind = p["type"]
             table[p["name"]] = (p["request"], kind, p.get("min"), p.get("max"), p.get("count"),
                                 p.get("integer") if kind in ("integer", "numbers", "numbers or []", "list of numbers",

@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include "cli_parameters.hpp"
 #include "tilecast/dvh.hpp"
 #include "tilecast/frame_of_reference.hpp"
 #include "tilecast/rasterize.hpp"
@@ -33,22 +34,6 @@ std::vector<double> parseNumbers(const std::string& text, char separator, const 
 
 }  // namespace
 
-Vec3 parseVec3(const std::string& text, const std::string& option) {
-  auto v = parseNumbers(text, ',', option, 3, "three numbers X,Y,Z");
-  return {v[0], v[1], v[2]};
-}
-
-std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string& option) {
-  auto v = parseNumbers(text, 'x', option, 3, "three positive integers NXxNYxNZ");
-  std::array<std::int64_t, 3> d{};
-  for (int i = 0; i < 3; ++i) {
-    if (v[i] < 1 || v[i] != std::floor(v[i]) || v[i] > 1e9)
-      throw UsageError(option + ": expected three positive integers NXxNYxNZ, got '" + text + "'");
-    d[i] = std::int64_t(v[i]);
-  }
-  return d;
-}
-
 ImageSize parseWindowSize(const std::string& text, const std::string& option) {
   auto v = parseNumbers(text, 'x', option, 2, "WIDTHxHEIGHT, e.g. 1400x900");
   if (v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
@@ -75,15 +60,18 @@ void InputOptions::addTo(CLI::App& app) {
                  "Volume file (.nrrd .nhdr .mhd .mha .tif .nii .nii.gz, a DICOM file such as an RTDOSE, a folder "
                  "of image slices or of DICOM files, a raw file with --raw-*) or a phantom: phantom:NAME[:SIZE]")
       ->required();
-  app.add_option("--series", seriesUid, "SeriesInstanceUID to load from a DICOM folder holding several series");
+  // The options, their names and help, are those of the one parameter description.
+  auto add = [](CLI::App& to, const char* name, auto& value) {
+    const InputOption o = inputOption(name);
+    return to.add_option(o.flag, value, o.help);
+  };
+  add(app, "series", seriesUid);
   auto* group = app.add_option_group("Raw input", "Describe a headerless raw file");
-  group->add_option("--raw-dims", rawDims, "Voxel counts NXxNYxNZ (makes INPUT a raw file)");
-  group->add_option("--raw-type", rawType, "Voxel type: u8, i16, u16, f32");
-  group->add_option("--raw-spacing", rawSpacing, "Spacing in mm: SX,SY,SZ")->capture_default_str();
-  group->add_option("--raw-endian", rawEndian, "Byte order: little or big")
-      ->check(CLI::IsMember({"little", "big"}))
-      ->capture_default_str();
-  group->add_option("--raw-offset", rawOffset, "Bytes to skip before the voxels");
+  add(*group, "rawDims", rawDims);
+  add(*group, "rawType", rawType);
+  add(*group, "rawSpacing", rawSpacing);
+  add(*group, "rawEndian", rawEndian)->check(CLI::IsMember({"little", "big"}));
+  add(*group, "rawOffset", rawOffset);
 }
 
 Volume InputOptions::open(const LoadOptions& loadOptions) const {
@@ -93,11 +81,20 @@ Volume InputOptions::open(const LoadOptions& loadOptions) const {
     if (!rawType.empty()) throw UsageError("--raw-type needs --raw-dims");
     return openVolume(input, load);
   }
+  ParameterSet given;  // typed and ranged by the one description
+  try {
+    given.setText("rawDims", rawDims);
+    given.setText("rawSpacing", rawSpacing);
+  } catch (const std::exception& e) {
+    throwAsUsageError(e);
+  }
   RawOptions raw;
-  raw.dims = parseDims(rawDims, "--raw-dims");
+  const std::vector<double>& dims = given.get("rawDims").numbers;
+  const std::vector<double>& spacing = given.get("rawSpacing").numbers;
+  raw.dims = {std::int64_t(dims[0]), std::int64_t(dims[1]), std::int64_t(dims[2])};
   if (rawType.empty()) throw UsageError("--raw-dims needs --raw-type (u8, i16, u16, f32)");
   raw.type = parseVoxelType(rawType, "--raw-type");
-  raw.spacingMm = parseVec3(rawSpacing, "--raw-spacing");
+  raw.spacingMm = {spacing[0], spacing[1], spacing[2]};
   raw.bigEndian = rawEndian == "big";
   raw.headerBytes = rawOffset;
   return loadRaw(input, raw, load);
@@ -135,20 +132,14 @@ bool isRtStruct(const std::string& path) {
 }
 
 void DoseInputOptions::addTo(CLI::App& app) {
-  app.add_option("--dose", dose,
-                 "Dose volume in Gy drawn over INPUT on its own grid (RTDOSE .dcm, .nrrd, .nii, ...); see "
-                 "--dose-style, --prescription, --dose-opacity");
-  app.add_option("--structures", structures,
-                 "Structures drawn over INPUT as shaded surfaces, each in its colour (see --surface-opacity): a "
-                 "bit-mask volume (bit i = structure i), a label volume with --labels, or an RTSTRUCT (rasterised "
-                 "on INPUT's grid)");
-  app.add_option("--names", names,
-                 "--structures: comma-separated names of bits 0, 1, ... (bit mask), of labels 1, 2, ... "
-                 "(--labels), or the ROIs of an RTSTRUCT to draw");
-  app.add_flag("--labels", labels, "--structures holds labels (value v > 0 = structure v)");
-  app.add_flag("--allow-frame-mismatch", allowFrameMismatch,
-               "Draw the dose and structures even if their FrameOfReferenceUID differs from INPUT's (you vouch "
-               "that they share one patient space)");
+  for (auto [name, value] : {std::pair{"dose", &dose}, std::pair{"structures", &structures}, std::pair{"names", &names}}) {
+    const InputOption o = inputOption(name);
+    app.add_option(o.flag, *value, o.help);
+  }
+  for (auto [name, value] : {std::pair{"labels", &labels}, std::pair{"allowFrameMismatch", &allowFrameMismatch}}) {
+    const InputOption o = inputOption(name);
+    app.add_flag(o.flag, *value, o.help);
+  }
 }
 
 void DoseInputOptions::addStructures(Scene& scene, bool quiet) const {

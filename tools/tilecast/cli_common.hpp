@@ -80,8 +80,6 @@ class Progress {
   std::chrono::steady_clock::time_point m_start;
 };
 
-Vec3 parseVec3(const std::string& text, const std::string& option);
-std::array<std::int64_t, 3> parseDims(const std::string& text, const std::string& option);
 // A window's size (not a frame's: that is the `size` parameter, tilecast/parameters.hpp).
 ImageSize parseWindowSize(const std::string& text, const std::string& option);
 VoxelType parseVoxelType(const std::string& text, const std::string& option);

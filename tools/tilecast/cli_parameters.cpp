@@ -1,6 +1,7 @@
 #include "cli_parameters.hpp"
 
 #include <sstream>
+#include <stdexcept>
 
 #include "cli_common.hpp"
 
@@ -13,6 +14,7 @@ const char* groupOf(ParameterRequest request) {
     case ParameterRequest::Camera: return "Camera";
     case ParameterRequest::TransferFunction: return "Transfer function";
     case ParameterRequest::Params: return "Rendering";
+    case ParameterRequest::Input: return "Input";
   }
   return "Rendering";
 }
@@ -49,9 +51,19 @@ std::string helpOf(const ParameterDescription& p, const std::string& defaultText
   return help;
 }
 
-const ParameterDescription* byName(std::string_view name) { return findParameter(name); }
+const ParameterDescription* byName(std::string_view name) {
+  const ParameterDescription* p = findParameter(name);
+  return p ? p : findInputParameter(name);
+}
 
 }  // namespace
+
+InputOption inputOption(std::string_view name) {
+  const ParameterDescription* p = findInputParameter(name);
+  if (!p) throw std::logic_error("no input parameter named " + std::string(name));
+  const bool bare = p->type == ParameterType::Flag && p->bare;
+  return {"--" + std::string(p->option), helpOf(*p, bare ? "" : std::string(p->defaultValue))};
+}
 
 void ParameterOptions::addTo(CLI::App& app, const std::map<std::string_view, std::string>& defaults) {
   std::map<std::string, CLI::Option_group*> groups;

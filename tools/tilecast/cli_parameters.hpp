@@ -37,6 +37,13 @@ class ParameterOptions {
   std::map<std::string, std::unique_ptr<Entry>, std::less<>> m_entries;
 };
 
+// An input parameter's (inputParameterDescriptions()) option and help, for the commands that
+// parse it themselves: {"--series", "SeriesInstanceUID to load ... (default: ...)"}.
+struct InputOption {
+  std::string flag, help;
+};
+InputOption inputOption(std::string_view name);
+
 // The UsageError for a parameter's failure, naming its command-line option: "--step: ...".
 // Messages that start with a parameter's JSON key ("step: ...", from the engine) are reworded
 // the same way.

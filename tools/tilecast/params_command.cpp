@@ -23,6 +23,7 @@ const char* typeName(ParameterType t) {
     case ParameterType::NumberList: return "list of numbers";
     case ParameterType::NumberLists: return "lists of numbers";
     case ParameterType::TransferFunction: return "string or object";
+    case ParameterType::Text: return "text";
   }
   return "?";
 }
@@ -49,6 +50,7 @@ std::vector<std::string> choiceItems(const ParameterDescription& p) {
 std::string range(const ParameterDescription& p) {
   switch (p.type) {
     case ParameterType::Flag: return "true, false";
+    case ParameterType::Text: return "";
     case ParameterType::Choice: return choiceList(p);
     case ParameterType::TransferFunction: {
       if (!p.choices.empty()) return choiceList(p) + ", {...}";
@@ -67,9 +69,18 @@ std::string range(const ParameterDescription& p) {
   }
 }
 
+// Every parameter: the frame's, then the command line's inputs ("request": "command line").
+std::vector<const ParameterDescription*> everyParameter() {
+  std::vector<const ParameterDescription*> all;
+  for (const ParameterDescription& p : parameterDescriptions()) all.push_back(&p);
+  for (const ParameterDescription& p : inputParameterDescriptions()) all.push_back(&p);
+  return all;
+}
+
 nlohmann::ordered_json asJson() {
   nlohmann::ordered_json all = nlohmann::ordered_json::array();
-  for (const ParameterDescription& p : parameterDescriptions()) {
+  for (const ParameterDescription* q : everyParameter()) {
+    const ParameterDescription& p = *q;
     nlohmann::ordered_json j = {{"name", p.name},
                                 {"option", "--" + std::string(p.option)},
                                 {"request", toString(p.request)},
@@ -113,20 +124,24 @@ void printMarkdown() {
 }
 
 void printText() {
-  for (const ParameterDescription& p : parameterDescriptions())
+  for (const ParameterDescription* q : everyParameter()) {
+    const ParameterDescription& p = *q;
+    if (&p == inputParameterDescriptions().data())
+      std::printf("\nInputs (command line only: a viewer renders the scene the server loaded)\n");
     std::printf("--%-13s %-22s %-24s %s%s%s\n    %s\n", std::string(p.option).c_str(), toString(p.request),
                 (range(p) + (p.unit.empty() ? "" : " " + std::string(p.unit))).c_str(),
                 p.defaultValue.empty() ? "" : "default ", std::string(p.defaultValue).c_str(),
                 p.modes == kAllModes ? "" : ("; " + modeNames(p.modes)).c_str(), std::string(p.help).c_str());
+  }
 }
 
 }  // namespace
 
 void addParamsCommand(CLI::App& app) {
   auto format = std::make_shared<std::string>("text");
-  CLI::App* cmd = app.add_subcommand("params", "Describe every frame parameter (render and serve options, protocol fields)");
+  CLI::App* cmd = app.add_subcommand("params", "Describe every parameter: the frame's (render and serve options, protocol fields) and the inputs'");
   auto* group = cmd->add_option_group("Format");
-  group->add_flag_callback("--json", [format] { *format = "json"; }, "One JSON array, one object per parameter");
+  group->add_flag_callback("--json", [format] { *format = "json"; }, "One JSON array, one object per parameter (inputs with request \"command line\")");
   group->add_flag_callback("--markdown", [format] { *format = "markdown"; }, "The table of docs/PROTOCOL.md");
   group->require_option(0, 1);
   cmd->callback([format] {

@@ -45,6 +45,7 @@ enum class ParameterType {
                      ///< (the text of several is "a,b,c;d,e,f"), or "none"
   TransferFunction,  ///< a preset name or "auto"; JSON also an object in the transfer-function
                      ///< format, the command line also a .json file
+  Text,              ///< any text: a file, a UID, a list of names (inputs of the command line)
 };
 
 /// The control request that carries a parameter.
@@ -52,8 +53,9 @@ enum class ParameterRequest {
   Camera,            ///< set_camera
   Params,            ///< set_params
   TransferFunction,  ///< set_transfer_function
+  Input,             ///< none: what the command line loads (inputParameterDescriptions())
 };
-/// "set_camera", "set_params", "set_transfer_function".
+/// "set_camera", "set_params", "set_transfer_function", "command line" (Input).
 const char* toString(ParameterRequest request);
 
 /// A set of blend modes: bit i is BlendMode i.
@@ -86,6 +88,13 @@ struct ParameterDescription {
 std::span<const ParameterDescription> parameterDescriptions();
 /// The parameter of a JSON key, or nullptr.
 const ParameterDescription* findParameter(std::string_view name);
+/// What the command line loads a scene from beside INPUT (a DICOM series' UID, the dose and
+/// structure files, the raw-file layout), described like the frame parameters but carried by no
+/// request: a viewer asks for a frame of the scene the server loaded. `tilecast render`, `serve`,
+/// `info` and `convert` make these options from it.
+std::span<const ParameterDescription> inputParameterDescriptions();
+/// The input parameter of a name, or nullptr.
+const ParameterDescription* findInputParameter(std::string_view name);
 
 /// A parameter that cannot be accepted: unknown, wrongly typed, out of range, conflicting with
 /// another, or meaningless in the chosen mode. what() is "NAME: DETAIL" with the JSON key; the
@@ -120,8 +129,9 @@ class ParameterSet {
   /// carries. Throws ParameterError naming the field (or "request" when the text is not a JSON
   /// object).
   static ParameterSet fromJson(std::string_view json, ParameterRequest request);
-  /// Parses command-line text for a parameter. A TransferFunction's text that is not a preset
-  /// name is read as a JSON file. Throws ParameterError naming the parameter.
+  /// Parses command-line text for a parameter, a frame's or an input's. A TransferFunction's
+  /// text that is not a preset name is read as a JSON file. Throws ParameterError naming the
+  /// parameter.
   void setText(std::string_view name, std::string_view text);
 
   bool has(std::string_view name) const { return m_values.find(name) != m_values.end(); }

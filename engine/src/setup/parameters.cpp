@@ -227,6 +227,39 @@ double checked(const ParameterDescription& p, double v, bool integer, const std:
   return v;
 }
 
+// What the command line loads beside INPUT; parsed by the commands themselves (tools/tilecast).
+const ParameterDescription kInputParameters[] = {
+    {.name = "series", .option = "series", .type = T::Text, .request = R::Input,
+     .defaultValue = "(the folder's only series)",
+     .help = "SeriesInstanceUID to load from a DICOM folder holding several series (tilecast info lists them)"},
+    {.name = "dose", .option = "dose", .type = T::Text, .request = R::Input, .unit = "file",
+     .help = "Dose volume in Gy drawn over INPUT on its own grid (RTDOSE .dcm, .nrrd, .nii, ...); see doseStyle, "
+             "prescription, doseOpacity"},
+    {.name = "structures", .option = "structures", .type = T::Text, .request = R::Input, .unit = "file",
+     .help = "Structures drawn over INPUT, each in its colour (see structureStyle, surfaceOpacity): a bit-mask "
+             "volume (bit i = structure i), a label volume with labels, or an RTSTRUCT (rasterised on INPUT's grid)"},
+    {.name = "names", .option = "names", .type = T::Text, .request = R::Input, .defaultValue = "(every structure)",
+     .help = "structures: comma-separated names of bits 0, 1, ... (bit mask), of labels 1, 2, ... (labels), or the "
+             "ROIs of an RTSTRUCT to draw"},
+    {.name = "labels", .option = "labels", .type = T::Flag, .request = R::Input, .bare = true, .defaultValue = "off",
+     .help = "structures holds labels (value v > 0 = structure v)"},
+    {.name = "allowFrameMismatch", .option = "allow-frame-mismatch", .type = T::Flag, .request = R::Input,
+     .bare = true, .defaultValue = "off",
+     .help = "Draw the dose and structures even if their FrameOfReferenceUID differs from INPUT's (you vouch that "
+             "they share one patient space)"},
+    {.name = "rawDims", .option = "raw-dims", .type = T::Numbers, .request = R::Input, .min = 1, .max = 1e9,
+     .count = 3, .integer = true, .separator = 'x', .unit = "voxels",
+     .help = "Raw input: voxel counts NXxNYxNZ (makes INPUT a headerless raw file)"},
+    {.name = "rawType", .option = "raw-type", .type = T::Choice, .request = R::Input, .choices = "u8|i16|u16|f32",
+     .help = "Raw input: voxel type"},
+    {.name = "rawSpacing", .option = "raw-spacing", .type = T::Numbers, .request = R::Input, .min = 1e-6, .max = 1e6,
+     .count = 3, .unit = "mm", .defaultValue = "1,1,1", .help = "Raw input: spacing SX,SY,SZ"},
+    {.name = "rawEndian", .option = "raw-endian", .type = T::Choice, .request = R::Input, .choices = "little|big",
+     .defaultValue = "little", .help = "Raw input: byte order"},
+    {.name = "rawOffset", .option = "raw-offset", .type = T::Integer, .request = R::Input, .min = 0, .max = 1e15,
+     .unit = "bytes", .defaultValue = "0", .help = "Raw input: bytes to skip before the voxels"},
+};
+
 const char* expectation(const ParameterDescription& p) {
   switch (p.type) {
     case T::Flag: return "true or false";
@@ -239,6 +272,7 @@ const char* expectation(const ParameterDescription& p) {
     case T::NumberList: return "an array of numbers";
     case T::NumberLists: return "an array of arrays of numbers";
     case T::TransferFunction: return "a preset name or a transfer-function object";
+    case T::Text: return "a string";
   }
   return "?";
 }
@@ -317,6 +351,10 @@ ParameterValue fromJsonValue(const ParameterDescription& p, const nlohmann::json
       } else {
         throw wrongType();
       }
+      break;
+    case T::Text:
+      if (!j.is_string()) throw wrongType();
+      v.text = j.get<std::string>();
       break;
   }
   return v;
@@ -416,6 +454,7 @@ ParameterValue fromTextValue(const ParameterDescription& p, std::string_view tex
       v.json = true;
       v.source = std::string(text);
       break;
+    case T::Text: v.text = text; break;
   }
   return v;
 }
@@ -427,6 +466,7 @@ const char* toString(ParameterRequest request) {
     case ParameterRequest::Camera: return "set_camera";
     case ParameterRequest::Params: return "set_params";
     case ParameterRequest::TransferFunction: return "set_transfer_function";
+    case ParameterRequest::Input: return "command line";
   }
   return "?";
 }
@@ -444,6 +484,14 @@ std::span<const ParameterDescription> parameterDescriptions() { return kParamete
 
 const ParameterDescription* findParameter(std::string_view name) {
   for (const ParameterDescription& p : kParameters)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+std::span<const ParameterDescription> inputParameterDescriptions() { return kInputParameters; }
+
+const ParameterDescription* findInputParameter(std::string_view name) {
+  for (const ParameterDescription& p : kInputParameters)
     if (p.name == name) return &p;
   return nullptr;
 }
@@ -502,6 +550,7 @@ ParameterSet ParameterSet::fromJson(std::string_view text, ParameterRequest requ
 
 void ParameterSet::setText(std::string_view name, std::string_view text) {
   const ParameterDescription* p = findParameter(name);
+  if (!p) p = findInputParameter(name);
   if (!p) throw ParameterError(std::string(name), "not a parameter");
   m_values[std::string(name)] = fromTextValue(*p, text);
 }
