@@ -93,17 +93,24 @@ TEST_CASE("the chessboard reach is the distance to the nearest non-empty cell", 
   }
 }
 
-TEST_CASE("the leap reach is the distance to the nearest cell of the other kind", "[engine][skip]") {
+TEST_CASE("the leap reach is the distance to the nearest cell of another kind", "[engine][skip]") {
   std::mt19937 rng(13);
-  for (int trial = 0; trial < 20; ++trial) {
+  for (int trial = 0; trial < 30; ++trial) {
     const CellGrid g = gridOf(7 + trial % 5, 5 + trial % 3, 6, 8);
-    const auto empty = randomEmptiness(g, rng, trial % 2 ? 0.01 : 0.0);
+    auto empty = randomEmptiness(g, rng, trial % 2 ? 0.01 : 0.0);
+    if (trial >= 20) {  // three kinds: empty, visible, and visible with another field (a slab of it)
+      const std::int64_t from = trial % 3, to = from + 2 + trial % 2;
+      for (std::int64_t k = 0; k < g.n[2]; ++k)
+        for (std::int64_t j = 0; j < g.n[1]; ++j)
+          for (std::int64_t i = from; i < std::min(to, g.n[0]); ++i)
+            if (!empty[std::size_t(i + g.n[0] * (j + g.n[1] * k))]) empty[std::size_t(i + g.n[0] * (j + g.n[1] * k))] = 2;
+    }
     const auto reach = leapReach(g, empty);
     for (std::int64_t k = 0; k < g.n[2]; ++k)
       for (std::int64_t j = 0; j < g.n[1]; ++j)
         for (std::int64_t i = 0; i < g.n[0]; ++i) {
           const std::size_t at = std::size_t(i + g.n[0] * (j + g.n[1] * k));
-          const auto otherKind = [&](std::int64_t c) { return bool(empty[std::size_t(c)]) != bool(empty[at]); };
+          const auto otherKind = [&](std::int64_t c) { return empty[std::size_t(c)] != empty[at]; };
           REQUIRE(int(reach[at]) == nearestBruteForce(g, i, j, k, otherKind));
         }
   }

@@ -41,91 +41,101 @@ struct Accumulator {
 // ends within a few runs, so few values are computed in vain (8 and 16 were slower: BENCHMARKS §9).
 inline constexpr int kRunLength = 32;
 
+// Runs of samples of the primary field alone, composited a vector at a time: samples [k, k + n),
+// n ≤ kSampleRunMax, their values a vector at a time, then classified and composited in order.
+// The samples of consecutive cells are one run [pending, end): whole vectors of it are composited
+// as they fill (drain), the rest when something else comes next or the ray ends (flush). Each is
+// false once the ray is opaque.
+template <bool Shade, class S> struct PrimaryRuns {
+  PrimaryRuns(const RayMarch<S>& r, Accumulator& a, std::uint32_t& t) : ray(r), acc(a), taken(t) {}
+  const RayMarch<S>& ray;
+  Accumulator& acc;
+  std::uint32_t& taken;
+  std::int64_t pending = 0, end = 0;
+  float values[kSampleRunCapacity];
+
+  bool composite(std::int64_t k, int n) {
+    const FrameSetup& f = ray.f;
+    const Segments& seg = ray.seg;
+    const double ert = double(f.ertTransmission);
+    ray.valuesAt(k, n, values);
+    if constexpr (Shade) {
+      // Classified first, then the gradients of the visible samples a vector at a time.
+      TfEntry te[kSampleRunMax];
+      int visible[kSampleRunMax], m = 0;
+      for (int i = 0; i < n; ++i) {
+        te[i] = f.table.lookup(values[i]);
+        if (k + i + 1 == seg.count) te[i].alpha = rescaleAlpha(te[i].alpha, seg.lastLen / seg.step);
+        if (te[i].alpha > 0.f) visible[m++] = i;
+      }
+      // Transmission depends on opacity alone: the samples after the one that ends the ray need
+      // no gradient (an opaque ray ends within a few of a run's visible samples).
+      double tr = acc.tr;
+      for (int j = 0; j < m; ++j) {
+        tr *= 1.0 - double(te[visible[j]].alpha);
+        if (!(tr > ert)) {
+          m = j + 1;
+          break;
+        }
+      }
+      float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
+      for (int j = 0; j < m; ++j) r[j] = te[visible[j]].r, g[j] = te[visible[j]].g, bl[j] = te[visible[j]].b;
+      if (m > 0) ray.shadeAll(k, visible, m, r, g, bl);
+      for (int j = 0; j < m; ++j) {
+        const int i = visible[j];
+        if (!acc.add(te[i].alpha, {r[j], g[j], bl[j]}, ert)) {
+          taken += std::uint32_t(i + 1);  // the samples up to the one that ended the ray
+          return false;
+        }
+      }
+      taken += std::uint32_t(n);
+      return true;
+    }
+    for (int i = 0; i < n; ++i, ++k) {
+      ++taken;
+      const TfEntry te = f.table.lookup(values[i]);
+      float a = te.alpha;
+      if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
+      if (a <= 0.f) continue;
+      if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, seg.tAt(k)), ert)) return false;
+    }
+    return true;
+  }
+  // The run grows to `upTo`; its whole vectors are composited.
+  bool drain(std::int64_t upTo) {
+    end = upTo;
+    for (; end - pending >= kRunLength; pending += kRunLength)
+      if (!composite(pending, kRunLength)) return false;
+    return true;
+  }
+  // The run is composited to its end, and the next starts at `next`.
+  bool flush(std::int64_t next) {
+    if (!drain(end)) return false;
+    if (end > pending && !composite(pending, int(end - pending))) return false;
+    pending = end = next;
+    return true;
+  }
+};
+
 // One sample per segment, at its midpoint. A cell the transfer function makes transparent holds
 // only samples of opacity 0: skipping them changes nothing.
 template <bool Shade> struct CompositeIntegrator {
   template <class S> static PixelResult integrate(const RayMarch<S>& ray) {
     const FrameSetup& f = ray.f;
     const Segments& seg = ray.seg;
-    const double ert = double(f.ertTransmission);
     Accumulator acc;
     std::uint32_t taken = 0;
-    // Samples [k, k + n), n ≤ kSampleRunMax: their values a vector at a time, then classified
-    // and composited in order. False once the ray is opaque.
-    float values[kSampleRunCapacity];
-    auto composite = [&](std::int64_t k, int n) {
-      ray.valuesAt(k, n, values);
-      if constexpr (Shade) {
-        // Classified first, then the gradients of the visible samples a vector at a time.
-        TfEntry te[kSampleRunMax];
-        int visible[kSampleRunMax], m = 0;
-        for (int i = 0; i < n; ++i) {
-          te[i] = f.table.lookup(values[i]);
-          if (k + i + 1 == seg.count) te[i].alpha = rescaleAlpha(te[i].alpha, seg.lastLen / seg.step);
-          if (te[i].alpha > 0.f) visible[m++] = i;
-        }
-        // Transmission depends on opacity alone: the samples after the one that ends the ray need
-        // no gradient (an opaque ray ends within a few of a run's visible samples).
-        double tr = acc.tr;
-        for (int j = 0; j < m; ++j) {
-          tr *= 1.0 - double(te[visible[j]].alpha);
-          if (!(tr > ert)) {
-            m = j + 1;
-            break;
-          }
-        }
-        float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
-        for (int j = 0; j < m; ++j) r[j] = te[visible[j]].r, g[j] = te[visible[j]].g, bl[j] = te[visible[j]].b;
-        if (m > 0) ray.shadeAll(k, visible, m, r, g, bl);
-        for (int j = 0; j < m; ++j) {
-          const int i = visible[j];
-          if (!acc.add(te[i].alpha, {r[j], g[j], bl[j]}, ert)) {
-            taken += std::uint32_t(i + 1);  // the samples up to the one that ended the ray
-            return false;
-          }
-        }
-        taken += std::uint32_t(n);
-        return true;
-      }
-      for (int i = 0; i < n; ++i, ++k) {
-        ++taken;
-        const TfEntry te = f.table.lookup(values[i]);
-        float a = te.alpha;
-        if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
-        if (a <= 0.f) continue;
-        if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, seg.tAt(k)), ert)) return false;
-      }
-      return true;
-    };
-    // The samples of consecutive non-empty cells are one run [pending, end) (forEachCellRun's
-    // runs follow each other): whole vectors of it are composited as they fill, the rest when an
-    // empty cell or the ray's end closes it.
-    std::int64_t pending = 0, end = 0;
-    auto drain = [&](std::int64_t upTo) {
-      for (; upTo - pending >= kRunLength; pending += kRunLength)
-        if (!composite(pending, kRunLength)) return false;
-      return true;
-    };
-    auto flush = [&] {
-      if (!drain(end)) return false;
-      if (end > pending && !composite(pending, int(end - pending))) return false;
-      pending = end;
-      return true;
-    };
+    // The samples of consecutive non-empty cells are one run (forEachCellRun's runs follow each
+    // other), closed by an empty cell or the ray's end.
+    PrimaryRuns<Shade, S> runs{ray, acc, taken};
     auto bySample = [&](float t) { return ray.firstSampleFrom(t); };
     bool open = true;
     forEachCellRun(ray.grid, ray.o, ray.d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
-      if (cell >= 0 && f.empty.empty(cell)) {
-        TILECAST_DCHECK(b == end);
-        open = flush();
-        pending = end = e;
-        return open;
-      }
-      TILECAST_DCHECK(b == end);  // runs follow each other
-      end = e;
-      return open = drain(end);
+      TILECAST_DCHECK(b == runs.end);  // runs follow each other
+      if (cell >= 0 && f.empty.empty(cell)) return open = runs.flush(e);
+      return open = runs.drain(e);
     }, f.empty.enabled() ? f.empty.reach() : nullptr);
-    if (open) flush();
+    if (open) runs.flush(seg.count);
     return acc.result(taken);
   }
 };
@@ -261,13 +271,22 @@ template <bool Shade> struct FusedCompositeIntegrator {
       }
       return acc.add(a, c, ert);
     };
+    // Where no other field can be visible (EmptyCells::overlaid), the primary's samples go a
+    // vector at a time as CompositeIntegrator takes them: the same classification, bit for bit,
+    // as sample() gives a point where the primary alone is visible.
+    PrimaryRuns<Shade, S> runs{ray, acc, taken};
     auto bySample = [&](float t) { return ray.firstSampleFrom(t); };
+    bool open = true;
     forEachCellRun(ray.grid, ray.o, ray.d, seg.t0, seg.count, bySample, [&](std::int64_t b, std::int64_t e, std::int64_t cell) {
-      if (cell >= 0 && f.empty.empty(cell)) return true;
+      TILECAST_DCHECK(b == runs.end);
+      if (cell >= 0 && f.empty.empty(cell)) return open = runs.flush(e);
+      if (cell >= 0 && !f.empty.overlaid(cell)) return open = runs.drain(e);
+      if (!(open = runs.flush(e))) return false;
       for (std::int64_t k = b; k < e; ++k)
-        if (!sample(k)) return false;
+        if (!(open = sample(k))) return false;
       return true;
     }, f.empty.enabled() ? f.empty.reach() : nullptr);
+    if (open) runs.flush(seg.count);
     return acc.result(taken);
   }
 };

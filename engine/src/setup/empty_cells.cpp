@@ -53,19 +53,23 @@ std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<s
   return out;
 }
 
-std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& empty) {
-  std::vector<std::uint8_t> full(empty.size());
-  for (std::size_t c = 0; c < empty.size(); ++c) full[c] = !empty[c];
-  std::vector<std::uint8_t> reach = chessboardReach(g, empty);
-  const std::vector<std::uint8_t> toEmpty = chessboardReach(g, full);
-  for (std::size_t c = 0; c < empty.size(); ++c)
-    if (!empty[c]) reach[c] = toEmpty[c];
+std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& state) {
+  bool present[256] = {};
+  for (std::uint8_t v : state) present[v] = true;
+  std::vector<std::uint8_t> reach(state.size(), 0), same(state.size());
+  for (int v = 0; v < 256; ++v) {
+    if (!present[v]) continue;
+    for (std::size_t c = 0; c < state.size(); ++c) same[c] = state[c] == v;
+    const std::vector<std::uint8_t> toOther = chessboardReach(g, same);
+    for (std::size_t c = 0; c < state.size(); ++c)
+      if (state[c] == v) reach[c] = toOther[c];
+  }
   return reach;
 }
 
 EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated) : m_grid(cells.grid()) {
   m_prefix = table.opaquePrefix();
-  m_empty.assign(std::size_t(cells.cellCount()), 0);
+  m_state.assign(std::size_t(cells.cellCount()), kVisible);
   // A cell with an unknown range reads every entry.
   m_entries.assign(std::size_t(cells.cellCount()), Entries{0, std::uint16_t(TfTable::kEntries)});
   for (std::int64_t c = 0; c < cells.cellCount(); ++c) {
@@ -74,10 +78,10 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     const TfTable::EntrySpan read = preIntegrated ? table.entriesReadIntegrated(lo, hi) : table.entriesRead(lo, hi);
     TILECAST_DCHECK(0 <= read.first && read.first <= read.last && read.last <= TfTable::kEntries);
     m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
-    m_empty[std::size_t(c)] = m_prefix[std::size_t(read.last) + 1] - m_prefix[std::size_t(read.first)] == 0;
+    if (m_prefix[std::size_t(read.last) + 1] == m_prefix[std::size_t(read.first)]) m_state[std::size_t(c)] = kEmpty;
   }
   // Pre-integrated segments cross faces between transparent cells: they cannot leap.
-  if (!preIntegrated) m_reach = leapReach(m_grid, m_empty);
+  if (!preIntegrated) m_reach = leapReach(m_grid, m_state);
 }
 
 void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
@@ -99,12 +103,12 @@ void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
     for (std::int64_t k = first[2]; k <= last[2]; ++k)
       for (std::int64_t j = first[1]; j <= last[1]; ++j)
         for (std::int64_t i = first[0]; i <= last[0]; ++i) {
-          std::uint8_t& e = m_empty[std::size_t(i + m_grid.n[0] * (j + m_grid.n[1] * k))];
-          changed |= e != 0;
-          e = 0;
+          std::uint8_t& e = m_state[std::size_t(i + m_grid.n[0] * (j + m_grid.n[1] * k))];
+          changed |= e != kOverlaid;
+          e = kOverlaid;
         }
   }
-  if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_empty);
+  if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_state);
 }
 
 Bounds3 EmptyCells::visibleBox() const {
@@ -114,7 +118,7 @@ Bounds3 EmptyCells::visibleBox() const {
   for (std::int64_t k = 0; k < m_grid.n[2]; ++k)
     for (std::int64_t j = 0; j < m_grid.n[1]; ++j)
       for (std::int64_t i = 0; i < m_grid.n[0]; ++i, ++cell) {
-        if (m_empty[cell]) continue;
+        if (m_state[cell] == kEmpty) continue;
         const std::int64_t idx[3] = {i, j, k};
         for (int a = 0; a < 3; ++a) {
           lo[a] = std::min(lo[a], idx[a]);

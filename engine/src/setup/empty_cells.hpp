@@ -16,10 +16,11 @@ namespace tilecast::detail {
 // at EmptyCells::kMaxReach (outside the grid counts as empty).
 std::vector<std::uint8_t> chessboardReach(const CellGrid& g, const std::vector<std::uint8_t>& empty);
 
-// Per cell of g, how far it may leap: for an empty cell its chessboardReach, for any other the
-// chessboard distance to the nearest empty cell (also capped; outside the grid counts as neither).
-// Every cell less than that many cells from c on every axis is then empty exactly when c is.
-std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& empty);
+// Per cell of g, how far it may leap: the chessboard distance to the nearest cell of another
+// state (capped; outside the grid counts as no state). Every cell less than that many cells from
+// c on every axis is then in c's state. With states 1 (empty) and 0: for an empty cell its
+// chessboardReach, for any other the distance to the nearest empty cell.
+std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::uint8_t>& state);
 
 // Per frame: which cells the transfer function makes fully transparent, read off the very table
 // the composite loop uses, so a skipped sample is one that would have had opacity exactly 0.
@@ -30,20 +31,23 @@ class EmptyCells {
   // at positions computed in double.
   EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated);
 
-  bool enabled() const { return !m_empty.empty(); }
-  // Marks every cell that meets one of `boxes` (voxel coordinates of the grid) as not empty, and
-  // updates the leap reach: where another field of the scene may be visible.
+  bool enabled() const { return !m_state.empty(); }
+  // Marks every cell that meets one of `boxes` (voxel coordinates of the grid) as not empty and
+  // overlaid, and updates the leap reach: where another field of the scene may be visible.
   void keepVisible(std::span<const Bounds3> boxes);
+  // Whether another field may be visible in a cell that is not empty (keepVisible() marked it);
+  // elsewhere the primary field alone is.
+  bool overlaid(std::int64_t cell) const { return m_state[std::size_t(cell)] == kOverlaid; }
   // The bounding box, in voxel coordinates, of the cells that are not empty (lo = +∞, hi = −∞:
   // none). The last cells of an axis may reach past the volume's cell box.
   Bounds3 visibleBox() const;
   const CellGrid& grid() const { return m_grid; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
-  bool empty(std::int64_t cell) const { return m_empty[std::size_t(cell)] != 0; }
-  // Per cell, leapReach(): every cell less than reach(c) cells from c on every axis is empty
-  // exactly when c is, so a ray may cross that cube at once, skipping an empty one (space
-  // leaping) or taking a non-empty one's samples as one run. Point-sampled classification only
-  // (empty for pre-integration).
+  bool empty(std::int64_t cell) const { return m_state[std::size_t(cell)] == kEmpty; }
+  // Per cell, leapReach(): every cell less than reach(c) cells from c on every axis is in c's
+  // state (empty, visible, or visible and overlaid), so a ray may cross that cube at once,
+  // skipping an empty one (space leaping) or taking a non-empty one's samples as one run.
+  // Point-sampled classification only (empty for pre-integration).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between
@@ -57,8 +61,9 @@ class EmptyCells {
   struct Entries {
     std::uint16_t first, last;  // the table entries a lookup in the cell can read
   };
+  static constexpr std::uint8_t kVisible = 0, kEmpty = 1, kOverlaid = 2;
   CellGrid m_grid;
-  std::vector<std::uint8_t> m_empty;
+  std::vector<std::uint8_t> m_state;  // kVisible, kEmpty or kOverlaid
   std::vector<std::uint8_t> m_reach;
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
