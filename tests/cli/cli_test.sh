@@ -404,6 +404,20 @@ JSON
 JSON
   expect 0 "" -- "$tc" render phantom:shepp-logan:48 --session panned.json --size 80x60 -q -o panned.png
   [ "$(png_size panned.png)" = "80x60" ] || fail "--size did not win over the session's size"
+  # The dose's look of a session, as the viewer sends it: the same frame as the options that say
+  # so; its crop box cuts (the planes themselves are tested with the viewer's model).
+  cat > dose.json <<'JSON'
+{"version": 2, "camera": {"azimuth": 40, "zoom": 1.3}, "render": {"size": [64, 48]},
+ "dose": {"style": "colormap", "colourMap": "hot", "opacityPerMm": 0.2, "prescriptionGy": 60}}
+JSON
+  sed 's/"prescriptionGy": 60}/"prescriptionGy": 60}, "crop": {"enabled": true, "lo": [0, 0, 0.5], "hi": [1, 1, 1]}/' \
+    dose.json > cropped.json
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --dose phantom:head-dose --session dose.json -q -o dose-session.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --dose phantom:head-dose --size 64x48 --azimuth 40 \
+    --dose-style colormap --dose-tf hot --dose-opacity 0.2 --prescription 60 -q -o dose-flags.png
+  expect 0 "" -- "$tc" render phantom:shepp-logan:48 --dose phantom:head-dose --session cropped.json -q -o cropped.png
+  identical dose-session.png dose-flags.png || fail "render --session's dose differs from the same options"
+  identical dose-session.png cropped.png && fail "the session's crop box cut nothing"
   echo '{"version": 1, "camera": {"zoom": -2}}' > bad.json
   expect 2 "session.*zoom" -- "$tc" render phantom:sphere:16 --session bad.json -o a.png
   expect 2 "session.*nope.json" -- "$tc" render phantom:sphere:16 --session nope.json -o a.png

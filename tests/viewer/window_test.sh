@@ -109,6 +109,28 @@ xvfb "${window_env[@]}" timeout 120 "$tc" view "$endpoint" --script load.txt >lo
 "$tc" render phantom:shepp-logan --session q30.json -q -o q30-render.png
 identical q30.png q30-render.png || fail "a loaded session's frame differs from render --session: $("$tc" diff q30.png q30-render.png)"
 
+# A server with a dose: a loaded session's dose look and crop box go to it, and its frame is the
+# one render --session makes of the same scene.
+"$tc" serve phantom:shepp-logan --dose phantom:head-dose --bind tcp://127.0.0.1:0 --size 128x128 -q >dose-serve.json 2>dose-serve.err &
+dose_server=$!
+trap 'kill $server $dose_server 2>/dev/null; wait $server $dose_server 2>/dev/null' EXIT
+for _ in $(seq 300); do [ -s dose-serve.json ] && break; kill -0 $dose_server 2>/dev/null || break; sleep 0.1; done
+dose_endpoint=$(py "import json; print(json.load(open('dose-serve.json'))['control'])") ||
+  fail "no server with a dose: $(cat dose-serve.err)"
+cat >dose-session.json <<'JSON'
+{"version": 2, "camera": {"azimuth": 35, "elevation": 15, "zoom": 1.3}, "render": {"size": [128, 128]},
+ "dose": {"style": "colormap", "colourMap": "hot", "opacityPerMm": 0.2, "prescriptionGy": 60,
+          "structureStyle": "surfaces"},
+ "crop": {"enabled": true, "lo": [0, 0.3, 0], "hi": [1, 1, 0.8]}}
+JSON
+printf 'session-load dose-session.json\nwait-complete\nsave-frame dose-view.png\nquit\n' >dose.txt
+xvfb "${window_env[@]}" timeout 120 "$tc" view "$dose_endpoint" --script dose.txt >dose.out 2>&1 ||
+  fail "the viewer of the dose failed: $(cat dose.out)"
+"$tc" render phantom:shepp-logan --dose phantom:head-dose --session dose-session.json -q -o dose-render.png
+identical dose-view.png dose-render.png || fail "the viewer's dose frame differs from render --session: $("$tc" diff dose-view.png dose-render.png)"
+"$tc" render phantom:shepp-logan --dose phantom:head-dose --size 128x128 --azimuth 35 --elevation 15 -q -o dose-default.png
+identical dose-view.png dose-default.png && fail "the session's dose look and crop changed nothing on the server"
+
 # The README's main command with a display: the demo opens the window (not the headless viewer)
 # and --frames ends it.
 xvfb "${window_env[@]}" timeout 120 "$tc" demo --frames 2 --bind tcp://127.0.0.1:0 --size 64x64 --window 640x480 >demo.out 2>&1 ||

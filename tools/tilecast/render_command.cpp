@@ -53,6 +53,22 @@ void applySession(const RenderOptions& o, const Volume& volume, FrameRequest& re
   if (!o.parameters.has("size") && session.width > 0 && session.height > 0)
     request.size = {session.width, session.height};
   dose = session.dose;
+  // The dose's look and the crop box, as the viewer sends them to a server.
+  bool hasDose = false, hasStructures = false;
+  for (const Field& f : request.scene.fields()) {
+    hasDose = hasDose || f.kind == FieldKind::Dose;
+    hasStructures = hasStructures || f.kind == FieldKind::Structure;
+  }
+  nlohmann::json fields = viewer::cropParams(session.crop, volume.grid());
+  if (s.mode == BlendMode::Composite) fields.update(viewer::doseParams(session.dose, hasDose, hasStructures));
+  try {
+    FrameParameters p;
+    p.settings = s;
+    applyParameters(ParameterSet::fromJson(fields.dump(), ParameterRequest::Params), p);
+    s = p.settings;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--session: ") + e.what());
+  }
   try {
     validateRequest(request);
   } catch (const std::invalid_argument& e) {

@@ -32,11 +32,18 @@ json paramsJson(const RenderSettings& s) {
   json crop = json::array(), clip = json::array();
   if (s.cropped) crop = {s.crop.lo.x, s.crop.hi.x, s.crop.lo.y, s.crop.hi.y, s.crop.lo.z, s.crop.hi.z};
   for (const ClipPlane& c : s.clipPlanes) clip.push_back({c.normal.x, c.normal.y, c.normal.z, c.offsetMm});
+  const DoseRendering& d = s.dose;
+  // A dose transfer function of the client's own goes back as the object it was given as.
+  const json doseTf = d.transferFunction.colourPoints().empty() ? json(d.colourMap)
+                                                                  : json::parse(transferFunctionJson(d.transferFunction));
   return {{"mode", toString(s.mode)}, {"shade", s.shade},
           {"light", {l.ambient, l.diffuse, l.specular, l.shininess}},
           {"quality", s.qualityDb}, {"step", s.stepMm}, {"iso", s.isoValue}, {"preintegrate", s.preIntegrate},
           // NaN (chosen for the quality target) has no JSON spelling: null says the same.
-          {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}, {"crop", crop}, {"clip", clip}};
+          {"ert", std::isnan(s.ertAlpha) ? json(nullptr) : json(s.ertAlpha)}, {"crop", crop}, {"clip", clip},
+          {"doseStyle", toString(d.style)}, {"prescription", d.prescriptionGy}, {"doseOpacity", d.opacityPerMm},
+          {"isodose", d.levelsPercent}, {"doseTf", doseTf}, {"surfaceOpacity", d.surfaceOpacity},
+          {"structureStyle", toString(d.structureStyle)}};
 }
 
 // Every field of the scene the frame draws: its name, kind, value range and units.

@@ -83,7 +83,8 @@ DoseBar doseBar(const DoseDisplay& dose, bool hasDoseField) {
   for (double pct : dose.isodosePercent) {
     if (pct < 0 || pct > kDoseBarTopPercent) continue;
     char label[48];
-    std::snprintf(label, sizeof label, "%g%% %.1f Gy", pct, dose.prescriptionGy * pct / 100);
+    if (dose.prescriptionGy > 0) std::snprintf(label, sizeof label, "%g%% %.1f Gy", pct, dose.prescriptionGy * pct / 100);
+    else std::snprintf(label, sizeof label, "%g%%", pct);  // of the dose's maximum
     bar.ticks.push_back({pct / kDoseBarTopPercent, label});
   }
   return bar;

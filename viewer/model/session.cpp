@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 
 namespace tilecast::viewer {
@@ -76,25 +77,51 @@ void readRender(const json& r, Session& s) {
   }
 }
 
-void readDoseAndCrop(const json& j, Session& s) {
+std::string choice(const json& j, const char* key, const std::string& fallback, const std::string& where,
+                   std::initializer_list<const char*> allowed) {
+  if (!j.contains(key)) return fallback;
+  std::string known;
+  for (const char* a : allowed) {
+    if (j[key].is_string() && j[key] == a) return a;
+    known += (known.empty() ? "\"" : ", \"") + std::string(a) + "\"";
+  }
+  bad(where + key, "expected one of " + known);
+}
+
+void readDoseAndCrop(const json& j, int version, Session& s) {
   if (j.contains("dose")) {
     const json& d = j["dose"];
     if (!d.is_object()) bad("dose", "expected an object");
-    s.dose.enabled = flag(d, "enabled", s.dose.enabled, "dose.");
-    if (d.contains("style")) {
-      if (!d["style"].is_string() || (d["style"] != "colour-wash" && d["style"] != "isodose"))
-        bad("dose.style", "expected \"colour-wash\" or \"isodose\"");
-      s.dose.style = d["style"].get<std::string>();
+    DoseDisplay& o = s.dose;
+    o.enabled = flag(d, "enabled", o.enabled, "dose.");
+    if (version == 1) {
+      o.style = choice(d, "style", o.style, "dose.", {"colour-wash", "isodose"});
+      if (o.style == "colour-wash") o.style = "colormap";
+    } else {
+      o.style = choice(d, "style", o.style, "dose.", {"isodose", "colormap", "surfaces"});
+      o.colourMap = choice(d, "colourMap", o.colourMap, "dose.", {"wash", "hot", "red"});
+      o.structureStyle = choice(d, "structureStyle", o.structureStyle, "dose.", {"surfaces", "outlines"});
+      o.opacityPerMm = number(d, "opacityPerMm", o.opacityPerMm, "dose.");
+      o.surfaceOpacity = number(d, "surfaceOpacity", o.surfaceOpacity, "dose.");
+      if (!(o.opacityPerMm >= 0 && o.opacityPerMm <= kMaxDoseOpacityPerMm))
+        bad("dose.opacityPerMm", "expected 0..20 per mm");
+      if (!(o.surfaceOpacity >= 0 && o.surfaceOpacity <= 1)) bad("dose.surfaceOpacity", "expected 0..1");
     }
     if (d.contains("isodosePercent")) {
-      s.dose.isodosePercent.clear();
-      for (const json& p : d["isodosePercent"]) {
-        if (!p.is_number()) bad("dose.isodosePercent", "expected numbers");
-        s.dose.isodosePercent.push_back(p.get<double>());
+      const json& levels = d["isodosePercent"];
+      if (!levels.is_array() || levels.empty() || levels.size() > std::size_t(kMaxIsodoseLevels))
+        bad("dose.isodosePercent", "expected 1 to " + std::to_string(kMaxIsodoseLevels) + " percentages");
+      o.isodosePercent.clear();
+      for (const json& p : levels) {
+        if (!p.is_number() || !(p.get<double>() > 0 && p.get<double>() <= 1000))
+          bad("dose.isodosePercent", "expected percentages in (0, 1000]");
+        o.isodosePercent.push_back(p.get<double>());
       }
+      std::sort(o.isodosePercent.begin(), o.isodosePercent.end());
+      o.isodosePercent.erase(std::unique(o.isodosePercent.begin(), o.isodosePercent.end()), o.isodosePercent.end());
     }
-    s.dose.opacity = number(d, "opacity", s.dose.opacity, "dose.");
-    s.dose.prescriptionGy = number(d, "prescriptionGy", s.dose.prescriptionGy, "dose.");
+    o.prescriptionGy = number(d, "prescriptionGy", o.prescriptionGy, "dose.");
+    if (!(o.prescriptionGy >= 0 && o.prescriptionGy <= 1e4)) bad("dose.prescriptionGy", "expected 0..10000 Gy");
   }
   if (j.contains("crop")) {
     const json& c = j["crop"];
@@ -102,6 +129,9 @@ void readDoseAndCrop(const json& j, Session& s) {
     s.crop.enabled = flag(c, "enabled", s.crop.enabled, "crop.");
     if (c.contains("lo")) s.crop.lo = vec3(c["lo"], "crop.lo");
     if (c.contains("hi")) s.crop.hi = vec3(c["hi"], "crop.hi");
+    for (int a = 0; a < 3; ++a)
+      if (!(s.crop.lo[a] >= 0 && s.crop.lo[a] < s.crop.hi[a] && s.crop.hi[a] <= 1))
+        bad("crop", "expected 0 <= lo < hi <= 1 on every axis");
   }
 }
 
@@ -110,11 +140,15 @@ void readDoseAndCrop(const json& j, Session& s) {
 json toJson(const Session& s) {
   json j = {{"version", Session::kVersion}, {"camera", toJson(s.camera)}, {"render", renderJson(s)}};
   if (s.tf) j["tf"] = s.tf->toJson();
-  j["dose"] = {{"enabled", s.dose.enabled},
-               {"style", s.dose.style},
-               {"isodosePercent", s.dose.isodosePercent},
-               {"opacity", s.dose.opacity},
-               {"prescriptionGy", s.dose.prescriptionGy}};
+  const DoseDisplay& d = s.dose;
+  j["dose"] = {{"enabled", d.enabled},
+               {"style", d.style},
+               {"colourMap", d.colourMap},
+               {"isodosePercent", d.isodosePercent},
+               {"opacityPerMm", d.opacityPerMm},
+               {"prescriptionGy", d.prescriptionGy},
+               {"surfaceOpacity", d.surfaceOpacity},
+               {"structureStyle", d.structureStyle}};
   j["crop"] = {{"enabled", s.crop.enabled},
                {"lo", {s.crop.lo.x, s.crop.lo.y, s.crop.lo.z}},
                {"hi", {s.crop.hi.x, s.crop.hi.y, s.crop.hi.z}}};
@@ -123,8 +157,10 @@ json toJson(const Session& s) {
 
 Session sessionFromJson(const json& j, ValueRange range) {
   if (!j.is_object()) throw SessionError("session: expected a JSON object");
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != Session::kVersion)
-    bad("version", "expected " + std::to_string(Session::kVersion));
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() < 1 ||
+      j["version"].get<int>() > Session::kVersion)
+    bad("version", "expected 1 to " + std::to_string(Session::kVersion));
+  const int version = j["version"].get<int>();
   Session s;
   try {
     if (j.contains("camera")) s.camera = orbitViewFromJson(j["camera"]);
@@ -139,8 +175,59 @@ Session sessionFromJson(const json& j, ValueRange range) {
     }
   }
   if (j.contains("render")) readRender(j["render"], s);
-  readDoseAndCrop(j, s);
+  readDoseAndCrop(j, version, s);
   return s;
+}
+
+DoseDisplay doseDisplayOf(const DoseRendering& d) {
+  DoseDisplay o;
+  o.style = toString(d.style);
+  o.colourMap = d.colourMap;
+  o.isodosePercent = d.levelsPercent;
+  o.opacityPerMm = d.opacityPerMm;
+  o.enabled = d.opacityPerMm > 0 || d.style == DoseRendering::Style::Surfaces;
+  if (!o.enabled) o.opacityPerMm = DoseDisplay{}.opacityPerMm;  // shown again at the default
+  o.prescriptionGy = d.prescriptionGy;
+  o.surfaceOpacity = d.surfaceOpacity;
+  o.structureStyle = toString(d.structureStyle);
+  return o;
+}
+
+json doseParams(const DoseDisplay& d, bool hasDose, bool hasStructures) {
+  json p = json::object();
+  const bool doseSurfaces = hasDose && d.style == "surfaces";
+  const bool structureSurfaces = hasStructures && d.structureStyle == "surfaces";
+  if (hasDose) {
+    p["doseStyle"] = d.style;
+    p["prescription"] = d.prescriptionGy;
+    if (d.style != "surfaces") p["doseOpacity"] = d.enabled ? d.opacityPerMm : 0.0;
+    if (d.style != "colormap") p["isodose"] = d.isodosePercent;
+    if (d.style == "colormap") p["doseTf"] = d.colourMap;
+  }
+  if (hasStructures) p["structureStyle"] = d.structureStyle;
+  if (hasDose || hasStructures) p["surfaceOpacity"] = doseSurfaces || structureSurfaces ? d.surfaceOpacity : 0.3;
+  return p;
+}
+
+json cropParams(const CropBox& crop, const Grid& grid) {
+  json planes = json::array();
+  if (!crop.enabled) return {{"clip", planes}};
+  // Fraction f of axis a is voxel coordinate −½ + f·n: 0 and 1 are the volume's outer faces.
+  auto voxelAt = [&](Vec3 f) {
+    Vec3 v;
+    for (int a = 0; a < 3; ++a) v[a] = -0.5 + f[a] * double(grid.dims[std::size_t(a)]);
+    return grid.worldFromVoxel(v);
+  };
+  // The faces of constant voxel coordinate a are normal to row a of voxelFromWorld (the voxel
+  // axes need not be orthogonal).
+  const Mat3 voxelFromWorld = grid.worldFromVoxelLinear().inverse();
+  for (int a = 0; a < 3; ++a) {
+    const Vec3 n = normalize(Vec3{voxelFromWorld.m[a][0], voxelFromWorld.m[a][1], voxelFromWorld.m[a][2]});
+    const double lo = dot(n, voxelAt(crop.lo)), hi = dot(n, voxelAt(crop.hi));
+    planes.push_back({n.x, n.y, n.z, lo});
+    planes.push_back({-n.x, -n.y, -n.z, -hi});
+  }
+  return {{"clip", planes}};
 }
 
 void saveSession(const Session& s, const std::filesystem::path& file) {

@@ -22,27 +22,44 @@ class SessionError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// How the dose is shown. Kept in sessions; the viewer does not send these to the server yet (its
-/// set_params doseStyle, prescription, isodose, doseOpacity), so the controls are disabled. The
-/// dose bar knows from the server's `fields` whether there is a dose at all.
+/// How the dose and the structures are shown: the server's set_params doseStyle, doseTf,
+/// isodose, doseOpacity, prescription, surfaceOpacity and structureStyle, as the viewer's panel
+/// edits them and sessions keep them (doseParams() makes the request).
 struct DoseDisplay {
-  bool enabled = false;
-  std::string style = "colour-wash";  ///< or "isodose"
-  std::vector<double> isodosePercent = {107, 100, 95, 80, 50, 30};
-  double opacity = 0.5;
-  double prescriptionGy = 70;
+  bool enabled = true;                ///< false: bands and colour map drawn with opacity 0
+  std::string style = "isodose";      ///< doseStyle: isodose, colormap or surfaces
+  std::string colourMap = "wash";     ///< doseTf (colormap): wash, hot or red
+  std::vector<double> isodosePercent = {50, 80, 95, 100, 107};  ///< ascending
+  double opacityPerMm = 0.05;         ///< doseOpacity
+  double prescriptionGy = 0;          ///< 0: the dose's maximum
+  double surfaceOpacity = 0.3;        ///< isodose surfaces and structures drawn as surfaces
+  std::string structureStyle = "surfaces";  ///< or outlines
 };
 
-/// A box of the volume, as fractions 0..1 of each voxel axis. Not sent to the server yet (its
-/// set_params crop, in world millimetres), like DoseDisplay.
+/// A box of the volume, as fractions 0..1 of each voxel axis, sent as six clip planes
+/// (cropParams()) so that it follows the volume's own axes.
 struct CropBox {
   bool enabled = false;
   Vec3 lo{0, 0, 0}, hi{1, 1, 1};
 };
 
+/// The display of a server's dose settings (its histogram reply's params).
+DoseDisplay doseDisplayOf(const DoseRendering& d);
+/// The set_params fields for `dose` in a scene with (or without) a dose and structures: only
+/// those that have a meaning there, so the server accepts them, and surfaceOpacity at its default
+/// where nothing is drawn as a surface (the server refuses any other value there).
+nlohmann::json doseParams(const DoseDisplay& dose, bool hasDose, bool hasStructures);
+/// The set_params field `clip` for `crop` on `grid`: six planes through the box's faces (the
+/// faces of constant voxel coordinate), unit normals in world (LPS) millimetres, keeping the
+/// inside; none ([]) when it is off.
+nlohmann::json cropParams(const CropBox& crop, const Grid& grid);
+
 /// A value type.
 struct Session {
-  static constexpr int kVersion = 1;
+  /// 2: DoseDisplay as the server's parameters. A version 1 file loads too: its dose style
+  /// "colour-wash" is colormap, its levels are sorted, and its dose opacity (which no server
+  /// ever drew with) is dropped.
+  static constexpr int kVersion = 2;
   OrbitView camera;
   std::optional<EditableTf> tf;  ///< empty: whatever the server shows
   RenderSettings settings;       ///< mode, shade, lighting, stepMm, iso, preIntegrate

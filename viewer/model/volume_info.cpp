@@ -68,6 +68,19 @@ RenderSettings parseSettings(const json& p) {
   // null: chosen for the quality target (RenderSettings' NaN, which JSON cannot spell).
   if (p.contains("ert")) s.ertAlpha = p["ert"].is_null() ? NAN : finite(p["ert"], "params.ert");
   if (p.contains("preintegrate") && p["preintegrate"].is_boolean()) s.preIntegrate = p["preintegrate"].get<bool>();
+  // The dose's and structures' look (an older server sends none: the defaults).
+  DoseRendering& d = s.dose;
+  try {
+    if (p.contains("doseStyle")) d.style = parseDoseStyle(p["doseStyle"].get<std::string>());
+    if (p.contains("structureStyle")) d.structureStyle = parseStructureStyle(p["structureStyle"].get<std::string>());
+    if (p.contains("doseTf") && p["doseTf"].is_string()) d.colourMap = p["doseTf"].get<std::string>();
+    if (p.contains("isodose")) d.levelsPercent = p["isodose"].get<std::vector<double>>();
+  } catch (const std::exception&) {
+    bad("params.doseStyle, structureStyle, doseTf or isodose");
+  }
+  if (p.contains("prescription")) d.prescriptionGy = finite(p["prescription"], "params.prescription");
+  if (p.contains("doseOpacity")) d.opacityPerMm = finite(p["doseOpacity"], "params.doseOpacity");
+  if (p.contains("surfaceOpacity")) d.surfaceOpacity = finite(p["surfaceOpacity"], "params.surfaceOpacity");
   return s;
 }
 

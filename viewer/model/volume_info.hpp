@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -30,9 +31,11 @@ struct VolumeInfo {
     std::string name, kind;
   };
   std::vector<FieldInfo> fields;
-  bool hasDose() const {
+  bool hasDose() const { return hasField("dose"); }
+  bool hasStructures() const { return hasField("structure"); }
+  bool hasField(std::string_view kind) const {
     for (const FieldInfo& f : fields)
-      if (f.kind == "dose") return true;
+      if (f.kind == kind) return true;
     return false;
   }
 

@@ -44,6 +44,10 @@ void ViewerApp::loadSession(const std::string& file, Clock::time_point at) {
   if (mode == BlendMode::Iso) params["iso"] = s.settings.isoValue;
   if (mode == BlendMode::Composite) params["preintegrate"] = s.settings.preIntegrate;
   if (s.width > 0 && s.height > 0) params["size"] = {s.width, s.height};
+  if (m_volume) {  // the dose's look where the scene has one, and the crop box
+    if (mode == BlendMode::Composite) params.update(doseParams(s.dose, m_volume->hasDose(), m_volume->hasStructures()));
+    params.update(cropParams(s.crop, m_volume->grid));
+  }
   sendParams(params, at);
   if (s.tf) {
     m_settings.tf = *s.tf;

@@ -1,5 +1,6 @@
 #include "ui/panels.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <imgui.h>
@@ -15,8 +16,9 @@ namespace {
 using nlohmann::json;
 
 // Controls that wait for server features: shown, so the layout is the final one, but disabled.
-constexpr const char* kNoDose = "The server renders no dose or structure field yet (the scene API has them designed in).";
-constexpr const char* kNoCrop = "The server has no crop box yet; the box is kept in sessions.";
+constexpr const char* kNoDose = "The server's scene has no dose or structure field (tilecast serve INPUT --dose FILE "
+                                "--structures FILE).";
+constexpr const char* kCrop = "A box along the volume's own axes, as fractions of each; sent as six clip planes.";
 // The slider's span: what resolveSettings() accepts (the server answers anything else with an error).
 constexpr float kMinQualityDb = 20, kMaxQualityDb = 80;
 
@@ -179,29 +181,76 @@ void imageSection(ViewerApp& app) {
 
 void doseSection(ViewerApp& app) {
   ViewerSettings& s = app.settings();
-  ImGui::BeginDisabled();
-  ImGui::Checkbox("show dose", &s.dose.enabled);
-  int style = s.dose.style == "isodose" ? 1 : 0;
-  ImGui::RadioButton("colour wash", &style, 0);
-  ImGui::SameLine();
-  ImGui::RadioButton("isodose lines", &style, 1);
-  float opacity = float(s.dose.opacity), rx = float(s.dose.prescriptionGy);
-  ImGui::SliderFloat("dose opacity", &opacity, 0, 1);
-  ImGui::DragFloat("prescription (Gy)", &rx, 0.1f, 0, 100, "%.1f");
-  ImGui::Checkbox("structures", &s.showStructures);
-  ImGui::EndDisabled();
-  tooltip(kNoDose);
+  DoseDisplay& d = s.dose;
+  const bool dose = app.volume() && app.volume()->hasDose();
+  const bool structures = app.volume() && app.volume()->hasStructures();
+  if (!dose && !structures) {
+    ImGui::TextDisabled("no dose or structures");
+    tooltip(kNoDose);
+    return;
+  }
+  const auto now = Clock::now();
+  bool changed = false;
+  if (dose) {
+    changed |= ImGui::Checkbox("show dose", &d.enabled);
+    static constexpr const char* kStyles[] = {"isodose", "colormap", "surfaces"};
+    static constexpr const char* kStyleLabels[] = {"isodose bands", "colour map", "surfaces"};
+    int style = d.style == "colormap" ? 1 : d.style == "surfaces" ? 2 : 0;
+    for (int i = 0; i < 3; ++i) {
+      if (i > 0) ImGui::SameLine();
+      if (ImGui::RadioButton(kStyleLabels[i], &style, i)) d.style = kStyles[i], changed = true;
+    }
+    if (d.style == "colormap") {
+      static constexpr const char* kMaps[] = {"wash", "hot", "red"};
+      int map = d.colourMap == "hot" ? 1 : d.colourMap == "red" ? 2 : 0;
+      if (ImGui::Combo("colour map", &map, kMaps, 3)) d.colourMap = kMaps[map], changed = true;
+    }
+    if (d.style != "surfaces") {
+      float opacity = float(d.opacityPerMm);
+      if (ImGui::SliderFloat("dose opacity /mm", &opacity, 0.001f, 1.f, "%.3f", ImGuiSliderFlags_Logarithmic))
+        d.opacityPerMm = opacity, changed = true;
+    }
+    float rx = float(d.prescriptionGy);
+    if (ImGui::DragFloat("prescription (Gy)", &rx, 0.1f, 0, 200, rx > 0 ? "%.1f" : "the maximum")) {
+      d.prescriptionGy = std::max(0.f, rx);
+      changed = true;
+    }
+    tooltip("The dose the isodose percentages refer to; 0: the dose's maximum.");
+  }
+  const bool surfaces = (dose && d.style == "surfaces") || (structures && d.structureStyle == "surfaces");
+  if (structures) {
+    int outlines = d.structureStyle == "outlines" ? 1 : 0;
+    if (ImGui::RadioButton("structure surfaces", &outlines, 0)) d.structureStyle = "surfaces", changed = true;
+    ImGui::SameLine();
+    if (ImGui::RadioButton("outlines", &outlines, 1)) d.structureStyle = "outlines", changed = true;
+  }
+  if (surfaces) {
+    float a = float(d.surfaceOpacity);
+    if (ImGui::SliderFloat("surface opacity", &a, 0, 1)) d.surfaceOpacity = a, changed = true;
+  }
+  if (changed) app.sendParams(doseParams(d, dose, structures), now);
 }
 
 void cropSection(ViewerApp& app) {
   CropBox& c = app.settings().crop;
-  ImGui::BeginDisabled();
-  ImGui::Checkbox("crop", &c.enabled);
+  if (!app.volume()) {
+    ImGui::TextDisabled("no volume yet");
+    return;
+  }
+  bool changed = ImGui::Checkbox("crop", &c.enabled);
   float lo[3] = {float(c.lo.x), float(c.lo.y), float(c.lo.z)}, hi[3] = {float(c.hi.x), float(c.hi.y), float(c.hi.z)};
-  ImGui::SliderFloat3("from", lo, 0, 1);
-  ImGui::SliderFloat3("to", hi, 0, 1);
+  ImGui::BeginDisabled(!c.enabled);
+  const bool moved = ImGui::SliderFloat3("from", lo, 0, 1) | ImGui::SliderFloat3("to", hi, 0, 1);
   ImGui::EndDisabled();
-  tooltip(kNoCrop);
+  if (moved) {
+    for (int a = 0; a < 3; ++a) {  // at least 1 % of each axis between the faces
+      c.lo[a] = std::clamp(double(lo[a]), 0.0, 0.99);
+      c.hi[a] = std::clamp(double(hi[a]), c.lo[a] + 0.01, 1.0);
+    }
+    changed = true;
+  }
+  tooltip(kCrop);
+  if (changed) app.sendParams(cropParams(c, app.volume()->grid), Clock::now());
 }
 
 void sessionSection(ViewerApp& app) {

@@ -211,6 +211,7 @@ void ViewerApp::onConnected(const LinkEvent& e) {
     m_settings.tf = EditableTf::from(m_volume->tf);
     m_settings.tfKnown = true;
     m_settings.render = m_volume->settings;
+    m_settings.dose = doseDisplayOf(m_volume->settings.dose);
   }
   if (!std::isnan(m_options.azimuthDeg) || !std::isnan(m_options.elevationDeg) || !std::isnan(m_options.zoom)) {
     OrbitView v = m_settings.view;

@@ -63,7 +63,6 @@ struct ViewerSettings {
   float windowLevelHu = 40, windowWidthHu = 400;
   int sizeEdit[2] = {0, 0};  ///< the size field of the panel, 0 until first shown
   float qualityDb = 45;      ///< the target the panel's switch turns back on
-  bool showStructures = false;
   DoseDisplay dose;
   CropBox crop;
   bool follow = false, showStats = true, showHelp = false, showPanel = true;
