@@ -5,14 +5,18 @@ so that a noisy, shared machine slows both alike. Reads render_ms from each run'
 the ratio B/A of the medians.
 
   bench/interleave_render.py OLD_TILECAST NEW_TILECAST [--rounds 9] [--repeat 0] [--data ../shared/data]
+                             [--case 'NAME=RENDER ARGS' ...]
 
 With --repeat N each run renders a warm-up frame and N timed ones (a session's steady state, the
-volume's derived data built) and contributes the median of those N.
+volume's derived data built) and contributes the median of those N. --case (repeatable) times
+the given render arguments instead of the built-in cases; the samples of both builds are printed
+too, so a change that should take the same samples shows that it does.
 """
 import argparse
 import json
 import os
 import platform
+import shlex
 import statistics
 import subprocess
 
@@ -36,7 +40,8 @@ def render_ms(binary, args, repeat):
     out = subprocess.run([binary, "render", *args, *extra, "--stats", "-q", "-o", "/tmp/interleave.png"],
                          check=True, capture_output=True, text=True).stdout
     stats = json.loads(out.strip().splitlines()[-1])
-    return statistics.median(stats["render_ms_runs"]) if repeat > 0 else stats["render_ms"]
+    ms = statistics.median(stats["render_ms_runs"]) if repeat > 0 else stats["render_ms"]
+    return ms, stats.get("samples")
 
 
 def main():
@@ -46,20 +51,27 @@ def main():
     ap.add_argument("--rounds", type=int, default=9)
     ap.add_argument("--repeat", type=int, default=0, help="timed frames per run after a warm-up one")
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "../../shared/data"))
+    ap.add_argument("--case", action="append", default=[], metavar="NAME=ARGS",
+                    help="render arguments to time instead of the built-in cases (repeatable)")
     o = ap.parse_args()
     volume, todo = cases(o.data)
+    if o.case:
+        todo = [(c.split("=", 1)[0], shlex.split(c.split("=", 1)[1])) for c in o.case]
+        volume = "as given"
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     print(f"machine: {cpu}, {os.cpu_count()} cores, {platform.system()}; 2 render threads; volume {volume}")
     frames = f", each the median of {o.repeat} frames after a warm-up" if o.repeat > 0 else ""
     print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms{frames}\n")
-    print(f"| case | A ms | B ms | B/A |\n|---|---|---|---|")
+    print(f"| case | A ms | B ms | B/A | samples A | samples B |\n|---|---|---|---|---|---|")
     for name, args in todo:
         a, b = [], []
         for _ in range(o.rounds):
-            a.append(render_ms(o.old, args, o.repeat))
-            b.append(render_ms(o.new, args, o.repeat))
+            ta, sa = render_ms(o.old, args, o.repeat)
+            tb, sb = render_ms(o.new, args, o.repeat)
+            a.append(ta)
+            b.append(tb)
         ma, mb = statistics.median(a), statistics.median(b)
-        print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} |", flush=True)
+        print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} | {sa} | {sb} |", flush=True)
 
 
 if __name__ == "__main__":
