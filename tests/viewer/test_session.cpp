@@ -198,6 +198,7 @@ TEST_CASE("a session keeps the dose's look, and a version 1 session loads", "[vi
   for (auto [dose, field] : {std::pair{nlohmann::json{{"style", "colour-wash"}}, "dose.style"},
                              std::pair{nlohmann::json{{"colourMap", "cold"}}, "dose.colourMap"},
                              std::pair{nlohmann::json{{"isodosePercent", nlohmann::json::array()}}, "dose.isodosePercent"},
+                             std::pair{nlohmann::json{{"isodosePercent", {0.5, 50}}}, "dose.isodosePercent"},
                              std::pair{nlohmann::json{{"opacityPerMm", 30}}, "dose.opacityPerMm"},
                              std::pair{nlohmann::json{{"structureStyle", "lines"}}, "dose.structureStyle"}}) {
     INFO(dose.dump());

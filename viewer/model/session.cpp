@@ -113,8 +113,8 @@ void readDoseAndCrop(const json& j, int version, Session& s) {
         bad("dose.isodosePercent", "expected 1 to " + std::to_string(kMaxIsodoseLevels) + " percentages");
       o.isodosePercent.clear();
       for (const json& p : levels) {
-        if (!p.is_number() || !(p.get<double>() > 0 && p.get<double>() <= 1000))
-          bad("dose.isodosePercent", "expected percentages in (0, 1000]");
+        if (!p.is_number() || !(p.get<double>() >= 1 && p.get<double>() <= 1000))
+          bad("dose.isodosePercent", "expected percentages in 1..1000");
         o.isodosePercent.push_back(p.get<double>());
       }
       std::sort(o.isodosePercent.begin(), o.isodosePercent.end());
