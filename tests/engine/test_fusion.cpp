@@ -80,6 +80,29 @@ const PlanScene& plan() {
   return p;
 }
 
+// A transparent CT box [−4, 4]³ mm inside a dose box [−6, 6]³ of `gy` everywhere: every ray along
+// z crosses 8 mm of dose, whatever the step.
+Scene doseSlab(double gy) {
+  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
+  ct.grid().originMm = {-3.5, -3.5, -3.5};
+  Volume dose = makeBox({12, 12, 12}, {1, 1, 1}, gy);
+  dose.grid().originMm = {-5.5, -5.5, -5.5};
+  Scene scene = Scene::single(shared(std::move(ct)), constantTf({1, 1, 1}, 0.0), "ct");
+  scene.add({"dose", FieldKind::Dose, shared(std::move(dose)), {}});
+  return scene;
+}
+
+// Every pixel of `img` has opacity `alpha` (relative `alphaEpsilon`) and colour alpha · rgb
+// (within `colourMargin`).
+void checkUniform(const Image& img, double alpha, Vec3 rgb, double alphaEpsilon, double colourMargin) {
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const float* px = img.pixel(x, y);
+      CHECK(px[3] == Approx(alpha).epsilon(alphaEpsilon));
+      for (int c = 0; c < 3; ++c) CHECK(px[c] == Approx(alpha * rgb[c]).margin(colourMargin));
+    }
+}
+
 RenderSettings fixedSampling(double stepMm) {
   RenderSettings s;
   s.stepMm = stepMm;
@@ -175,58 +198,30 @@ TEST_CASE("a dose that is transparent everywhere leaves the image as it was, bit
 }
 
 TEST_CASE("a homogeneous dose alone integrates to Beer–Lambert's closed form", "[engine][fusion][analytic]") {
-  // A transparent CT box [−4, 4]³ mm inside a dose box [−6, 6]³: every ray along z crosses 8 mm of
-  // dose, whatever the step.
-  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
-  ct.grid().originMm = {-3.5, -3.5, -3.5};
-  Volume doseBox = makeBox({12, 12, 12}, {1, 1, 1}, 0.0);
-  doseBox.grid().originMm = {-5.5, -5.5, -5.5};
   for (auto [style, gy, sigma, rgb] :
        {std::tuple{DoseRendering::Style::Isodose, 60.0, 0.1 * std::pow(1.07, 4), Vec3{1, 0.1, 0.05}},
         std::tuple{DoseRendering::Style::Isodose, 41.0, 0.1 * std::pow(0.80, 4), Vec3{0, 0.85, 0.9}},
         std::tuple{DoseRendering::Style::Colormap, 50.0, 0.1, Vec3{1, 0.9, 0}}}) {
-    Volume d = doseBox;
-    for (float& v : d.voxels<float>()) v = float(gy);
-    d.updateRange();
-    Scene scene = Scene::single(shared(ct), constantTf({1, 1, 1}, 0.0), "ct");
-    scene.add({"dose", FieldKind::Dose, shared(std::move(d)), {}});
+    const Scene scene = doseSlab(gy);
     for (double step : {0.3, 1.0, 2.5}) {
       RenderSettings s = fixedSampling(step);
       s.ertAlpha = 1;
       s.shade = false;
       s.dose.style = style;
       s.dose.opacityPerMm = 0.1;
-      const Image img = render(scene, orthoAlongZ(6), s, {6, 6});
-      const Image ref = renderReference(scene, orthoAlongZ(6), s, {6, 6});
       const double alpha = 1 - std::exp(-sigma * 8);
       INFO("style " << toString(style) << ", " << gy << " Gy, step " << step);
-      for (int y = 0; y < 6; ++y)
-        for (int x = 0; x < 6; ++x) {
-          const float* px = img.pixel(x, y);
-          const float* pr = ref.pixel(x, y);
-          CHECK(px[3] == Approx(alpha).epsilon(1e-4));
-          CHECK(pr[3] == Approx(alpha).epsilon(1e-6));
-          for (int c = 0; c < 3; ++c) {
-              CHECK(px[c] == Approx(alpha * rgb[c]).margin(2e-4));
-              CHECK(pr[c] == Approx(alpha * rgb[c]).margin(1e-6));
-            }
-        }
+      checkUniform(render(scene, orthoAlongZ(6), s, {6, 6}), alpha, rgb, 1e-4, 2e-4);
+      checkUniform(renderReference(scene, orthoAlongZ(6), s, {6, 6}), alpha, rgb, 1e-6, 1e-6);
     }
   }
 }
 
 TEST_CASE("a dose transfer function of one's own reads the dose in % of the prescription", "[engine][fusion][analytic]") {
-  // The slab of the test above: 8 mm of 30 Gy along every ray. The function draws doses from 70 %
-  // of the prescription at 0.3 opacity per mm, in one colour; given as JSON through the parameters,
-  // in percent and as fractions ("relative").
-  Volume ct = makeBox({8, 8, 8}, {1, 1, 1}, 0.0);
-  ct.grid().originMm = {-3.5, -3.5, -3.5};
-  Volume d = makeBox({12, 12, 12}, {1, 1, 1}, 0.0);
-  d.grid().originMm = {-5.5, -5.5, -5.5};
-  for (float& v : d.voxels<float>()) v = 30.f;
-  d.updateRange();
-  Scene scene = Scene::single(shared(ct), constantTf({1, 1, 1}, 0.0), "ct");
-  scene.add({"dose", FieldKind::Dose, shared(std::move(d)), {}});
+  // The slab of the test above, of 30 Gy. The function draws doses from 70 % of the prescription
+  // at 0.3 opacity per mm, in one colour; given as JSON through the parameters, in percent and as
+  // fractions ("relative").
+  const Scene scene = doseSlab(30);
   const Vec3 rgb{0.2, 0.6, 1};
   for (const char* json : {R"({"colour": [[0, 0.2, 0.6, 1]], "opacity": [[70, 0], [70, 0.3]]})",
                            R"({"relative": true, "colour": [[0, 0.2, 0.6, 1]], "opacity": [[0.7, 0], [0.7, 0.3]]})"}) {
@@ -241,16 +236,10 @@ TEST_CASE("a dose transfer function of one's own reads the dose in % of the pres
       s.stepMm = 0.7;
       s.ertAlpha = 1;
       s.shade = false;
-      const Image img = render(scene, orthoAlongZ(6), s, {6, 6});
-      const Image ref = renderReference(scene, orthoAlongZ(6), s, {6, 6});
       const double alpha = drawn ? 1 - std::pow(0.7, 8) : 0;
       INFO(json << ", prescription " << rx);
-      for (int y = 0; y < 6; ++y)
-        for (int x = 0; x < 6; ++x) {
-          CHECK(img.pixel(x, y)[3] == Approx(alpha).epsilon(1e-4));
-          CHECK(ref.pixel(x, y)[3] == Approx(alpha).epsilon(1e-6));
-          for (int c = 0; c < 3; ++c) CHECK(img.pixel(x, y)[c] == Approx(alpha * rgb[c]).margin(2e-4));
-        }
+      checkUniform(render(scene, orthoAlongZ(6), s, {6, 6}), alpha, rgb, 1e-4, 2e-4);
+      checkUniform(renderReference(scene, orthoAlongZ(6), s, {6, 6}), alpha, rgb, 1e-6, 1e-6);
     }
   }
 }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <initializer_list>
+#include <string_view>
 #include <sstream>
 
 namespace tilecast::viewer {
@@ -77,15 +77,26 @@ void readRender(const json& r, Session& s) {
   }
 }
 
-std::string choice(const json& j, const char* key, const std::string& fallback, const std::string& where,
-                   std::initializer_list<const char*> allowed) {
+// A name that the engine's `parse` takes (its error lists the names it knows), kept as given.
+template <class Parse>
+std::string named(const json& j, const char* key, const std::string& fallback, const std::string& where, Parse parse) {
   if (!j.contains(key)) return fallback;
-  std::string known;
-  for (const char* a : allowed) {
-    if (j[key].is_string() && j[key] == a) return a;
-    known += (known.empty() ? "\"" : ", \"") + std::string(a) + "\"";
+  if (!j[key].is_string()) bad(where + key, "expected a string");
+  const std::string name = j[key].get<std::string>();
+  try {
+    parse(name);
+  } catch (const std::invalid_argument& e) {
+    bad(where + key, e.what());
   }
-  bad(where + key, "expected one of " + known);
+  return name;
+}
+
+void parseColourMap(std::string_view name) {
+  const auto names = doseColourMapNames();
+  if (std::find(names.begin(), names.end(), name) != names.end()) return;
+  std::string known;
+  for (std::string_view n : names) known += (known.empty() ? "" : ", ") + std::string(n);
+  throw std::invalid_argument("unknown dose colour map '" + std::string(name) + "' (known: " + known + ")");
 }
 
 void readDoseAndCrop(const json& j, int version, Session& s) {
@@ -94,13 +105,16 @@ void readDoseAndCrop(const json& j, int version, Session& s) {
     if (!d.is_object()) bad("dose", "expected an object");
     DoseDisplay& o = s.dose;
     o.enabled = flag(d, "enabled", o.enabled, "dose.");
-    if (version == 1) {
-      o.style = choice(d, "style", o.style, "dose.", {"colour-wash", "isodose"});
+    if (version == 1) {  // "colour-wash" or "isodose"
+      o.style = named(d, "style", o.style, "dose.", [](const std::string& name) {
+        if (name != "colour-wash" && name != "isodose")
+          throw std::invalid_argument("expected \"colour-wash\" or \"isodose\" (version 1)");
+      });
       if (o.style == "colour-wash") o.style = "colormap";
     } else {
-      o.style = choice(d, "style", o.style, "dose.", {"isodose", "colormap", "surfaces"});
-      o.colourMap = choice(d, "colourMap", o.colourMap, "dose.", {"wash", "hot", "red"});
-      o.structureStyle = choice(d, "structureStyle", o.structureStyle, "dose.", {"surfaces", "outlines"});
+      o.style = named(d, "style", o.style, "dose.", parseDoseStyle);
+      o.colourMap = named(d, "colourMap", o.colourMap, "dose.", parseColourMap);
+      o.structureStyle = named(d, "structureStyle", o.structureStyle, "dose.", parseStructureStyle);
       o.opacityPerMm = number(d, "opacityPerMm", o.opacityPerMm, "dose.");
       o.surfaceOpacity = number(d, "surfaceOpacity", o.surfaceOpacity, "dose.");
       if (!(o.opacityPerMm >= 0 && o.opacityPerMm <= kMaxDoseOpacityPerMm))
@@ -205,7 +219,8 @@ json doseParams(const DoseDisplay& d, bool hasDose, bool hasStructures) {
     if (d.style == "colormap") p["doseTf"] = d.colourMap;
   }
   if (hasStructures) p["structureStyle"] = d.structureStyle;
-  if (hasDose || hasStructures) p["surfaceOpacity"] = doseSurfaces || structureSurfaces ? d.surfaceOpacity : 0.3;
+  if (hasDose || hasStructures)
+    p["surfaceOpacity"] = doseSurfaces || structureSurfaces ? d.surfaceOpacity : DoseRendering{}.surfaceOpacity;
   return p;
 }
 
