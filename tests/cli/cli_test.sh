@@ -294,6 +294,9 @@ raw-input)
   expect 1 "r.raw" -- "$tc" info r.raw --raw-dims 10x10x11 --raw-type u16
   expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10
   expect 2 "raw-type" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type double
+  # Only the description's names: no aliases it does not list.
+  expect 2 "^tilecast: --raw-type: .*u8" -- "$tc" info r.raw --raw-dims 10x10x10 --raw-type int16
+  expect 2 "^tilecast: --type: expected one of u8, i16, u16, f32" -- "$tc" convert r.raw c.nrrd --raw-dims 10x10x10 --raw-type u16 --type uint8
   # The raw layout is typed and ranged by the one parameter description, like a frame's options.
   expect 2 "^tilecast: --raw-dims: value 1 must be in 1..1e\+09 voxels, got 0" -- "$tc" info r.raw --raw-dims 0x10x10 --raw-type u16
   expect 2 "^tilecast: --raw-dims: value 3 must be a whole number" -- "$tc" info r.raw --raw-dims 10x10x2.5 --raw-type u16

@@ -265,6 +265,14 @@ TEST_CASE("a dose transfer function: a colour map by name or a function, refused
   t.setText("doseTf", "wash");
   t.setText("doseStyle", "colormap");
   CHECK(applied(t).settings.dose.colourMap == "wash");
+  // The parameter's presets are the engine's colour maps, every one of them, in its order.
+  std::string maps;
+  for (std::string_view m : doseColourMapNames()) maps += (maps.empty() ? "" : "|") + std::string(m);
+  CHECK(findParameter("doseTf")->choices == maps);
+  for (std::string_view m : doseColourMapNames()) {
+    const std::string body = std::string(R"({"doseStyle": "colormap", "doseTf": ")") + std::string(m) + R"("})";
+    CHECK(applied(json(body, P)).settings.dose.colourMap == m);
+  }
   for (auto [body, says] :
        {std::pair{R"({"doseTf": "hot"})", "doseTf: has no meaning for the isodose style"},
         std::pair{R"({"doseStyle": "surfaces", "doseTf": "hot"})", "doseTf: has no meaning for the surfaces style"},
@@ -285,12 +293,15 @@ TEST_CASE("a dose transfer function: a colour map by name or a function, refused
   CHECK_THAT(errorOf([&] { makeFrameRequest(applied(json(R"({"doseTf": "hot", "doseStyle": "colormap"})", P)),
                                             Scene::single(ct, {}, "ct")); }),
              StartsWith("doseStyle: has no meaning: the scene has no dose field"));
-  RenderSettings noDose;
-  noDose.dose.colourMap = "hot";
-  FrameParameters only;
-  only.settings = noDose;
+  FrameParameters only = applied(json(R"({"doseTf": "hot", "doseStyle": "colormap"})", P));
+  applyParameters(json(R"({"doseTf": "red"})", P), only);
   CHECK_THAT(errorOf([&] { makeFrameRequest(only, Scene::single(ct, {}, "ct")); }),
              StartsWith("doseTf: has no meaning: the scene has no dose field"));
+  // What is checked against the scene is what was given last, not the state it leaves.
+  applyParameters(json(R"({"azimuth": 10})", ParameterRequest::Camera), only);
+  CHECK(only.settings.dose.colourMap == "red");
+  CHECK(errorOf([&] { makeFrameRequest(only, Scene::single(ct, {}, "ct")); }) == "(no error)");
+  RenderSettings noDose;
   noDose.dose.colourMap = "cold";
   CHECK_THAT(errorOf([&] { checkDoseAndRegion(noDose); }), StartsWith("doseTf: unknown dose colour map 'cold'"));
 }

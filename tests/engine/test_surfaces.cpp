@@ -348,6 +348,24 @@ TEST_CASE("a surface opacity without a surface to draw, and packed labels, are r
   CHECK_NOTHROW(makeFrameRequest(outlines, withStructure));
   applyParameters(ParameterSet::fromJson(R"({"surfaceOpacity": 0.5})", ParameterRequest::Params), outlines);
   CHECK_THROWS_WITH(makeFrameRequest(outlines, withStructure), Catch::StartsWith("surfaceOpacity: has no meaning"));
+  // Only what a request gives is checked: an opacity set for surfaces stays in a server's state,
+  // unused, when a later request draws the structures as outlines; and so do dose settings after
+  // the dose's style changes.
+  FrameParameters server;
+  applyParameters(ParameterSet::fromJson(R"({"surfaceOpacity": 0.6})", ParameterRequest::Params), server);
+  CHECK_NOTHROW(makeFrameRequest(server, withStructure));
+  applyParameters(ParameterSet::fromJson(R"({"structureStyle": "outlines"})", ParameterRequest::Params), server);
+  CHECK_NOTHROW(makeFrameRequest(server, withStructure));
+  CHECK(server.settings.dose.surfaceOpacity == 0.6);
+  applyParameters(ParameterSet::fromJson(R"({"azimuth": 20})", ParameterRequest::Camera), server);
+  CHECK_NOTHROW(makeFrameRequest(server, withStructure));
+  applyParameters(ParameterSet::fromJson(R"({"surfaceOpacity": 0.4})", ParameterRequest::Params), server);
+  CHECK_THROWS_WITH(makeFrameRequest(server, withStructure), Catch::StartsWith("surfaceOpacity: has no meaning"));
+  // A dose parameter on a scene without a dose is refused by name, at its default value too.
+  FrameParameters plain;
+  applyParameters(ParameterSet::fromJson(R"({"doseInBody": false})", ParameterRequest::Params), plain);
+  CHECK_THROWS_WITH(makeFrameRequest(plain, alone), Catch::StartsWith("doseInBody: has no meaning"));
+  CHECK_NOTHROW(makeFrameRequest(plain, withDose));
   CHECK_THROWS_WITH(applyParameters(ParameterSet::fromJson(R"({"structureStyle": "lines"})", ParameterRequest::Params),
                                     outlines),
                     Catch::Contains("surfaces,outlines"));

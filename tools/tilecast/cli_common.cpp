@@ -41,11 +41,12 @@ ImageSize parseWindowSize(const std::string& text, const std::string& option) {
   return {int(v[0]), int(v[1])};
 }
 
+// The names of rawType's choices in the one parameter description, and only those.
 VoxelType parseVoxelType(const std::string& text, const std::string& option) {
-  if (text == "u8" || text == "uint8") return VoxelType::U8;
-  if (text == "i16" || text == "int16") return VoxelType::I16;
-  if (text == "u16" || text == "uint16") return VoxelType::U16;
-  if (text == "f32" || text == "float" || text == "float32") return VoxelType::F32;
+  if (text == "u8") return VoxelType::U8;
+  if (text == "i16") return VoxelType::I16;
+  if (text == "u16") return VoxelType::U16;
+  if (text == "f32") return VoxelType::F32;
   throw UsageError(option + ": expected one of u8, i16, u16, f32, got '" + text + "'");
 }
 
@@ -85,6 +86,7 @@ Volume InputOptions::open(const LoadOptions& loadOptions) const {
   try {
     given.setText("rawDims", rawDims);
     given.setText("rawSpacing", rawSpacing);
+    if (!rawType.empty()) given.setText("rawType", rawType);
   } catch (const std::exception& e) {
     throwAsUsageError(e);
   }

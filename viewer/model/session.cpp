@@ -219,8 +219,7 @@ json doseParams(const DoseDisplay& d, bool hasDose, bool hasStructures) {
     if (d.style == "colormap") p["doseTf"] = d.colourMap;
   }
   if (hasStructures) p["structureStyle"] = d.structureStyle;
-  if (hasDose || hasStructures)
-    p["surfaceOpacity"] = doseSurfaces || structureSurfaces ? d.surfaceOpacity : DoseRendering{}.surfaceOpacity;
+  if (doseSurfaces || structureSurfaces) p["surfaceOpacity"] = d.surfaceOpacity;
   return p;
 }
 

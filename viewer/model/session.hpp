@@ -46,8 +46,8 @@ struct CropBox {
 /// The display of a server's dose settings (its histogram reply's params).
 DoseDisplay doseDisplayOf(const DoseRendering& d);
 /// The set_params fields for `dose` in a scene with (or without) a dose and structures: only
-/// those that have a meaning there, so the server accepts them, and surfaceOpacity at its default
-/// where nothing is drawn as a surface (the server refuses any other value there).
+/// those that have a meaning there, so the server accepts them (surfaceOpacity only where
+/// something is drawn as a surface; a value sent earlier stays in the server's state, unused).
 nlohmann::json doseParams(const DoseDisplay& dose, bool hasDose, bool hasStructures);
 /// The set_params field `clip` for `crop` on `grid`: six planes through the box's faces (the
 /// faces of constant voxel coordinate), unit normals in world (LPS) millimetres, keeping the

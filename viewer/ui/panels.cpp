@@ -6,6 +6,7 @@
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
+#include "tilecast/render_settings.hpp"
 #include "ui/tf_editor.hpp"
 #include "ui/viewer_app.hpp"
 
@@ -201,9 +202,11 @@ void doseSection(ViewerApp& app) {
       if (ImGui::RadioButton(kStyleLabels[i], &style, i)) d.style = kStyles[i], changed = true;
     }
     if (d.style == "colormap") {
-      static constexpr const char* kMaps[] = {"wash", "hot", "red"};
-      int map = d.colourMap == "hot" ? 1 : d.colourMap == "red" ? 2 : 0;
-      if (ImGui::Combo("colour map", &map, kMaps, 3)) d.colourMap = kMaps[map], changed = true;
+      if (ImGui::BeginCombo("colour map", d.colourMap.c_str())) {  // the engine's maps, in its order
+        for (const std::string_view m : doseColourMapNames())
+          if (ImGui::Selectable(std::string(m).c_str(), d.colourMap == m)) d.colourMap = std::string(m), changed = true;
+        ImGui::EndCombo();
+      }
     }
     if (d.style != "surfaces") {
       float opacity = float(d.opacityPerMm);

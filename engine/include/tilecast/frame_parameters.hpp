@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "tilecast/camera.hpp"
 #include "tilecast/frame.hpp"
@@ -53,6 +54,11 @@ struct FrameParameters {
   int blockSize = 8;
   ViewParameters view;
   TransferFunctionChoice tf;
+  /// The names the last applyParameters() took. makeFrameRequest() checks these, and only these,
+  /// against the scene (a dose parameter where there is no dose, ...): a value that an earlier
+  /// request set and a later one made meaningless (a surface opacity, then structures as outlines)
+  /// stays in the state, unused, and fails nothing.
+  std::vector<std::string> lastGiven;
 };
 
 /// Applies `given` on top of `state` and checks the result: parameters that conflict (an orbit
@@ -69,7 +75,8 @@ TransferFunction makeTransferFunction(const TransferFunctionChoice& choice, cons
 /// The camera for a volume's grid. Throws ParameterError naming the camera parameter at fault.
 Camera makeCamera(const ViewParameters& view, const Grid& grid);
 /// The request for `scene` (its primary field gets the chosen transfer function). Throws
-/// ParameterError; validateRequest() checks the rest (e.g. the smallest step for the volume).
+/// ParameterError, for a parameter of `parameters.lastGiven` that has no meaning in this scene
+/// too; validateRequest() checks the rest (e.g. the smallest step for the volume).
 FrameRequest makeFrameRequest(const FrameParameters& parameters, const Scene& scene);
 
 }  // namespace tilecast

@@ -1,7 +1,9 @@
 #include "tilecast/frame_parameters.hpp"
 
+#include <algorithm>
 #include <initializer_list>
 #include <string>
+#include <string_view>
 
 namespace tilecast {
 
@@ -190,6 +192,7 @@ void applyParameters(const ParameterSet& given, FrameParameters& state) {
                                    "where and how densely the dose is drawn");
   if (given.has("macrocell") && !next.settings.skipEmptySpace)
     throw ParameterError("macrocell", "has no meaning with skip off");
+  next.lastGiven = given.names();
   state = next;
 }
 
@@ -232,38 +235,39 @@ Camera makeCamera(const ViewParameters& v, const Grid& grid) {
   }
 }
 
-// Dose parameters changed from their defaults where there is no dose to draw, and a surface
-// opacity where no surface is drawn.
-void checkDoseParameters(const RenderSettings& s, const Scene& scene) {
-  const DoseRendering d, &given = s.dose;
+namespace {
+
+// Dose parameters given where there is no dose to draw, a surface opacity where no surface is
+// drawn, a structure style without structures. Only the names given last count (lastGiven).
+void checkSceneParameters(const FrameParameters& p, const Scene& scene) {
+  const auto given = [&](std::string_view name) {
+    return std::find(p.lastGiven.begin(), p.lastGiven.end(), name) != p.lastGiven.end();
+  };
+  const DoseRendering& d = p.settings.dose;
   bool dose = false, surfaces = false, structures = false;
   for (const Field& f : scene.fields()) {
     dose = dose || f.kind == FieldKind::Dose;
     structures = structures || f.kind == FieldKind::Structure;
     surfaces = surfaces ||
-               (f.kind == FieldKind::Structure && given.structureStyle == DoseRendering::StructureStyle::Surfaces) ||
-               (f.kind == FieldKind::Dose && given.style == DoseRendering::Style::Surfaces);
+               (f.kind == FieldKind::Structure && d.structureStyle == DoseRendering::StructureStyle::Surfaces) ||
+               (f.kind == FieldKind::Dose && d.style == DoseRendering::Style::Surfaces);
   }
-  if (!surfaces && given.surfaceOpacity != d.surfaceOpacity)
+  if (given("surfaceOpacity") && !surfaces)
     throw ParameterError("surfaceOpacity", "has no meaning: the scene has no structure drawn as a surface and the "
                                            "dose style is not surfaces");
-  if (!structures && given.structureStyle != d.structureStyle)
+  if (given("structureStyle") && !structures)
     throw ParameterError("structureStyle", "has no meaning: the scene has no structure");
   if (dose) return;
-  const char* name = given.style != d.style                  ? "doseStyle"
-                     : given.prescriptionGy != d.prescriptionGy ? "prescription"
-                     : given.opacityPerMm != d.opacityPerMm     ? "doseOpacity"
-                     : given.floorPercent != d.floorPercent     ? "doseFloor"
-                     : given.levelsPercent != d.levelsPercent   ? "isodose"
-                     : given.colourMap != d.colourMap || !given.transferFunction.colourPoints().empty() ? "doseTf"
-                     : given.insideBody != d.insideBody         ? "doseInBody"
-                                                                : nullptr;
-  if (name) throw ParameterError(name, "has no meaning: the scene has no dose field");
+  for (const char* name :
+       {"doseStyle", "prescription", "doseOpacity", "doseFloor", "isodose", "doseTf", "doseInBody", "bodyValue"})
+    if (given(name)) throw ParameterError(name, "has no meaning: the scene has no dose field");
 }
+
+}  // namespace
 
 FrameRequest makeFrameRequest(const FrameParameters& p, const Scene& scene) {
   if (scene.empty()) throw ParameterError("scene", "has no field to render");
-  checkDoseParameters(p.settings, scene);
+  checkSceneParameters(p, scene);
   FrameRequest r;
   r.scene = scene;
   Field& field = r.scene.primary();

@@ -67,7 +67,8 @@ std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::ui
   return reach;
 }
 
-EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated) : m_grid(cells.grid()) {
+EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated, Reach reach)
+    : m_grid(cells.grid()) {
   m_prefix = table.opaquePrefix();
   m_state.assign(std::size_t(cells.cellCount()), kVisible);
   // A cell with an unknown range reads every entry.
@@ -80,8 +81,7 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
     if (m_prefix[std::size_t(read.last) + 1] == m_prefix[std::size_t(read.first)]) m_state[std::size_t(c)] = kEmpty;
   }
-  // Pre-integrated segments cross faces between transparent cells: they cannot leap.
-  if (!preIntegrated) m_reach = leapReach(m_grid, m_state);
+  if (!preIntegrated && reach == Reach::Leap) m_reach = leapReach(m_grid, m_state);
 }
 
 void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {

@@ -26,10 +26,13 @@ std::vector<std::uint8_t> leapReach(const CellGrid& g, const std::vector<std::ui
 // the composite loop uses, so a skipped sample is one that would have had opacity exactly 0.
 class EmptyCells {
  public:
+  // Whether the cells' leap reach (reach()) is wanted: not for pre-integration (segments cross
+  // faces between transparent cells), nor where only empty() is asked (an overlay's own cells).
+  enum class Reach { Leap, None };
   EmptyCells() = default;
   // `preIntegrated`: the frame classifies segments with PreIntegratedTable, which reads the table
   // at positions computed in double.
-  EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated);
+  EmptyCells(const Macrocells& cells, const TfTable& table, bool preIntegrated, Reach reach = Reach::Leap);
 
   bool enabled() const { return !m_state.empty(); }
   // Marks every cell that meets one of `boxes` (voxel coordinates of the grid) as not empty and
@@ -47,7 +50,7 @@ class EmptyCells {
   // Per cell, leapReach(): every cell less than reach(c) cells from c on every axis is in c's
   // state (empty, visible, or visible and overlaid), so a ray may cross that cube at once,
   // skipping an empty one (space leaping) or taking a non-empty one's samples as one run.
-  // Point-sampled classification only (empty for pre-integration).
+  // Point-sampled classification only (empty for pre-integration and Reach::None).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between

@@ -126,7 +126,7 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& pri
   const double stepVoxels = s.stepMm / minComponent(primary.spacingMm);
   for (const OverlayField& o : f.overlays) {
     const auto cells = VolumeCache::macrocells(*o.volume, s.macrocellSize);
-    const EmptyCells own(*cells, o.table, false);
+    const EmptyCells own(*cells, o.table, false, EmptyCells::Reach::None);
     const CellGrid& g = own.grid();
     const Mat3 toPrimary = o.fromPrimary.inverse();
     std::int64_t cell = 0;
