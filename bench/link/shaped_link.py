@@ -24,6 +24,7 @@ median of 5 frames), is printed beside them.
 import argparse
 import contextlib
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -186,6 +187,26 @@ print(statistics.median(ms))
 """
 
 
+# R at the viewers' cadence: for each "AZIMUTH GAP" line on stdin, wait GAP seconds with the server
+# idle, turn the camera and print the server's renderMs of that frame. A frame that follows seconds
+# of idleness renders slower on this VM than one that follows another frame (bench/link/idle_render.py),
+# so a slow viewer's seconds between frames need the same seconds in the control.
+CADENCE = CONTROL_CLIENT + r"""
+for line in sys.stdin:
+    azimuth, gap = map(float, line.split())
+    time.sleep(gap)
+    epoch = ask({"type": "set_camera", "azimuth": azimuth})["epoch"]
+    for _ in range(3000):  # bounded: 30 s
+        st = ask({"type": "frame_stats"})
+        if st["epoch"] == epoch and st["done"]:
+            print(st["renderMs"], flush=True)
+            break
+        time.sleep(0.01)
+    else:
+        print("nan", flush=True)
+"""
+
+
 def server_render_ms(command, endpoint, azimuth, keys, n=5):
     """R: the server's render time of this camera with no viewer, median of n frames."""
     out = sh(*command("/usr/bin/python3", "-c", SERVER_RENDER, endpoint, str(azimuth), str(n), *keys.client))
@@ -262,13 +283,25 @@ def mixed(tilecast, volume, common, rate, runs, timeout_s, slow_delivery, keys, 
                     continue
                 times = [st["complete_unix_ms"] - asked["t0"] for st in stats]
                 time.sleep(0.05)  # the server prints a frame's line once it is complete: let it come (reporting only)
+                served = server.frames.get(asked["epoch"])
                 out.append({"azimuth": az, "r_ms": r_each[az], "fast_ms": max(times[:3]), "fast_each": times[:3],
-                            "served_ms": server.frames.get(asked["epoch"]),
-                            "slow_ms": times[3] if len(times) > 3 else None, "error": ""})
+                            "served_ms": served, "slow_ms": times[3] if len(times) > 3 else None, "error": "",
+                            # the seconds the server was idle before this run's next frame
+                            "gap_s": idle_s + 0.05 + max(0.0, (max(times) - (served or 0)) / 1000)})
         finally:
             for p in viewers + [controller]:
                 p.kill()
                 p.wait()
+        # The control at the same cadence, in the same server with the viewers gone: each run's
+        # camera after the idle time that preceded it in the run (the previous run's gap).
+        done = [r for r in out if not r["error"]]
+        if done:
+            cadence = subprocess.run(net.command(net.server, "/usr/bin/python3", "-c", CADENCE, endpoint, *keys.client),
+                                     input="".join(f"{r['azimuth']} {prev['gap_s']}\n"
+                                                   for prev, r in zip([done[0]] + done, done)),
+                                     capture_output=True, text=True, timeout=60 + sum(r["gap_s"] for r in done))
+            for r, ms in zip(done, cadence.stdout.split()):
+                r["r_cadence_ms"] = float(ms)
     return out
 
 
@@ -406,9 +439,12 @@ def main():
         label = f"{a.mixed / 1e6:g} MB/s" if a.mixed >= 1e6 else f"{a.mixed / 1e3:g} KB/s"
         print("R here: the server's own render time of each camera with no viewer (frame_stats, median of 5), "
               "measured in the same server just before the viewers join")
+        print("R at the cadence: the same cameras rendered in the same server afterwards, with no viewer, each after "
+              "as many idle seconds as the run gave the server before it")
         print(f"\n| slow viewer ({label}) | fast viewers complete ms (median of the slowest of 3) | R ms (median) | "
-              "÷ R (median of the runs) | slow viewer complete ms | runs complete | failures |")
-        print("|---|---|---|---|---|---|---|")
+              "÷ R (median of the runs) | R at the cadence ms (median) | ÷ R at the cadence | slow viewer complete ms | "
+              "runs complete | failures |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for delivery in a.delivery.split(","):
             with keys:
                 rows = mixed(tilecast, volume, common, a.mixed, a.runs, a.timeout, delivery, keys, a.idle)
@@ -419,12 +455,17 @@ def main():
             fmt = lambda v: "—" if v is None else f"{v:.0f}"  # noqa: E731
             ratio = statistics.median(r["fast_ms"] / r["r_ms"] for r in ok) if ok else None
             r_med = statistics.median(r["r_ms"] for r in rows)
+            paced = [r for r in ok if not math.isnan(r.get("r_cadence_ms", math.nan))]
+            rc_med = statistics.median(r["r_cadence_ms"] for r in paced) if paced else None
+            rc_ratio = statistics.median(r["fast_ms"] / r["r_cadence_ms"] for r in paced) if paced else None
             print(f"| {delivery} | {fmt(fast)} | {fmt(r_med)} | {'—' if ratio is None else f'{ratio:.2f}'} | "
+                  f"{fmt(rc_med)} | {'—' if rc_ratio is None else f'{rc_ratio:.2f}'} | "
                   f"{fmt(slow)} | {len(ok)} of {len(rows)} | {fails} |", flush=True)
             for r in rows:
                 each = ", ".join(f"{x:.0f}" for x in r.get("fast_each") or [])
                 print(f"  run azimuth {r['azimuth']}: R {r['r_ms']:.0f}, the server's render of this frame "
-                      f"{fmt(r.get('served_ms'))}, fast [{each}], slow {fmt(r['slow_ms'])}", flush=True)
+                      f"{fmt(r.get('served_ms'))}, fast [{each}], slow {fmt(r['slow_ms'])}, "
+                      f"R after {r.get('gap_s', 0):.2f} s idle {fmt(r.get('r_cadence_ms'))}", flush=True)
         return
     # B per view: the frame as the stream publishes it once (every tile-level once, the default
     # codec), taken from a stream viewer of the same camera on an unshaped link.
