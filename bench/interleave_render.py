@@ -41,7 +41,7 @@ def render_ms(binary, args, repeat):
                          check=True, capture_output=True, text=True).stdout
     stats = json.loads(out.strip().splitlines()[-1])
     ms = statistics.median(stats["render_ms_runs"]) if repeat > 0 else stats["render_ms"]
-    return ms, stats.get("samples")
+    return ms, stats.get("samples"), stats.get("setup_ms", float("nan"))
 
 
 def main():
@@ -62,16 +62,22 @@ def main():
     print(f"machine: {cpu}, {os.cpu_count()} cores, {platform.system()}; 2 render threads; volume {volume}")
     frames = f", each the median of {o.repeat} frames after a warm-up" if o.repeat > 0 else ""
     print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms{frames}\n")
-    print(f"| case | A ms | B ms | B/A | samples A | samples B |\n|---|---|---|---|---|---|")
+    print("(set-up: the last frame's setup_ms, the part of render_ms before the first tile: planning, the"
+          " quality check, tables)\n")
+    print("| case | A ms | B ms | B/A | set-up A ms | set-up B ms | samples A | samples B |\n"
+          "|---|---|---|---|---|---|---|---|")
     for name, args in todo:
-        a, b = [], []
+        a, b, ua, ub = [], [], [], []
         for _ in range(o.rounds):
-            ta, sa = render_ms(o.old, args, o.repeat)
-            tb, sb = render_ms(o.new, args, o.repeat)
+            ta, sa, pa = render_ms(o.old, args, o.repeat)
+            tb, sb, pb = render_ms(o.new, args, o.repeat)
             a.append(ta)
             b.append(tb)
+            ua.append(pa)
+            ub.append(pb)
         ma, mb = statistics.median(a), statistics.median(b)
-        print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} | {sa} | {sb} |", flush=True)
+        print(f"| {name} | {ma:.1f} | {mb:.1f} | {mb / ma:.3f} | {statistics.median(ua):.1f} | "
+              f"{statistics.median(ub):.1f} | {sa} | {sb} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,8 @@
 
 #include "render/cell_walk.hpp"
 #include "setup/empty_cells.hpp"
+#include "tilecast/phantom.hpp"
+#include "volume/volume_cache.hpp"
 
 using namespace tilecast;
 using namespace tilecast::detail;
@@ -192,4 +194,33 @@ TEST_CASE("space leaping visits the same runs in cells that are not empty", "[en
     leapt += reach[std::size_t(g.cellAt(o.x, o.y, o.z))] > 1;
   }
   CHECK(leapt > 1000);  // most rays start with a leap
+}
+
+TEST_CASE("the empty cells kept with a volume are those of the table, whatever its step", "[engine][skip]") {
+  const Volume v = makeSheppLogan(32);
+  const ValueRange range = v.range();
+  const double mid = 0.5 * (range.lo + range.hi);
+  const TransferFunction upper({{range.lo, {1, 1, 1}}, {range.hi, {1, 1, 1}}}, {{range.lo, 0}, {mid, 0}, {range.hi, 0.5}});
+  const TransferFunction all({{range.lo, {1, 1, 1}}, {range.hi, {1, 1, 1}}}, {{range.lo, 0.1}, {range.hi, 0.5}});
+  const TfTable coarse(upper, range, 1.0), fine(upper, range, 0.125), everywhere(all, range, 1.0);
+  const auto a = emptyCellsOf(v, 4, coarse, false);
+  // The same transparency at another step: the same cells, built once.
+  CHECK(emptyCellsOf(v, 4, fine, false) == a);
+  // Each is what classifying afresh gives, cell by cell and in its leap reach.
+  const Macrocells& cells = *VolumeCache::macrocells(v, 4);
+  for (const auto& [table, kept] : {std::pair{&coarse, a}, std::pair{&everywhere, emptyCellsOf(v, 4, everywhere, false)}}) {
+    const EmptyCells fresh(cells, *table, false);
+    std::int64_t emptyCount = 0;
+    for (std::int64_t c = 0; c < cells.cellCount(); ++c) {
+      REQUIRE(kept->empty(c) == fresh.empty(c));
+      REQUIRE(kept->reach()[c] == fresh.reach()[c]);
+      emptyCount += fresh.empty(c);
+    }
+    // Half the values transparent leaves some cells empty; a function opaque everywhere, none.
+    CHECK((table == &coarse ? emptyCount > 0 : emptyCount == 0));
+  }
+  CHECK(emptyCellsOf(v, 4, everywhere, false) != a);
+  // Without a leap reach, or pre-integrated: kept apart.
+  CHECK(emptyCellsOf(v, 4, coarse, false, EmptyCells::Reach::None) != a);
+  CHECK(emptyCellsOf(v, 4, coarse, true) != a);
 }

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "volume/volume_cache.hpp"
 
 namespace tilecast::detail {
 
@@ -109,6 +113,23 @@ void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
         }
   }
   if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_state);
+}
+
+std::shared_ptr<const EmptyCells> emptyCellsOf(const Volume& volume, int cellSize, const TfTable& table,
+                                               bool preIntegrated, EmptyCells::Reach reach) {
+  const std::vector<std::uint32_t> prefix = table.opaquePrefix();
+  std::uint64_t hash = 0xcbf29ce484222325ull;  // FNV-1a over the prefix; a hit is compared in full
+  for (std::uint32_t v : prefix)
+    for (int byte = 0; byte < 4; ++byte) hash = (hash ^ ((v >> (8 * byte)) & 0xffu)) * 0x100000001b3ull;
+  char key[160];
+  std::snprintf(key, sizeof key, "empty cells %d %d %d %a %a %016llx", cellSize, int(preIntegrated), int(reach),
+                double(table.lo()), double(table.scale()), static_cast<unsigned long long>(hash));
+  if (auto kept = std::static_pointer_cast<const EmptyCells>(VolumeCache::derived(volume, key));
+      kept && kept->opaquePrefix() == prefix)
+    return kept;
+  auto cells = std::make_shared<const EmptyCells>(*VolumeCache::macrocells(volume, cellSize), table, preIntegrated, reach);
+  VolumeCache::keep(volume, key, cells);
+  return cells;
 }
 
 Bounds3 EmptyCells::visibleBox() const {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -55,6 +56,8 @@ class EmptyCells {
   const std::uint8_t* reach() const { return m_reach.data(); }
   // Whether the transfer function is transparent over both cells' ranges and everything between
   // them: then a pre-integrated segment from one cell to the other is transparent too.
+  // TfTable::opaquePrefix() of the table the cells were classified with.
+  const std::vector<std::uint32_t>& opaquePrefix() const { return m_prefix; }
   bool emptyTogether(std::int64_t a, std::int64_t b) const {
     const Entries &x = m_entries[std::size_t(a)], &y = m_entries[std::size_t(b)];
     return m_prefix[std::size_t(std::max(x.last, y.last)) + 1] == m_prefix[std::min(x.first, y.first)];
@@ -71,5 +74,12 @@ class EmptyCells {
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
 };
+
+// The empty cells of `volume`'s macrocells of `cellSize` under `table`, kept with the volume
+// (VolumeCache::derived). They depend on the table only through where it is transparent
+// (opaquePrefix) and how it maps values to entries (lo, scale), not on its step, so the probes
+// of the quality control, each at its own step, and the frames of a moving camera share them.
+std::shared_ptr<const EmptyCells> emptyCellsOf(const Volume& volume, int cellSize, const TfTable& table,
+                                               bool preIntegrated, EmptyCells::Reach reach = EmptyCells::Reach::Leap);
 
 }  // namespace tilecast::detail

@@ -2,14 +2,39 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "volume/volume_cache.hpp"
 
 namespace tilecast::detail {
 
 namespace {
+
+// The table of `tf` over `volume`'s values at `stepMm`, kept with the volume: a frame's quality
+// check builds one per step it tries, and the frames of a moving camera try the same few. Keyed by
+// everything the table is made of, every number exact (hexadecimal floats).
+std::shared_ptr<const TfTable> tableOf(const Volume& volume, const TransferFunction& tf, double stepMm) {
+  std::string key = "tf table";
+  char number[32];
+  auto add = [&](double v) {
+    std::snprintf(number, sizeof number, " %a", v);
+    key += number;
+  };
+  const ValueRange range = volume.range();
+  for (double v : {range.lo, range.hi, stepMm, tf.unitLengthMm(), double(tf.colourPoints().size())}) add(v);
+  for (const ColourPoint& p : tf.colourPoints())
+    for (double v : {p.value, p.rgb.x, p.rgb.y, p.rgb.z}) add(v);
+  for (const OpacityPoint& p : tf.opacityPoints())
+    for (double v : {p.value, p.alpha}) add(v);
+  if (auto kept = VolumeCache::derived(volume, key)) return std::static_pointer_cast<const TfTable>(kept);
+  auto table = std::make_shared<const TfTable>(tf, range, stepMm);
+  VolumeCache::keep(volume, key, table);
+  return table;
+}
 
 void setCamera(FrameSetup& f, const Camera& camera, ImageSize size) {
   f.width = size.width;
@@ -99,7 +124,7 @@ void setOverlays(FrameSetup& f, const Scene& scene, const RenderSettings& s) {
     const Bounds3 b = cornerBounds(o.box, [&](Vec3 q) { return toPrimary * (q - o.offset); }, 1);
     o.primaryBox = {{float(b.lo.x), float(b.lo.y), float(b.lo.z)}, {float(b.hi.x), float(b.hi.y), float(b.hi.z)}};
     const TransferFunction tf = classifyingFunction(field, s);
-    o.table = TfTable(tf, field.volume->range(), s.stepMm);
+    o.table = *tableOf(*field.volume, tf, s.stepMm);
     o.medium = std::any_of(tf.opacityPoints().begin(), tf.opacityPoints().end(),
                            [](const OpacityPoint& p) { return p.alpha > 0; });
     for (const SurfaceLevel& l : fieldSurfaces(field, s))
@@ -126,8 +151,8 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& pri
   const double stepVoxels = s.stepMm / minComponent(primary.spacingMm);
   for (const OverlayField& o : f.overlays) {
     const auto cells = VolumeCache::macrocells(*o.volume, s.macrocellSize);
-    const EmptyCells own(*cells, o.table, false, EmptyCells::Reach::None);
-    const CellGrid& g = own.grid();
+    const auto own = emptyCellsOf(*o.volume, s.macrocellSize, o.table, false, EmptyCells::Reach::None);
+    const CellGrid& g = own->grid();
     const Mat3 toPrimary = o.fromPrimary.inverse();
     std::int64_t cell = 0;
     for (std::int64_t k = 0; k < g.n[2]; ++k)
@@ -139,7 +164,7 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& pri
           const bool surface = std::any_of(o.surfaces.begin(), o.surfaces.end(), [&](const OverlaySurface& l) {
             return !(l.value < lo) && !(l.value > hi);  // NaN ranges hold every value
           });
-          if (own.empty(cell) && !surface) continue;
+          if (own->empty(cell) && !surface) continue;
           const double grow = 1 + (surface ? stepVoxels : 0.0);
           const std::int64_t idx[3] = {i, j, k};
           Bounds3 q;
@@ -156,7 +181,7 @@ void keepOverlaysVisible(FrameSetup& f, const RenderSettings& s, const Grid& pri
 void setClassification(FrameSetup& f, const Field& field, const RenderSettings& s) {
   const ValueRange range = field.volume->range();
   const TransferFunction& tf = field.transferFunction;
-  if (s.mode == BlendMode::Composite) f.table = TfTable(windowedTransferFunction(tf, s, range), range, s.stepMm);
+  if (s.mode == BlendMode::Composite) f.table = *tableOf(*field.volume, windowedTransferFunction(tf, s, range), s.stepMm);
   if (s.mode == BlendMode::Composite && s.preIntegrate) f.preint = PreIntegratedTable(f.table);
   f.windowLo = float(s.window.lo);
   f.windowScale = s.window.hi > s.window.lo ? float(1.0 / (s.window.hi - s.window.lo)) : 0.f;
@@ -172,7 +197,7 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
   if (!s.skipEmptySpace) return;
   switch (s.mode) {
     case BlendMode::Composite:
-      f.empty = EmptyCells(*VolumeCache::macrocells(volume, s.macrocellSize), f.table, f.preint.enabled());
+      f.empty = *emptyCellsOf(volume, s.macrocellSize, f.table, f.preint.enabled());  // a copy: keepVisible changes it
       keepOverlaysVisible(f, s, volume.grid());
       break;
     case BlendMode::Mip:

@@ -40,4 +40,29 @@ void VolumeCache::remember(const Volume& volume, const std::string& key, std::ve
   cache.m_memo.emplace_back(key, std::move(values));
 }
 
+std::shared_ptr<const void> VolumeCache::derived(const Volume& volume, const std::string& key) {
+  VolumeCache& cache = of(volume);
+  std::lock_guard lock(cache.m_mutex);
+  for (auto it = cache.m_derived.begin(); it != cache.m_derived.end(); ++it)
+    if (it->first == key) {
+      auto entry = std::move(*it);
+      cache.m_derived.erase(it);
+      cache.m_derived.push_back(std::move(entry));
+      return cache.m_derived.back().second;
+    }
+  return nullptr;
+}
+
+void VolumeCache::keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object) {
+  VolumeCache& cache = of(volume);
+  std::lock_guard lock(cache.m_mutex);
+  for (auto it = cache.m_derived.begin(); it != cache.m_derived.end(); ++it)
+    if (it->first == key) {
+      cache.m_derived.erase(it);
+      break;
+    }
+  if (cache.m_derived.size() >= kDerivedEntries) cache.m_derived.pop_front();
+  cache.m_derived.emplace_back(key, std::move(object));
+}
+
 }  // namespace tilecast

@@ -32,6 +32,14 @@ class VolumeCache {
   static std::vector<double> memo(const Volume& volume, const std::string& key);
   static void remember(const Volume& volume, const std::string& key, std::vector<double> values);
   static constexpr std::size_t kMemoEntries = 64;
+  // An object a renderer derived from the voxels and keeps with them under a key of its own (e.g.
+  // the empty cells of a transfer function); null when nothing is kept under it. The caller knows
+  // the type it kept. At most kDerivedEntries are kept, the least recently asked for going first,
+  // so that a server whose transfer function changes keeps a bounded few: transfer-function
+  // tables (64 KiB each) and empty cells (6 bytes a macrocell: 1.5 MiB for a 512³ volume's).
+  static std::shared_ptr<const void> derived(const Volume& volume, const std::string& key);
+  static void keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object);
+  static constexpr std::size_t kDerivedEntries = 32;
 
  private:
   template <class T> using BlockedPtr = std::shared_ptr<const detail::BlockedVoxels<T>>;
@@ -45,6 +53,7 @@ class VolumeCache {
   std::vector<std::pair<int, AnyBlocked>> m_blocked;
   std::vector<std::pair<int, std::shared_ptr<const detail::Macrocells>>> m_macrocells;
   std::deque<std::pair<std::string, std::vector<double>>> m_memo;
+  std::deque<std::pair<std::string, std::shared_ptr<const void>>> m_derived;  // most recent last
 };
 
 template <class T>
