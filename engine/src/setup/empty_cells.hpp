@@ -54,10 +54,10 @@ class EmptyCells {
   // Point-sampled classification only (empty for pre-integration and Reach::None).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
-  // Whether the transfer function is transparent over both cells' ranges and everything between
-  // them: then a pre-integrated segment from one cell to the other is transparent too.
   // TfTable::opaquePrefix() of the table the cells were classified with.
   const std::vector<std::uint32_t>& opaquePrefix() const { return m_prefix; }
+  // Whether the transfer function is transparent over both cells' ranges and everything between
+  // them: then a pre-integrated segment from one cell to the other is transparent too.
   bool emptyTogether(std::int64_t a, std::int64_t b) const {
     const Entries &x = m_entries[std::size_t(a)], &y = m_entries[std::size_t(b)];
     return m_prefix[std::size_t(std::max(x.last, y.last)) + 1] == m_prefix[std::min(x.first, y.first)];
