@@ -21,11 +21,12 @@ import os
 import statistics
 import subprocess
 import sys
-import threading
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import bench_common  # noqa: E402
+import shaped_link  # noqa: E402  (its `serving`: a server up until the block ends)
 
 import zmq  # noqa: E402  (Debian's python3-zmq)
 
@@ -34,18 +35,10 @@ SPIN = "while True: pass"
 THRASH = "import numpy as np\na = np.ones(64 << 20, np.uint8)\nwhile True: a += 1"
 
 
-class Server:
-    def __init__(self, tilecast, volume, size, tf):
-        self.proc = subprocess.Popen([tilecast, "serve", volume, "--size", size, "--tf", tf, "--bind", ENDPOINT],
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            line = self.proc.stdout.readline()
-            if not line:
-                raise SystemExit(f"tilecast serve ended: rc {self.proc.poll()}")
-            if line.startswith("frame 1:"):
-                break
-        threading.Thread(target=lambda: [None for _ in self.proc.stdout], daemon=True).start()
+class Client:
+    """A control connection to the server at ENDPOINT that turns the camera and reads frame_stats."""
+
+    def __init__(self):
         self.socket = zmq.Context().socket(zmq.DEALER)
         self.socket.setsockopt(zmq.LINGER, 0)
         self.socket.connect(ENDPOINT)
@@ -65,10 +58,6 @@ class Server:
                 return st["renderMs"]
             time.sleep(0.005)
         raise SystemExit(f"the frame of azimuth {azimuth} did not complete within 30 s")
-
-    def close(self):
-        self.proc.terminate()
-        self.proc.wait(timeout=10)
 
 
 def wait(gap, during):
@@ -100,17 +89,16 @@ def main():
     print("\n| during the gap | " + " | ".join(f"{g:g} s" for g in gaps) + " |")
     print("|---|" + "---|" * len(gaps))
     for during in a.during.split(","):
-        server = Server(os.path.abspath(a.tilecast), volume, a.size, a.tf)
-        try:
+        with shaped_link.serving([os.path.abspath(a.tilecast), "serve", volume, "--size", a.size, "--tf", a.tf,
+                                  "--bind", ENDPOINT]):
+            client = Client()
             ms = {g: [] for g in gaps}
             for _ in range(a.rounds):
                 for g in gaps:
-                    server.frame_ms(30)
-                    server.frame_ms(50)
+                    client.frame_ms(30)
+                    client.frame_ms(50)
                     wait(g, during)
-                    ms[g].append(server.frame_ms(40))
-        finally:
-            server.close()
+                    ms[g].append(client.frame_ms(40))
         print(f"| {during} | " + " | ".join(f"{statistics.median(ms[g]):.1f}" for g in gaps) + " |", flush=True)
         for g in gaps:
             print(f"  {during}, gap {g:g} s: " + ", ".join(f"{x:.0f}" for x in ms[g]), file=sys.stderr)

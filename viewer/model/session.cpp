@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <string_view>
 #include <sstream>
 
 namespace tilecast::viewer {
@@ -91,14 +90,6 @@ std::string named(const json& j, const char* key, const std::string& fallback, c
   return name;
 }
 
-void parseColourMap(std::string_view name) {
-  const auto names = doseColourMapNames();
-  if (std::find(names.begin(), names.end(), name) != names.end()) return;
-  std::string known;
-  for (std::string_view n : names) known += (known.empty() ? "" : ", ") + std::string(n);
-  throw std::invalid_argument("unknown dose colour map '" + std::string(name) + "' (known: " + known + ")");
-}
-
 void readDoseAndCrop(const json& j, int version, Session& s) {
   if (j.contains("dose")) {
     const json& d = j["dose"];
@@ -113,7 +104,7 @@ void readDoseAndCrop(const json& j, int version, Session& s) {
       if (o.style == "colour-wash") o.style = "colormap";
     } else {
       o.style = named(d, "style", o.style, "dose.", parseDoseStyle);
-      o.colourMap = named(d, "colourMap", o.colourMap, "dose.", parseColourMap);
+      o.colourMap = named(d, "colourMap", o.colourMap, "dose.", parseDoseColourMap);
       o.structureStyle = named(d, "structureStyle", o.structureStyle, "dose.", parseStructureStyle);
       o.opacityPerMm = number(d, "opacityPerMm", o.opacityPerMm, "dose.");
       o.surfaceOpacity = number(d, "surfaceOpacity", o.surfaceOpacity, "dose.");

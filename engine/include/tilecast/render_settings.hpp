@@ -105,6 +105,9 @@ DoseRendering::StructureStyle parseStructureStyle(std::string_view name);
 /// The dose colour maps DoseRendering::colourMap names: "wash" (blue, cyan, green, yellow, red),
 /// "hot" (dark red, red, orange, yellow, white) and "red" (one colour; the opacity shows the dose).
 std::span<const std::string_view> doseColourMapNames();
+/// The colour map of a name (one of doseColourMapNames()); throws std::invalid_argument naming the
+/// known ones for any other name.
+std::string_view parseDoseColourMap(std::string_view name);
 
 /// Outlines: the cosine of the angle between ray and surface normal below which a structure's
 /// outline is drawn (60°).

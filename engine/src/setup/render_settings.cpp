@@ -62,6 +62,14 @@ std::span<const std::string_view> doseColourMapNames() {
   return kNames;
 }
 
+std::string_view parseDoseColourMap(std::string_view name) {
+  const auto names = doseColourMapNames();
+  if (auto it = std::find(names.begin(), names.end(), name); it != names.end()) return *it;
+  std::string known;
+  for (std::string_view n : names) known += (known.empty() ? "" : ", ") + std::string(n);
+  throw std::invalid_argument("unknown dose colour map '" + std::string(name) + "' (known: " + known + ")");
+}
+
 namespace {
 
 std::string shortNumber(double v) {
@@ -135,9 +143,11 @@ void checkDoseAndRegion(const RenderSettings& s) {
   if (!(d.opacityPerMm >= 0 && d.opacityPerMm <= kMaxDoseOpacityPerMm))
     throw std::invalid_argument("doseOpacity: must be in 0..20 per mm");
   if (!(d.floorPercent >= 0 && d.floorPercent < 100)) throw std::invalid_argument("doseFloor: must be in 0..100 %");
-  const auto maps = doseColourMapNames();
-  if (d.transferFunction.colourPoints().empty() && std::find(maps.begin(), maps.end(), d.colourMap) == maps.end())
-    throw std::invalid_argument("doseTf: unknown dose colour map '" + d.colourMap + "' (known: wash, hot, red)");
+  if (d.transferFunction.colourPoints().empty()) try {
+      parseDoseColourMap(d.colourMap);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("doseTf: ") + e.what());
+    }
   if (!(d.surfaceOpacity >= 0 && d.surfaceOpacity <= 1)) throw std::invalid_argument("surfaceOpacity: must be in 0..1");
   if (std::isinf(d.bodyValue)) throw std::invalid_argument("bodyValue: must be finite (or NaN: chosen for the data)");
   if (d.levelsPercent.empty() || d.levelsPercent.size() > std::size_t(kMaxIsodoseLevels))
