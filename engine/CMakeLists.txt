@@ -35,6 +35,7 @@ add_library(tilecast_engine SHARED
   src/setup/parameters.cpp
   src/setup/frame_setup.cpp
   src/setup/empty_cells.cpp
+  src/setup/voxel_cells.cpp
   src/setup/overlay_field.cpp
   src/setup/empty_tiles.cpp
   src/render/reference_render.cpp

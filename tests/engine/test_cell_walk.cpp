@@ -1,13 +1,21 @@
-// The macrocell walk: space leaping visits exactly the runs of the cell-by-cell walk.
+// Empty-space skipping: space leaping visits exactly the runs of the cell-by-cell walk, and the
+// cells it leaves out, macrocells and voxel cells, hold only samples of opacity 0.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <memory>
 #include <random>
+#include <string>
 #include <tuple>
 #include <vector>
 
 #include "render/cell_walk.hpp"
+#include "render/sampler.hpp"
 #include "setup/empty_cells.hpp"
+#include "setup/frame_setup.hpp"
+#include "setup/voxel_cells.hpp"
 #include "tilecast/phantom.hpp"
+#include "tilecast/tilecast.hpp"
 #include "volume/volume_cache.hpp"
 
 using namespace tilecast;
@@ -223,4 +231,143 @@ TEST_CASE("the empty cells kept with a volume are those of the table, whatever i
   // Without a leap reach, or pre-integrated: kept apart.
   CHECK(emptyCellsOf(v, 4, coarse, false, EmptyCells::Reach::None) != a);
   CHECK(emptyCellsOf(v, 4, coarse, true) != a);
+}
+
+namespace {
+
+// Points in cell (i, j, k) of the voxels as the sampler places them: its corners, the middles of
+// its faces and random interior points, and the same a float step either side of its faces.
+std::vector<Vec3f> pointsOfCell(std::int64_t i, std::int64_t j, std::int64_t k, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<Vec3f> out;
+  const float fx[] = {0.f, 0.5f, 1.f, u(rng), u(rng)};
+  for (float a : fx)
+    for (float b : fx)
+      for (float c : {0.f, 1.f, u(rng)}) {
+        const Vec3f p{float(i) + a, float(j) + b, float(k) + c};
+        out.push_back(p);
+        out.push_back({std::nextafter(p.x, -1.f), std::nextafter(p.y, 1e9f), std::nextafter(p.z, -1.f)});
+      }
+  return out;
+}
+
+// Every sample of every cell the voxel cells leave out has opacity 0 under the table, as the
+// scalar sampler computes it; returns the counts of cells left out and kept.
+template <class T> std::pair<std::int64_t, std::int64_t> checkVoxelCells(const Volume& v, const TfTable& table) {
+  const VoxelCells cells(v, table);
+  const Sampler<T> sampler(v);
+  const CellLocator locate(v.grid().dims);
+  std::mt19937 rng(11);
+  std::pair<std::int64_t, std::int64_t> counts{0, 0};
+  const auto& d = v.grid().dims;
+  for (std::int64_t k = 0; k < std::max<std::int64_t>(d[2] - 1, 1); ++k)
+    for (std::int64_t j = 0; j < std::max<std::int64_t>(d[1] - 1, 1); ++j)
+      for (std::int64_t i = 0; i < std::max<std::int64_t>(d[0] - 1, 1); ++i) {
+        const bool kept = cells.visible(i, j, k);
+        (kept ? counts.second : counts.first) += 1;
+        for (const Vec3f& p : pointsOfCell(i, j, k, rng)) {
+          const CellLocator::Cell c = locate.locate(p.x, p.y, p.z);
+          if (cells.visible(c.i, c.j, c.k)) continue;
+          const float value = sampler.sample(p.x, p.y, p.z);
+          INFO("cell " << c.i << " " << c.j << " " << c.k << " value " << value);
+          REQUIRE(table.lookup(value).alpha == 0.f);
+        }
+      }
+  return counts;
+}
+
+}  // namespace
+
+TEST_CASE("a voxel cell left out holds only samples of opacity 0", "[engine][skip]") {
+  const Volume head = makeSheppLogan(24);
+  const ValueRange range = head.range();
+  const double lo = range.lo, hi = range.hi, w = hi - lo;
+  const Vec3 white{1, 1, 1};
+  // A steep ramp; a band visible only between two transparent ranges (a cell whose corners lie on
+  // both sides of it is visible in between); opaque everywhere.
+  const TransferFunction ramp({{lo, white}, {hi, white}}, {{lo, 0}, {lo + 0.55 * w, 0}, {lo + 0.57 * w, 0.9}, {hi, 0.9}});
+  const TransferFunction band({{lo, white}, {hi, white}},
+                              {{lo, 0}, {lo + 0.3 * w, 0}, {lo + 0.31 * w, 0.8}, {lo + 0.32 * w, 0}, {hi, 0}});
+  const TransferFunction opaque({{lo, white}, {hi, white}}, {{lo, 0.2}, {hi, 0.5}});
+  // The phantom as floats with NaN and infinities, and in one-voxel-wide slabs.
+  Volume holes(head.grid(), VoxelType::F32);
+  for (std::int64_t k = 0; k < 24; ++k)
+    for (std::int64_t j = 0; j < 24; ++j)
+      for (std::int64_t i = 0; i < 24; ++i) {
+        const int at = int(i * 7 + j * 3 + k) % 211;
+        holes.setValue(i, j, k, at == 0 ? NAN : at == 1 ? INFINITY : at == 2 ? -INFINITY : head.value(i, j, k));
+      }
+  holes.updateRange();
+  Grid slab = head.grid();
+  slab.dims = {1, 24, 24};
+  Volume thin(slab, head.type());
+  for (std::int64_t k = 0; k < 24; ++k)
+    for (std::int64_t j = 0; j < 24; ++j) thin.setValue(0, j, k, head.value(12, j, k));
+  thin.updateRange();
+  for (const auto& [name, tf] : {std::pair{"ramp", &ramp}, std::pair{"band", &band}, std::pair{"opaque", &opaque}}) {
+    const TfTable table(*tf, range, 0.7);
+    INFO(name);
+    for (const Volume* v : {&head, static_cast<const Volume*>(&holes), static_cast<const Volume*>(&thin)}) {
+      const auto [out, kept] = v == &holes ? checkVoxelCells<float>(*v, table) : checkVoxelCells<std::int16_t>(*v, table);
+      // Each function leaves out some cells and keeps others, but the opaque one, which keeps all.
+      CHECK(kept > 0);
+      CHECK((tf == &opaque ? out == 0 : out > 0));
+    }
+  }
+}
+
+TEST_CASE("a frame tests voxel cells where they leave out more than its macrocells, and renders the same", "[engine][skip]") {
+  const Volume v = makeSheppLogan(48);
+  const Camera camera = Camera::orbit(v.grid(), 35, 25, 1.3);
+  auto frame = [&](const std::string& preset, bool preIntegrate) {
+    RenderSettings s;
+    s.preIntegrate = preIntegrate;
+    s.stepMm = 0.5;
+    const Scene scene =
+        Scene::single(std::make_shared<const Volume>(v), presetTransferFunction(preset, v.range(), guessHuOffset(v)));
+    return makeFrameSetup(scene, camera, resolveSettings(s, scene, {32, 32}), {32, 32});  // as runFrame does
+  };
+  // Bone: the phantom's skull leaves most of its macrocells' voxels transparent.
+  const FrameSetup bone = frame("ct-bone", false);
+  REQUIRE(bone.voxelCells);
+  CHECK(bone.voxelCells->emptyFraction() > 0.5);
+  // Kept with the volume, whatever the step: the same cells for another.
+  const TfTable other(presetTransferFunction("ct-bone", v.range(), guessHuOffset(v)), v.range(), 0.25);
+  CHECK(voxelCellsOf(v, other) == voxelCellsOf(v, bone.table));
+  // Pre-integration reads segments across cells, so it never tests them.
+  CHECK_FALSE(frame("ct-bone", true).voxelCells);
+  // Rendered with and without skipping, the images are the same bit for bit, and the voxel cells
+  // take fewer samples' values than the macrocells alone would: that they take the same samples
+  // is in the sample count, which counts every sample up to the ray's end.
+  const Scene scene = Scene::single(std::make_shared<const Volume>(v),
+                                    presetTransferFunction("ct-bone", v.range(), guessHuOffset(v)));
+  for (bool shade : {true, false}) {
+    RenderSettings s;
+    s.shade = shade;
+    s.stepMm = 0.5;
+    RenderStats with, without;
+    const Image a = render(scene, camera, s, {41, 33}, &with);
+    s.skipEmptySpace = false;
+    const Image b = render(scene, camera, s, {41, 33}, &without);
+    INFO("shade " << shade);
+    CHECK(a.rgba == b.rgba);
+    CHECK(with.samples < without.samples);
+  }
+}
+
+TEST_CASE("the volume's derived objects stay within their byte budget", "[engine][skip]") {
+  const Volume v = makeSheppLogan(8);
+  const std::size_t half = VolumeCache::kDerivedBytes / 2;
+  VolumeCache::keep(v, "a", std::make_shared<int>(1), half);
+  VolumeCache::keep(v, "b", std::make_shared<int>(2), half);
+  CHECK(VolumeCache::derived(v, "a"));  // a is the most recent now
+  VolumeCache::keep(v, "c", std::make_shared<int>(3), half);
+  // a and c fit; b, the least recently asked for, went.
+  CHECK(VolumeCache::derived(v, "a"));
+  CHECK_FALSE(VolumeCache::derived(v, "b"));
+  CHECK(*std::static_pointer_cast<const int>(VolumeCache::derived(v, "c")) == 3);
+  // Small objects count against the number kept only.
+  for (int i = 0; i < int(VolumeCache::kDerivedEntries) - 2; ++i) VolumeCache::keep(v, std::to_string(i), std::make_shared<int>(i));
+  CHECK(VolumeCache::derived(v, "a"));
+  CHECK(VolumeCache::derived(v, "c"));
 }

@@ -66,6 +66,8 @@ std::vector<Case> cases() {
   add("composite, shaded", [](RenderSettings&) {});
   add("composite, unshaded", [](RenderSettings& s) { s.shade = false; });
   add("composite, glass, no termination", [](RenderSettings& s) { s.ertAlpha = 1; }, "ct-glass");
+  add("composite, bone (voxel cells)", [](RenderSettings&) {}, "ct-bone");
+  add("composite, bone, unshaded", [](RenderSettings& s) { s.shade = false; }, "ct-bone");
   add("composite, shininess 7.5 (powf)", [](RenderSettings& s) { s.lighting.shininess = 7.5; });
   add("composite, quality-chosen step", [](RenderSettings& s) { s.stepMm = 0; });
   add("composite, no skipping", [](RenderSettings& s) { s.skipEmptySpace = false; });

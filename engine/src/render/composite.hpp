@@ -58,47 +58,55 @@ template <bool Shade, class S> struct PrimaryRuns {
     const FrameSetup& f = ray.f;
     const Segments& seg = ray.seg;
     const double ert = double(f.ertTransmission);
-    ray.valuesAt(k, n, values);
+    // The samples that may be visible (the others have opacity 0): sample k + at[j] has values[j].
+    std::int32_t at[kSampleRunCapacity];
+    const int q = ray.visibleValuesAt(k, n, at, values);
     if constexpr (Shade) {
       // Classified first, then the gradients of the visible samples a vector at a time.
       TfEntry te[kSampleRunMax];
       int visible[kSampleRunMax], m = 0;
-      for (int i = 0; i < n; ++i) {
-        te[i] = f.table.lookup(values[i]);
-        if (k + i + 1 == seg.count) te[i].alpha = rescaleAlpha(te[i].alpha, seg.lastLen / seg.step);
-        if (te[i].alpha > 0.f) visible[m++] = i;
+      for (int j = 0; j < q; ++j) {
+        te[j] = f.table.lookup(values[j]);
+        if (k + at[j] + 1 == seg.count) te[j].alpha = rescaleAlpha(te[j].alpha, seg.lastLen / seg.step);
+        if (te[j].alpha > 0.f) visible[m++] = j;
       }
       // Transmission depends on opacity alone: the samples after the one that ends the ray need
       // no gradient (an opaque ray ends within a few of a run's visible samples).
       double tr = acc.tr;
-      for (int j = 0; j < m; ++j) {
-        tr *= 1.0 - double(te[visible[j]].alpha);
+      for (int v = 0; v < m; ++v) {
+        tr *= 1.0 - double(te[visible[v]].alpha);
         if (!(tr > ert)) {
-          m = j + 1;
+          m = v + 1;
           break;
         }
       }
+      int offsets[kSampleRunMax];
       float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
-      for (int j = 0; j < m; ++j) r[j] = te[visible[j]].r, g[j] = te[visible[j]].g, bl[j] = te[visible[j]].b;
-      if (m > 0) ray.shadeAll(k, visible, m, r, g, bl);
-      for (int j = 0; j < m; ++j) {
-        const int i = visible[j];
-        if (!acc.add(te[i].alpha, {r[j], g[j], bl[j]}, ert)) {
-          taken += std::uint32_t(i + 1);  // the samples up to the one that ended the ray
+      for (int v = 0; v < m; ++v) {
+        const int j = visible[v];
+        offsets[v] = at[j], r[v] = te[j].r, g[v] = te[j].g, bl[v] = te[j].b;
+      }
+      if (m > 0) ray.shadeAll(k, offsets, m, r, g, bl);
+      for (int v = 0; v < m; ++v) {
+        if (!acc.add(te[visible[v]].alpha, {r[v], g[v], bl[v]}, ert)) {
+          taken += std::uint32_t(offsets[v] + 1);  // the samples up to the one that ended the ray
           return false;
         }
       }
       taken += std::uint32_t(n);
       return true;
     }
-    for (int i = 0; i < n; ++i, ++k) {
-      ++taken;
-      const TfEntry te = f.table.lookup(values[i]);
+    for (int j = 0; j < q; ++j) {
+      const TfEntry te = f.table.lookup(values[j]);
       float a = te.alpha;
-      if (k + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
+      if (k + at[j] + 1 == seg.count) a = rescaleAlpha(a, seg.lastLen / seg.step);
       if (a <= 0.f) continue;
-      if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, seg.tAt(k)), ert)) return false;
+      if (!acc.add(a, ray.template shaded<Shade>({te.r, te.g, te.b}, seg.tAt(k + at[j])), ert)) {
+        taken += std::uint32_t(at[j] + 1);
+        return false;
+      }
     }
+    taken += std::uint32_t(n);
     return true;
   }
   // The run grows to `upTo`; its whole vectors are composited.

@@ -84,6 +84,20 @@ template <class S> struct RayMarch {
     if (regular > 0) sampler.run(o, d, seg.t0, seg.step, k, regular, out);
     for (int i = regular; i < n; ++i) out[i] = valueAt(seg.tAt(k + i));
   }
+  // Samples of [k, k + n) in order, among them every one that may be visible under the frame's
+  // voxel cells (all of them without): idx[q] = i and out[q] = valueAt(seg.tAt(k + i)), for q
+  // below the count returned (idx and out: kSampleRunCapacity values). The others have opacity 0.
+  TILECAST_HOT int visibleValuesAt(std::int64_t k, int n, std::int32_t* idx, float* out) const {
+    if (!f.voxelCells) {
+      valuesAt(k, n, out);
+      for (int i = 0; i < n; ++i) idx[i] = i;
+      return n;
+    }
+    const int regular = int(std::clamp<std::int64_t>(seg.count - 1 - k, 0, n));
+    int q = regular > 0 ? sampler.runVisible(*f.voxelCells, o, d, seg.t0, seg.step, k, regular, idx, out) : 0;
+    for (int i = regular; i < n; ++i, ++q) idx[q] = i, out[q] = valueAt(seg.tAt(k + i));
+    return q;
+  }
   // Colours (r, g, b)[j] of samples k + at[j], j < m ≤ kSampleRunMax, shaded in place (arrays of
   // kSampleRunCapacity floats): the gradients, then Blinn–Phong, a vector at a time where the CPU
   // has the instructions, bit for bit what shaded<true> gives one at a time.

@@ -93,6 +93,24 @@ TILECAST_HOT void runScalar(const S& s, Vec3f o, Vec3f d, float t0, float step, 
   }
 }
 
+// The samples of such a run whose cells may be visible, one at a time, as a sampler's
+// runVisible() lists them (SampleVisibleRunFn): idx[q] = i, out[q] = the sample, for q below the
+// count returned.
+template <class S>
+TILECAST_HOT int runVisibleScalar(const S& s, const CellLocator& locator, const VoxelCells& cells, Vec3f o, Vec3f d,
+                                  float t0, float step, std::int64_t k0, int n, std::int32_t* idx, float* out) {
+  int q = 0;
+  for (int i = 0; i < n; ++i) {
+    const float t = t0 + (float(k0 + i) + 0.5f) * step;
+    const float x = o.x + t * d.x, y = o.y + t * d.y, z = o.z + t * d.z;
+    const CellLocator::Cell c = locator.locate(x, y, z);
+    if (!cells.visible(c.i, c.j, c.k)) continue;
+    idx[q] = i;
+    out[q++] = s.sample(x, y, z);
+  }
+  return q;
+}
+
 // Gradients one at a time.
 template <class S>
 TILECAST_HOT void gradientsScalar(const S& s, const float* xs, const float* ys, const float* zs, int n, float* gx,
@@ -121,6 +139,7 @@ template <class T> class Sampler {
     m_run = kernels.sample;
     m_gradientRun = kernels.gradient;
     m_shadeRun = kernels.shade;
+    m_runVisible = kernels.sampleVisible;
     if (m_run) {
       m_view.data = volume.bytes().data();
       m_view.sy = std::int32_t(m_sy), m_view.sz = std::int32_t(m_sz);
@@ -149,6 +168,16 @@ template <class T> class Sampler {
       return;
     }
     runScalar(*this, o, d, t0, step, k0, n, out);
+  }
+  // Samples of such a run, among them every one whose cell `cells` marks visible, as
+  // SampleVisibleRunFn lists them (with SIMD where the CPU has it, the same values bit for bit).
+  TILECAST_HOT int runVisible(const VoxelCells& cells, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n,
+                              std::int32_t* idx, float* out) const {
+    if (m_runVisible) {
+      const float ov[3] = {o.x, o.y, o.z}, dv[3] = {d.x, d.y, d.z};
+      return m_runVisible(m_view, cells.view(), ov, dv, t0, step, std::int32_t(k0), n, idx, out);
+    }
+    return runVisibleScalar(*this, m_cells, cells, o, d, t0, step, k0, n, idx, out);
   }
 
   // (gx, gy, gz)[i] = gradient(xs[i], ys[i], zs[i]) for i < n ≤ kSampleRunMax; every array holds
@@ -187,6 +216,7 @@ template <class T> class Sampler {
   SampleRunFn m_run = nullptr;
   GradientRunFn m_gradientRun = nullptr;
   ShadeRunFn m_shadeRun = nullptr;
+  SampleVisibleRunFn m_runVisible = nullptr;
   LinearVolumeView m_view;
 };
 
@@ -210,6 +240,10 @@ template <class T> class BlockedSampler {
 
   TILECAST_HOT void run(Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out) const {
     runScalar(*this, o, d, t0, step, k0, n, out);
+  }
+  TILECAST_HOT int runVisible(const VoxelCells& cells, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n,
+                              std::int32_t* idx, float* out) const {
+    return runVisibleScalar(*this, m_cells, cells, o, d, t0, step, k0, n, idx, out);
   }
   TILECAST_HOT void gradients(float* xs, float* ys, float* zs, int n, float* gx, float* gy, float* gz) const {
     gradientsScalar(*this, xs, ys, zs, n, gx, gy, gz);

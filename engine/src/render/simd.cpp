@@ -1,6 +1,7 @@
 // The sample loop's vector kernels, compiled once per instruction set by Highway's foreach_target
-// and chosen at run time: SampleRun (trilinear values along a ray), GradientRun (central
-// differences) and ShadeRun (Blinn–Phong). Each mirrors the scalar code (Sampler<T>::sample,
+// and chosen at run time: SampleRun (trilinear values along a ray), SampleVisibleRun (those of
+// them whose voxel cells may be visible), GradientRun (central differences) and ShadeRun
+// (Blinn–Phong). Each mirrors the scalar code (Sampler<T>::sample,
 // cellGradient, shadeColour) operation by operation, in the same order, so every target gives the
 // scalar values bit for bit. The build uses -ffp-contract=off: a fused multiply-add would round
 // differently.
@@ -14,6 +15,7 @@
 #define HWY_TARGET_INCLUDE "render/simd.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+#include <algorithm>
 
 #include "render/simd.hpp"
 
@@ -70,33 +72,78 @@ HWY_INLINE void locate(VF x, float max, std::int32_t last, VI& cell, VF& frac) {
 
 HWY_INLINE VF lerp(VF a, VF b, VF f) { return hn::Add(a, hn::Mul(f, hn::Sub(b, a))); }
 
+// The cells and fractions of points o + t·d, as CellLocator::locate gives them.
+struct Located {
+  VI ci, cj, ck;
+  VF fx, fy, fz;
+};
+HWY_INLINE Located locateAt(const LinearVolumeView& v, const float* o, const float* d, VF t) {
+  const DF df;
+  Located c;
+  locate(hn::Add(hn::Set(df, o[0]), hn::Mul(t, hn::Set(df, d[0]))), v.max[0], v.last[0], c.ci, c.fx);
+  locate(hn::Add(hn::Set(df, o[1]), hn::Mul(t, hn::Set(df, d[1]))), v.max[1], v.last[1], c.cj, c.fy);
+  locate(hn::Add(hn::Set(df, o[2]), hn::Mul(t, hn::Set(df, d[2]))), v.max[2], v.last[2], c.ck, c.fz);
+  return c;
+}
+
+// The samples' parameters t = t0 + (float(k) + 0.5)·step for sample indices k.
+HWY_INLINE VF sampleT(VI k, float t0, float step) {
+  const DF df;
+  return hn::Add(hn::Set(df, t0), hn::Mul(hn::Add(hn::ConvertTo(df, k), hn::Set(df, 0.5f)), hn::Set(df, step)));
+}
+
+// The trilinear samples in located cells.
+template <class T> HWY_INLINE VF trilinearAt(const LinearVolumeView& v, const Located& c) {
+  const DI di;
+  const VI dy = hn::Set(di, v.dy), dz = hn::Set(di, v.dz);
+  // The volume is smaller than 2^30 voxels, so these indices fit in 32 bits.
+  const VI at = hn::Add(c.ci, hn::Add(hn::Mul(c.cj, hn::Set(di, v.sy)), hn::Mul(c.ck, hn::Set(di, v.sz))));
+  VF c000, c100, c010, c110, c001, c101, c011, c111;
+  edge<T>(v, at, c000, c100);
+  edge<T>(v, hn::Add(at, dy), c010, c110);
+  edge<T>(v, hn::Add(at, dz), c001, c101);
+  edge<T>(v, hn::Add(at, hn::Add(dy, dz)), c011, c111);
+  const VF c00 = lerp(c000, c100, c.fx), c10 = lerp(c010, c110, c.fx);
+  const VF c01 = lerp(c001, c101, c.fx), c11 = lerp(c011, c111, c.fx);
+  const VF c0 = lerp(c00, c10, c.fy), c1 = lerp(c01, c11, c.fy);
+  return lerp(c0, c1, c.fz);
+}
+
 template <class T>
 void SampleRunT(const LinearVolumeView& v, const float* o, const float* d, float t0, float step, std::int32_t k0,
                 std::int32_t n, float* HWY_RESTRICT out) {
   const DF df;
   const DI di;
   const std::int32_t lanes = std::int32_t(hn::Lanes(df));
-  const VF vt0 = hn::Set(df, t0), vstep = hn::Set(df, step), half = hn::Set(df, 0.5f);
-  const VI dy = hn::Set(di, v.dy), dz = hn::Set(di, v.dz);
+  for (std::int32_t i = 0; i < n; i += lanes)
+    hn::StoreU(trilinearAt<T>(v, locateAt(v, o, d, sampleT(hn::Iota(di, k0 + i), t0, step))), df, out + i);
+}
+
+// The samples of the run whose cells may be visible, a vector at a time: a vector of samples
+// none of whose cells is visible is left out whole (testing lanes one by one costs more than
+// their values: the bit gathers' latency, and branches on every lane).
+template <class T>
+std::int32_t SampleVisibleRunT(const LinearVolumeView& v, const VoxelCellView& cells, const float* o, const float* d,
+                               float t0, float step, std::int32_t k0, std::int32_t n, std::int32_t* HWY_RESTRICT idx,
+                               float* HWY_RESTRICT out) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  const VI rowWords = hn::Set(di, cells.rowWords), sliceWords = hn::Set(di, cells.sliceWords);
+  const auto* words = reinterpret_cast<const std::int32_t*>(cells.words);
+  std::int32_t q = 0;
   for (std::int32_t i = 0; i < n; i += lanes) {
-    const VF t = hn::Add(vt0, hn::Mul(hn::Add(hn::ConvertTo(df, hn::Iota(di, k0 + i)), half), vstep));
-    VI ci, cj, ck;
-    VF fx, fy, fz;
-    locate(hn::Add(hn::Set(df, o[0]), hn::Mul(t, hn::Set(df, d[0]))), v.max[0], v.last[0], ci, fx);
-    locate(hn::Add(hn::Set(df, o[1]), hn::Mul(t, hn::Set(df, d[1]))), v.max[1], v.last[1], cj, fy);
-    locate(hn::Add(hn::Set(df, o[2]), hn::Mul(t, hn::Set(df, d[2]))), v.max[2], v.last[2], ck, fz);
-    // The volume is smaller than 2^30 voxels, so these indices fit in 32 bits.
-    const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, hn::Set(di, v.sy)), hn::Mul(ck, hn::Set(di, v.sz))));
-    VF c000, c100, c010, c110, c001, c101, c011, c111;
-    edge<T>(v, at, c000, c100);
-    edge<T>(v, hn::Add(at, dy), c010, c110);
-    edge<T>(v, hn::Add(at, dz), c001, c101);
-    edge<T>(v, hn::Add(at, hn::Add(dy, dz)), c011, c111);
-    const VF c00 = lerp(c000, c100, fx), c10 = lerp(c010, c110, fx);
-    const VF c01 = lerp(c001, c101, fx), c11 = lerp(c011, c111, fx);
-    const VF c0 = lerp(c00, c10, fy), c1 = lerp(c01, c11, fy);
-    hn::StoreU(lerp(c0, c1, fz), df, out + i);
+    const Located c = locateAt(v, o, d, sampleT(hn::Iota(di, k0 + i), t0, step));
+    const VI word = hn::Add(hn::ShiftRight<5>(c.ci), hn::Add(hn::Mul(c.cj, rowWords), hn::Mul(c.ck, sliceWords)));
+    const auto w = hn::BitCast(du, hn::GatherIndex(di, words, word));
+    const auto bit = hn::And(hn::Shr(w, hn::BitCast(du, hn::And(c.ci, hn::Set(di, 31)))), hn::Set(du, 1));
+    if (hn::AllFalse(du, hn::And(hn::Ne(bit, hn::Zero(du)), hn::FirstN(du, std::size_t(n - i))))) continue;
+    hn::StoreU(hn::Iota(di, i), di, idx + q);
+    hn::StoreU(trilinearAt<T>(v, c), df, out + q);
+    q += std::min(lanes, n - i);
   }
+  return q;
 }
 
 // Central-difference gradients at given points, as cellGradient: the difference of the voxels
@@ -206,6 +253,11 @@ void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* H
                        std::int32_t k0, std::int32_t n, float* out) {                                               \
     SampleRunT<T>(v, o, d, t0, step, k0, n, out);                                                                    \
   }                                                                                                                  \
+  std::int32_t SampleVisibleRun##NAME(const LinearVolumeView& v, const VoxelCellView& cells, const float* o,        \
+                                      const float* d, float t0, float step, std::int32_t k0, std::int32_t n,        \
+                                      std::int32_t* idx, float* out) {                                              \
+    return SampleVisibleRunT<T>(v, cells, o, d, t0, step, k0, n, idx, out);                                          \
+  }                                                                                                                  \
   void GradientRun##NAME(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs, std::int32_t n, \
                          float* gx, float* gy, float* gz) {                                                         \
     GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                                   \
@@ -235,6 +287,10 @@ HWY_EXPORT(SampleRunU8);
 HWY_EXPORT(SampleRunI16);
 HWY_EXPORT(SampleRunU16);
 HWY_EXPORT(SampleRunF32);
+HWY_EXPORT(SampleVisibleRunU8);
+HWY_EXPORT(SampleVisibleRunI16);
+HWY_EXPORT(SampleVisibleRunU16);
+HWY_EXPORT(SampleVisibleRunF32);
 HWY_EXPORT(GradientRunU8);
 HWY_EXPORT(GradientRunI16);
 HWY_EXPORT(GradientRunU16);
@@ -328,16 +384,20 @@ RunKernels runKernels(const Volume& volume) {
   RunKernels k;
   switch (volume.type()) {
     case VoxelType::U8:
-      k = {HWY_DISPATCH_TABLE(SampleRunU8)[index], HWY_DISPATCH_TABLE(GradientRunU8)[index]};
+      k = {HWY_DISPATCH_TABLE(SampleRunU8)[index], HWY_DISPATCH_TABLE(GradientRunU8)[index], nullptr,
+           HWY_DISPATCH_TABLE(SampleVisibleRunU8)[index]};
       break;
     case VoxelType::I16:
-      k = {HWY_DISPATCH_TABLE(SampleRunI16)[index], HWY_DISPATCH_TABLE(GradientRunI16)[index]};
+      k = {HWY_DISPATCH_TABLE(SampleRunI16)[index], HWY_DISPATCH_TABLE(GradientRunI16)[index], nullptr,
+           HWY_DISPATCH_TABLE(SampleVisibleRunI16)[index]};
       break;
     case VoxelType::U16:
-      k = {HWY_DISPATCH_TABLE(SampleRunU16)[index], HWY_DISPATCH_TABLE(GradientRunU16)[index]};
+      k = {HWY_DISPATCH_TABLE(SampleRunU16)[index], HWY_DISPATCH_TABLE(GradientRunU16)[index], nullptr,
+           HWY_DISPATCH_TABLE(SampleVisibleRunU16)[index]};
       break;
     case VoxelType::F32:
-      k = {HWY_DISPATCH_TABLE(SampleRunF32)[index], HWY_DISPATCH_TABLE(GradientRunF32)[index]};
+      k = {HWY_DISPATCH_TABLE(SampleRunF32)[index], HWY_DISPATCH_TABLE(GradientRunF32)[index], nullptr,
+           HWY_DISPATCH_TABLE(SampleVisibleRunF32)[index]};
       break;
   }
   // Gradients read a voxel beyond the cell on every side: only a volume of 4 or more a side has

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "setup/voxel_cells.hpp"
 #include "tilecast/volume.hpp"
 
 namespace tilecast::detail {
@@ -27,6 +28,14 @@ struct LinearVolumeView {
 // exactly the scalar expression, operation by operation (no fused multiply-add).
 using SampleRunFn = void (*)(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
                              std::int32_t k0, std::int32_t n, float* out);
+
+// Some of the samples i < n ≤ kSampleRunMax of such a run, in order, among them every sample whose
+// cell `cells` marks visible: idx[q] = i and out[q] = the sample, for q below the count returned
+// (idx and out hold kSampleRunCapacity values). The samples left out have opacity 0 under the
+// table the cells were classified with. The kernels leave out whole vectors of samples.
+using SampleVisibleRunFn = std::int32_t (*)(const LinearVolumeView& v, const VoxelCellView& cells, const float* o,
+                                            const float* d, float t0, float step, std::int32_t k0, std::int32_t n,
+                                            std::int32_t* idx, float* out);
 
 // g{x,y,z}[i] = cellGradient at the point (xs[i], ys[i], zs[i]) for i < n ≤ kSampleRunMax, exactly;
 // a point that is not interior (CellLocator::interior) gets an unspecified value instead.
@@ -53,6 +62,7 @@ struct RunKernels {
   SampleRunFn sample = nullptr;
   GradientRunFn gradient = nullptr;
   ShadeRunFn shade = nullptr;
+  SampleVisibleRunFn sampleVisible = nullptr;
 };
 RunKernels runKernels(const Volume& volume);
 

@@ -115,15 +115,21 @@ void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
   if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_state);
 }
 
+std::string transparencyKey(const TfTable& table, const std::vector<std::uint32_t>& prefix) {
+  std::uint64_t hash = 0xcbf29ce484222325ull;  // FNV-1a over the prefix
+  for (std::uint32_t v : prefix)
+    for (int byte = 0; byte < 4; ++byte) hash = (hash ^ ((v >> (8 * byte)) & 0xffu)) * 0x100000001b3ull;
+  char key[96];
+  std::snprintf(key, sizeof key, "%a %a %016llx", double(table.lo()), double(table.scale()),
+                static_cast<unsigned long long>(hash));
+  return key;
+}
+
 std::shared_ptr<const EmptyCells> emptyCellsOf(const Volume& volume, int cellSize, const TfTable& table,
                                                bool preIntegrated, EmptyCells::Reach reach) {
   const std::vector<std::uint32_t> prefix = table.opaquePrefix();
-  std::uint64_t hash = 0xcbf29ce484222325ull;  // FNV-1a over the prefix; a hit is compared in full
-  for (std::uint32_t v : prefix)
-    for (int byte = 0; byte < 4; ++byte) hash = (hash ^ ((v >> (8 * byte)) & 0xffu)) * 0x100000001b3ull;
-  char key[160];
-  std::snprintf(key, sizeof key, "empty cells %d %d %d %a %a %016llx", cellSize, int(preIntegrated), int(reach),
-                double(table.lo()), double(table.scale()), static_cast<unsigned long long>(hash));
+  const std::string key = "empty cells " + std::to_string(cellSize) + " " + std::to_string(int(preIntegrated)) + " " +
+                          std::to_string(int(reach)) + " " + transparencyKey(table, prefix);
   if (auto kept = std::static_pointer_cast<const EmptyCells>(VolumeCache::derived(volume, key));
       kept && kept->opaquePrefix() == prefix)
     return kept;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "setup/tf_table.hpp"
@@ -74,6 +75,11 @@ class EmptyCells {
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
 };
+
+// What a classification of cells reads of a table, as a key for VolumeCache::derived: how it maps
+// values to entries (lo, scale) and a hash of where it is transparent (opaquePrefix); a hit is to
+// be checked against the prefix in full.
+std::string transparencyKey(const TfTable& table, const std::vector<std::uint32_t>& prefix);
 
 // The empty cells of `volume`'s macrocells of `cellSize` under `table`, kept with the volume
 // (VolumeCache::derived). They depend on the table only through where it is transparent

@@ -192,6 +192,24 @@ void setClassification(FrameSetup& f, const Field& field, const RenderSettings& 
   f.isoColour = {float(ic.x), float(ic.y), float(ic.z)};
 }
 
+// The voxel cells of the table where they leave out more than the empty macrocells do, in at
+// least kWorthIt of the volume's cells, else none: a vector's test costs a gather beside the four
+// of its values, so cells that leave out little more than the macrocells are not worth testing
+// (5 % is a margin, not a measured break-even), and a table with no transparent entry has nothing
+// to leave out.
+std::shared_ptr<const VoxelCells> voxelCellsWorthTesting(const EmptyCells& empty, const Volume& volume,
+                                                         const TfTable& table) {
+  constexpr double kWorthIt = 0.05;
+  const std::vector<std::uint32_t>& prefix = empty.opaquePrefix();
+  if (prefix.back() == prefix.size() - 1) return nullptr;
+  const std::int64_t cells = empty.grid().count();
+  std::int64_t emptyCells = 0;
+  for (std::int64_t c = 0; c < cells; ++c) emptyCells += empty.empty(c);
+  auto voxels = voxelCellsOf(volume, table);
+  if (voxels->emptyFraction() - double(emptyCells) / double(cells) < kWorthIt) return nullptr;
+  return voxels;
+}
+
 // The macrocells the frame skips with (none if skipping is off or the mode cannot skip).
 void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
   if (!s.skipEmptySpace) return;
@@ -199,6 +217,7 @@ void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
     case BlendMode::Composite:
       f.empty = *emptyCellsOf(volume, s.macrocellSize, f.table, f.preint.enabled());  // a copy: keepVisible changes it
       keepOverlaysVisible(f, s, volume.grid());
+      if (!f.preint.enabled()) f.voxelCells = voxelCellsWorthTesting(f.empty, volume, f.table);
       break;
     case BlendMode::Mip:
     case BlendMode::MinIp:

@@ -10,6 +10,7 @@
 #include "setup/empty_cells.hpp"
 #include "setup/overlay_field.hpp"
 #include "setup/tf_table.hpp"
+#include "setup/voxel_cells.hpp"
 #include "tilecast/camera.hpp"
 #include "tilecast/render_settings.hpp"
 #include "tilecast/scene.hpp"
@@ -43,6 +44,9 @@ struct FrameSetup {
   // Skipping: composite reads which cells are transparent, MIP, MinIP, iso and X-ray the cells'
   // value ranges. Both empty when skipping is off.
   EmptyCells empty;
+  // Point-sampled composite: inside the cells that are not empty, the voxel cells the table may
+  // make visible, where they skip more than the macrocells do (else none).
+  std::shared_ptr<const VoxelCells> voxelCells;
   std::shared_ptr<const Macrocells> ranges;
   Lighting lighting;
   int shininessPower = -1;  // lighting.shininess when it is a whole number in 0..256, else −1

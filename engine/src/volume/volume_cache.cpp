@@ -44,25 +44,33 @@ std::shared_ptr<const void> VolumeCache::derived(const Volume& volume, const std
   VolumeCache& cache = of(volume);
   std::lock_guard lock(cache.m_mutex);
   for (auto it = cache.m_derived.begin(); it != cache.m_derived.end(); ++it)
-    if (it->first == key) {
-      auto entry = std::move(*it);
+    if (it->key == key) {
+      Derived entry = std::move(*it);
       cache.m_derived.erase(it);
       cache.m_derived.push_back(std::move(entry));
-      return cache.m_derived.back().second;
+      return cache.m_derived.back().object;
     }
   return nullptr;
 }
 
-void VolumeCache::keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object) {
+void VolumeCache::keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object,
+                       std::size_t bytes) {
   VolumeCache& cache = of(volume);
   std::lock_guard lock(cache.m_mutex);
+  auto drop = [&](std::deque<Derived>::iterator it) {
+    cache.m_derivedBytes -= it->bytes;
+    return cache.m_derived.erase(it);
+  };
   for (auto it = cache.m_derived.begin(); it != cache.m_derived.end(); ++it)
-    if (it->first == key) {
-      cache.m_derived.erase(it);
+    if (it->key == key) {
+      drop(it);
       break;
     }
-  if (cache.m_derived.size() >= kDerivedEntries) cache.m_derived.pop_front();
-  cache.m_derived.emplace_back(key, std::move(object));
+  while (!cache.m_derived.empty() &&
+         (cache.m_derived.size() >= kDerivedEntries || cache.m_derivedBytes + bytes > kDerivedBytes))
+    drop(cache.m_derived.begin());
+  cache.m_derived.push_back({key, std::move(object), bytes});
+  cache.m_derivedBytes += bytes;
 }
 
 }  // namespace tilecast

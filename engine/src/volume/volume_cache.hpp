@@ -34,12 +34,16 @@ class VolumeCache {
   static constexpr std::size_t kMemoEntries = 64;
   // An object a renderer derived from the voxels and keeps with them under a key of its own (e.g.
   // the empty cells of a transfer function); null when nothing is kept under it. The caller knows
-  // the type it kept. At most kDerivedEntries are kept, the least recently asked for going first,
-  // so that a server whose transfer function changes keeps a bounded few: transfer-function
-  // tables (64 KiB each) and empty cells (6 bytes a macrocell: 1.5 MiB for a 512³ volume's).
+  // the type it kept, and says how large it is where that is more than a few MiB. At most
+  // kDerivedEntries are kept, and at most kDerivedBytes of the large, the least recently asked
+  // for going first, so that a server whose transfer function changes keeps a bounded few:
+  // transfer-function tables (64 KiB each), empty cells (6 bytes a macrocell: 1.5 MiB for a 512³
+  // volume's) and voxel cells (a bit a voxel: 16 MiB for a 512³ volume).
   static std::shared_ptr<const void> derived(const Volume& volume, const std::string& key);
-  static void keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object);
+  static void keep(const Volume& volume, const std::string& key, std::shared_ptr<const void> object,
+                   std::size_t bytes = 0);
   static constexpr std::size_t kDerivedEntries = 32;
+  static constexpr std::size_t kDerivedBytes = std::size_t(256) << 20;
 
  private:
   template <class T> using BlockedPtr = std::shared_ptr<const detail::BlockedVoxels<T>>;
@@ -53,7 +57,13 @@ class VolumeCache {
   std::vector<std::pair<int, AnyBlocked>> m_blocked;
   std::vector<std::pair<int, std::shared_ptr<const detail::Macrocells>>> m_macrocells;
   std::deque<std::pair<std::string, std::vector<double>>> m_memo;
-  std::deque<std::pair<std::string, std::shared_ptr<const void>>> m_derived;  // most recent last
+  struct Derived {
+    std::string key;
+    std::shared_ptr<const void> object;
+    std::size_t bytes;
+  };
+  std::deque<Derived> m_derived;  // most recent last
+  std::size_t m_derivedBytes = 0;
 };
 
 template <class T>
