@@ -20,7 +20,7 @@ def machine_line():
 
 
 def render_stats(binary, args, repeat=0, env=None, output="/tmp/bench_render.png"):
-    """The --stats line of `tilecast render ARGS` as a dict; with repeat N > 0 a warm-up frame, then
+    """The --stats line of `tilecast render ARGS` as a dict; with repeat N > 0 two warm-up frames, then
     N timed ones (render_ms_runs)."""
     extra = ["--repeat", str(repeat)] if repeat > 0 else []
     out = subprocess.run([binary, "render", *args, *extra, "--stats", "-q", "-o", output], check=True,

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a dose field costs over the anatomy alone: `tilecast render` of the same views with and
 without --dose, skipping on and off, run in turn (every case once a round) so that a shared
-machine slows all alike; per case the median render_ms (each run: a warm-up frame, then --repeat
+machine slows all alike; per case the median render_ms (each run: two warm-up frames, then --repeat
 timed ones, their median), the samples and the step the quality control chose, and the ratio to
 the anatomy alone.
 
@@ -64,7 +64,7 @@ def main():
             st = bench_common.render_stats(a.tilecast, args, a.repeat)
             ms[i].append(bench_common.frame_ms(st))
             last[i] = st
-    print(f"{a.rounds} rounds, each case once a round; a run is a warm-up frame and {a.repeat} timed ones "
+    print(f"{a.rounds} rounds, each case once a round; a run is two warm-up frames and {a.repeat} timed ones "
           f"(their median); {a.size}, 2 threads\n")
     print("| scene | fields | skip | render ms (median) | × CT alone | samples | step mm |")
     print("|---|---|---|---|---|---|---|")

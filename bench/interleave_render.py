@@ -49,7 +49,7 @@ def main():
     ap.add_argument("old")
     ap.add_argument("new")
     ap.add_argument("--rounds", type=int, default=9)
-    ap.add_argument("--repeat", type=int, default=0, help="timed frames per run after a warm-up one")
+    ap.add_argument("--repeat", type=int, default=0, help="timed frames per run after two warm-up ones")
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "../../shared/data"))
     ap.add_argument("--case", action="append", default=[], metavar="NAME=ARGS",
                     help="render arguments to time instead of the built-in cases (repeatable)")
@@ -60,7 +60,7 @@ def main():
         volume = "as given"
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     print(f"machine: {cpu}, {os.cpu_count()} cores, {platform.system()}; 2 render threads; volume {volume}")
-    frames = f", each the median of {o.repeat} frames after a warm-up" if o.repeat > 0 else ""
+    frames = f", each the median of {o.repeat} frames after two warm-ups" if o.repeat > 0 else ""
     print(f"{o.rounds} rounds, interleaved A/B; medians of render_ms{frames}\n")
     print("(set-up: the last frame's setup_ms, the part of render_ms before the first tile: planning, the"
           " quality check, tables)\n")

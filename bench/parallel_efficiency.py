@@ -7,7 +7,7 @@ so that a noisy machine slows both alike; efficiency = T1 / (N * TN) of the medi
 
 Cases: the CT head (a phantom without the data), 512x512, ct-bone, one-shot (--levels 1) and the
 default progressive frame (5 levels, tile 16), for the default flow graph and the other two
-schedulers. Each run renders a warm-up frame and --repeat timed ones (render_ms: request to last
+schedulers. Each run renders two warm-up frames and --repeat timed ones (render_ms: request to last
 tile, set-up included) and contributes their median. With --baseline, that build's flow graph is
 measured in the same rounds, interleaved with this one's.
 """
@@ -34,7 +34,7 @@ def main():
     volume = ct_head_or_phantom(o.data)
     print(machine_line())
     print(f"volume {volume}, 512x512, ct-bone; {o.rounds} rounds, 1 and {o.threads} threads in turn, "
-          f"each run the median of {o.repeat} frames after a warm-up\n")
+          f"each run the median of {o.repeat} frames after two warm-ups\n")
     cases = []
     for levels, name in (("1", "one-shot"), ("5", "progressive, 5 levels")):
         for scheduler in ("flowgraph", "levels", "queues"):

@@ -48,7 +48,7 @@ def main():
     a = p.parse_args()
     targets = a.targets.split(",")
     print(bench_common.machine_line())
-    print(f"{a.rounds} interleaved rounds, each run the median of {a.repeat} frames after a warm-up; 512x512")
+    print(f"{a.rounds} interleaved rounds, each run the median of {a.repeat} frames after two warm-ups; 512x512")
     print()
     print("| scene | threads | " + " | ".join(f"{t} ms" for t in targets) + " | samples | "
           + " | ".join(f"{t} ns/sample" for t in targets) + " | " + " | ".join(f"{t} ×" for t in targets[1:]) + " |")

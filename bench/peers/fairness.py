@@ -30,7 +30,7 @@ def matched(lighting, light_option, lights, threads, ert_alpha):
         "spacing, values: checked against `tilecast info`).",
         "Time: VTK around renderWindow.Render() only (including drawing its image into the off-screen window), "
         "after two warm-up renders; Tilecast's `--stats` render_ms (request to last tile, no file loading), "
-        "after a warm-up frame in the same process (`--repeat 1`).",
+        "after two warm-up frames in the same process (`--repeat 1`).",
     ]
 
 

@@ -52,7 +52,7 @@ def scene_args(tf_json, camera, size, shade, step_mm, lighting):
 
 
 def timed_render(tilecast, volume, args, threads, repeat, out_png):
-    """One process: a warm-up frame, then `repeat` timed frames; returns their render_ms."""
+    """One process: two warm-up frames, then `repeat` timed frames; returns their render_ms."""
     stats = run(tilecast, ["render", volume, *args, "--threads", str(threads),
                            "--repeat", str(repeat), "--stats", "-q", "-o", out_png])
     last = json.loads(stats.strip().splitlines()[-1])

@@ -146,7 +146,7 @@ def main():
     cases = peer_cases(a.cache, a.smoke) + procedural_cases(a.tilecast, a.cache, a.smoke)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     header = (f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {cpu}, {os.cpu_count()} cores, "
-              f"{a.threads} threads; {size}x{size}; render_ms is the median of 3 frames after a warm-up; "
+              f"{a.threads} threads; {size}x{size}; render_ms is the median of 3 frames after two warm-ups; "
               f"procedural scenes seeded with {PROCEDURAL_SEED}")
     rows = []
     for case in cases:

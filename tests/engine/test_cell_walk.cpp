@@ -15,6 +15,7 @@
 #include "setup/frame_setup.hpp"
 #include "setup/voxel_cells.hpp"
 #include "tilecast/phantom.hpp"
+#include "tilecast/simd.hpp"
 #include "tilecast/tilecast.hpp"
 #include "volume/volume_cache.hpp"
 
@@ -319,40 +320,57 @@ TEST_CASE("a voxel cell left out holds only samples of opacity 0", "[engine][ski
 TEST_CASE("a frame tests voxel cells where they leave out more than its macrocells, and renders the same", "[engine][skip]") {
   const Volume v = makeSheppLogan(48);
   const Camera camera = Camera::orbit(v.grid(), 35, 25, 1.3);
-  auto frame = [&](const std::string& preset, bool preIntegrate) {
+  const TransferFunction bone = presetTransferFunction("ct-bone", v.range(), guessHuOffset(v));
+  const Scene scene = Scene::single(std::make_shared<const Volume>(v), bone);
+  auto frame = [&](const Scene& sc, bool preIntegrate, VoxelCellsWhen when) {
     RenderSettings s;
     s.preIntegrate = preIntegrate;
     s.stepMm = 0.5;
-    const Scene scene =
-        Scene::single(std::make_shared<const Volume>(v), presetTransferFunction(preset, v.range(), guessHuOffset(v)));
-    return makeFrameSetup(scene, camera, resolveSettings(s, scene, {32, 32}), {32, 32});  // as runFrame does
+    return makeFrameSetup(sc, camera, resolveSettings(s, sc, {32, 32}), {32, 32}, when);  // as runFrame does
   };
-  // Bone: the phantom's skull leaves most of its macrocells' voxels transparent.
-  const FrameSetup bone = frame("ct-bone", false);
-  REQUIRE(bone.voxelCells);
-  CHECK(bone.voxelCells->emptyFraction() > 0.5);
+  // Probes never build them; the first frame with a transfer function goes without, the second
+  // builds them (bone: the phantom's skull leaves most voxels of its macrocells transparent).
+  CHECK_FALSE(frame(scene, false, VoxelCellsWhen::IfKept).voxelCells);
+  CHECK_FALSE(frame(scene, false, VoxelCellsWhen::SecondAsk).voxelCells);
+  const FrameSetup second = frame(scene, false, VoxelCellsWhen::SecondAsk);
+  REQUIRE(second.voxelCells);
+  CHECK(second.voxelCells->emptyFraction() > 0.5);
+  CHECK(frame(scene, false, VoxelCellsWhen::IfKept).voxelCells == second.voxelCells);
   // Kept with the volume, whatever the step: the same cells for another.
-  const TfTable other(presetTransferFunction("ct-bone", v.range(), guessHuOffset(v)), v.range(), 0.25);
-  CHECK(voxelCellsOf(v, other) == voxelCellsOf(v, bone.table));
-  // Pre-integration reads segments across cells, so it never tests them.
-  CHECK_FALSE(frame("ct-bone", true).voxelCells);
-  // Rendered with and without skipping, the images are the same bit for bit, and the voxel cells
-  // take fewer samples' values than the macrocells alone would: that they take the same samples
-  // is in the sample count, which counts every sample up to the ray's end.
-  const Scene scene = Scene::single(std::make_shared<const Volume>(v),
-                                    presetTransferFunction("ct-bone", v.range(), guessHuOffset(v)));
-  for (bool shade : {true, false}) {
-    RenderSettings s;
-    s.shade = shade;
-    s.stepMm = 0.5;
-    RenderStats with, without;
-    const Image a = render(scene, camera, s, {41, 33}, &with);
-    s.skipEmptySpace = false;
-    const Image b = render(scene, camera, s, {41, 33}, &without);
-    INFO("shade " << shade);
-    CHECK(a.rgba == b.rgba);
-    CHECK(with.samples < without.samples);
-  }
+  const TfTable other(bone, v.range(), 0.25);
+  CHECK(voxelCellsOf(*scene.primary().volume, other, VoxelCellsWhen::IfKept) == second.voxelCells);
+  // Pre-integration reads segments across cells, so it never tests them; a function opaque
+  // everywhere leaves nothing out.
+  CHECK_FALSE(frame(scene, true, VoxelCellsWhen::Now).voxelCells);
+  const Vec3 white{1, 1, 1};
+  const Scene opaque = Scene::single(
+      scene.primary().volume, TransferFunction({{v.range().lo, white}}, {{v.range().lo, 0.01}, {v.range().hi, 0.2}}));
+  CHECK_FALSE(frame(opaque, false, VoxelCellsWhen::Now).voxelCells);
+  // With the cells kept, frames render as without skipping, bit for bit, on the SIMD kernels,
+  // the scalar code and the blocked layout (which samples without kernels).
+  Engine engine(scene, EngineOptions{2});
+  auto image = [&](VoxelLayout layout, bool shade, bool skip) {
+    FrameRequest r;
+    r.scene = scene;
+    r.camera = camera;
+    r.settings.shade = shade;
+    r.settings.stepMm = 0.5;
+    r.settings.skipEmptySpace = skip;
+    r.size = {41, 33};
+    r.layout = layout;
+    auto sink = std::make_shared<ImageAssembler>(r.size, r.refinement);
+    engine.render(r, sink).wait();
+    return sink->image();
+  };
+  const std::string target = simdTarget();
+  for (const std::string& t : {target, std::string("scalar")})
+    for (VoxelLayout layout : {VoxelLayout::Linear, VoxelLayout::Blocked})
+      for (bool shade : {true, false}) {
+        setSimdTarget(t);
+        INFO("target " << t << " layout " << int(layout) << " shade " << shade);
+        CHECK(image(layout, shade, true).rgba == image(layout, shade, false).rgba);
+      }
+  setSimdTarget(target);
 }
 
 TEST_CASE("the volume's derived objects stay within their byte budget", "[engine][skip]") {

@@ -25,7 +25,7 @@ struct RenderOptions {
   std::string output;
   bool stats = false;
   bool quiet = false;
-  int repeat = 0;  // 0: one frame; N: a warm-up frame, then N timed ones
+  int repeat = 0;  // 0: one frame; N: two warm-up frames, then N timed ones
   std::string session;  // a viewer's saved view
   bool annotate = false;
 };
@@ -76,8 +76,9 @@ void applySession(const RenderOptions& o, const Volume& volume, FrameRequest& re
   }
 }
 
-// The frames to time: one warm-up frame (it builds the caches a long-running server keeps) and
-// `repeat` timed ones, or the one frame.
+// The frames to time: two warm-up frames (they build the caches a long-running server keeps; the
+// second builds what a frame builds only once its transfer function is asked for again, the voxel
+// cells) and `repeat` timed ones, or the one frame.
 struct Rendered {
   Image image;
   std::vector<FrameStats> timed;
@@ -87,14 +88,15 @@ Rendered renderFrames(const RenderOptions& o, const Scene& scene, const FrameReq
   Rendered out;
   try {
     Engine engine(scene, EngineOptions{o.threads});
-    const int frames = o.repeat > 0 ? o.repeat + 1 : 1;
+    constexpr int kWarmUp = 2;
+    const int frames = o.repeat > 0 ? o.repeat + kWarmUp : 1;
     Progress progress("rendering", o.quiet);
     for (int i = 0; i < frames; ++i) {
       auto assembler = std::make_shared<ImageAssembler>(request.size, request.refinement, request.settings.background);
       RenderHandle frame = engine.render(request, assembler);
       // The bar counts the tile-levels delivered (the engine's progress) over all frames.
       while (!frame.waitForMs(100)) progress.update((i + frame.progress()) / frames);
-      if (o.repeat == 0 || i > 0) out.timed.push_back(frame.stats());
+      if (o.repeat == 0 || i >= kWarmUp) out.timed.push_back(frame.stats());
       if (i + 1 == frames) out.image = assembler->image();
     }
   } catch (const std::invalid_argument& e) {
@@ -223,7 +225,7 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_flag("--annotate", o->annotate, "Draw the viewer's orientation marker and dose colour bar into the image");
   cmd->add_flag("--stats", o->stats, "Print one JSON line of render statistics");
   cmd->add_option("--repeat", o->repeat,
-                  "Render a warm-up frame, then N timed frames of the same view (--stats: render_ms is their median, "
+                  "Render two warm-up frames, then N timed frames of the same view (--stats: render_ms is their median, "
                   "render_ms_runs each)");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o] { run(*o); });

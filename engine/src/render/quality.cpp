@@ -77,7 +77,8 @@ std::vector<Ray> probeRays(const Grid& grid) {
 // over the background.
 std::vector<detail::Vec3f> traceProbes(const Scene& scene, const RenderSettings& s, const std::vector<Ray>& rays) {
   const Grid& grid = scene.primary().volume->grid();
-  const detail::FrameSetup f = detail::makeFrameSetup(scene, Camera::orbit(grid, 0, 0), s, {1, 1});
+  const detail::FrameSetup f =
+      detail::makeFrameSetup(scene, Camera::orbit(grid, 0, 0), s, {1, 1}, detail::VoxelCellsWhen::IfKept);
   const detail::RayTracer trace = detail::makeRayTracer(f, *scene.primary().volume);
   std::vector<detail::Vec3f> rgb(rays.size());
   const float bgR = float(s.background.x), bgG = float(s.background.y), bgB = float(s.background.z);

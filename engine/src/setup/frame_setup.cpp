@@ -198,26 +198,26 @@ void setClassification(FrameSetup& f, const Field& field, const RenderSettings& 
 // (5 % is a margin, not a measured break-even), and a table with no transparent entry has nothing
 // to leave out.
 std::shared_ptr<const VoxelCells> voxelCellsWorthTesting(const EmptyCells& empty, const Volume& volume,
-                                                         const TfTable& table) {
+                                                         const TfTable& table, VoxelCellsWhen when) {
   constexpr double kWorthIt = 0.05;
   const std::vector<std::uint32_t>& prefix = empty.opaquePrefix();
   if (prefix.back() == prefix.size() - 1) return nullptr;
   const std::int64_t cells = empty.grid().count();
   std::int64_t emptyCells = 0;
   for (std::int64_t c = 0; c < cells; ++c) emptyCells += empty.empty(c);
-  auto voxels = voxelCellsOf(volume, table);
-  if (voxels->emptyFraction() - double(emptyCells) / double(cells) < kWorthIt) return nullptr;
+  auto voxels = voxelCellsOf(volume, table, when);
+  if (!voxels || voxels->emptyFraction() - double(emptyCells) / double(cells) < kWorthIt) return nullptr;
   return voxels;
 }
 
 // The macrocells the frame skips with (none if skipping is off or the mode cannot skip).
-void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s) {
+void setSkipping(FrameSetup& f, const Volume& volume, const RenderSettings& s, VoxelCellsWhen voxelCells) {
   if (!s.skipEmptySpace) return;
   switch (s.mode) {
     case BlendMode::Composite:
       f.empty = *emptyCellsOf(volume, s.macrocellSize, f.table, f.preint.enabled());  // a copy: keepVisible changes it
       keepOverlaysVisible(f, s, volume.grid());
-      if (!f.preint.enabled()) f.voxelCells = voxelCellsWorthTesting(f.empty, volume, f.table);
+      if (!f.preint.enabled()) f.voxelCells = voxelCellsWorthTesting(f.empty, volume, f.table, voxelCells);
       break;
     case BlendMode::Mip:
     case BlendMode::MinIp:
@@ -253,7 +253,8 @@ TransferFunction windowedTransferFunction(const TransferFunction& tf, const Rend
   return out;
 }
 
-FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& s, ImageSize size) {
+FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& s, ImageSize size,
+                          VoxelCellsWhen voxelCells) {
   const Field& field = scene.primary();
   FrameSetup f;
   setCamera(f, camera, size);
@@ -266,7 +267,7 @@ FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const Render
   f.mode = s.mode;
   setClassification(f, field, s);
   setOverlays(f, scene, s);
-  setSkipping(f, *field.volume, s);
+  setSkipping(f, *field.volume, s, voxelCells);
   return f;
 }
 

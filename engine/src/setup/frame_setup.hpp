@@ -92,8 +92,11 @@ TransferFunction windowedTransferFunction(const TransferFunction& tf, const Rend
 
 // Everything per frame that does not depend on the pixel, for settings that resolveSettings()
 // made concrete (they are not checked again), including the skipping data for the settings'
-// mode (from the volume's cache). Throws std::invalid_argument only for a camera whose up vector
-// is parallel to its view.
-FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& resolved, ImageSize size);
+// mode (from the volume's cache). A frame of the image builds voxel cells for its table (when
+// they are worth testing) once a second frame asks for the same; probes off the image take them
+// only where they are kept (VoxelCellsWhen). Throws std::invalid_argument only for a camera
+// whose up vector is parallel to its view.
+FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const RenderSettings& resolved, ImageSize size,
+                          VoxelCellsWhen voxelCells = VoxelCellsWhen::SecondAsk);
 
 }  // namespace tilecast::detail

@@ -34,11 +34,17 @@ template <class T> float largestMagnitude(const T* data, std::int64_t count) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::int64_t>(0, count, 1 << 16), 0.f,
       [&](const tbb::blocked_range<std::int64_t>& r, float m) {
-        for (std::int64_t i = r.begin(); i < r.end(); ++i) {
-          const float v = std::fabs(float(data[i]));
-          if (v <= std::numeric_limits<float>::max()) m = std::max(m, v);  // NaN and ∞ fail
+        if constexpr (std::is_integral_v<T>) {
+          std::int64_t largest = 0;
+          for (std::int64_t i = r.begin(); i < r.end(); ++i) largest = std::max(largest, std::abs(std::int64_t(data[i])));
+          return std::max(m, float(largest));
+        } else {
+          for (std::int64_t i = r.begin(); i < r.end(); ++i) {
+            const float v = std::fabs(float(data[i]));
+            if (v <= std::numeric_limits<float>::max()) m = std::max(m, v);  // NaN and ∞ fail
+          }
+          return m;
         }
-        return m;
       },
       [](float a, float b) { return std::max(a, b); });
 }
@@ -80,33 +86,43 @@ VoxelCells::VoxelCells(const Volume& volume, const TfTable& table) : m_prefix(ta
       if constexpr (kSmall) return lut[std::size_t(std::int64_t(v) - std::int64_t(std::numeric_limits<T>::min()))];
       else return labelOf(float(v));
     };
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, cz), [&](const tbb::blocked_range<std::int64_t>& r) {
+    // Slabs of cells a task: each task labels one slice of voxels more than it has slabs.
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, cz, 8), [&](const tbb::blocked_range<std::int64_t>& r) {
       // Per slice of voxels, the labels of its cells' four corners in that slice, as one.
-      std::vector<std::uint16_t> row(static_cast<std::size_t>(nx)), below(static_cast<std::size_t>(cx * (cy + 1)));
-      std::vector<std::uint16_t> front(static_cast<std::size_t>(cx * cy)), back(front.size());
-      auto slice = [&](std::int64_t k, std::vector<std::uint16_t>& out) {
+      std::vector<std::uint16_t> rowBuffer(static_cast<std::size_t>(nx)), belowBuffer(static_cast<std::size_t>(cx * (cy + 1)));
+      std::vector<std::uint16_t> front(static_cast<std::size_t>(cx * cy)), back(front.size()), cellBuffer(front.size());
+      std::uint16_t* row = rowBuffer.data();
+      std::uint16_t* below = belowBuffer.data();
+      auto slice = [&](std::int64_t k, std::uint16_t* out) {
         for (std::int64_t j = 0; j < ny; ++j) {
           const T* v = data + volume.index(0, j, k);
-          for (std::int64_t i = 0; i < nx; ++i) row[std::size_t(i)] = label(v[i]);
-          std::uint16_t* b = below.data() + j * cx;
-          for (std::int64_t i = 0; i < cx; ++i) b[i] = same(row[std::size_t(i)], row[std::size_t(i + dx)]);
+          for (std::int64_t i = 0; i < nx; ++i) row[i] = label(v[i]);
+          std::uint16_t* b = below + j * cx;
+          for (std::int64_t i = 0; i < cx; ++i) b[i] = same(row[i], row[i + dx]);
         }
-        for (std::int64_t j = 0; j < cy; ++j)
-          for (std::int64_t i = 0; i < cx; ++i)
-            out[std::size_t(j * cx + i)] = same(below[std::size_t(j * cx + i)], below[std::size_t((j + dy) * cx + i)]);
+        for (std::int64_t c = 0; c < cx * cy; ++c) out[c] = same(below[c], below[c + dy * cx]);
       };
       std::int64_t emptyHere = 0;
-      slice(r.begin(), front);
+      slice(r.begin(), front.data());
       for (std::int64_t k = r.begin(); k < r.end(); ++k) {
-        if (dz) slice(k + 1, back);
-        const std::vector<std::uint16_t>& far = dz ? back : front;
+        if (dz) slice(k + 1, back.data());
+        const std::uint16_t* near = front.data();
+        const std::uint16_t* far = dz ? back.data() : near;
+        std::uint16_t* cell = cellBuffer.data();
+        for (std::int64_t c = 0; c < cx * cy; ++c) {
+          cell[c] = same(near[c], far[c]);
+          emptyHere += cell[c] != kVisible;
+        }
         std::uint32_t* words = m_words.data() + k * m_sliceWords;
-        for (std::int64_t j = 0; j < cy; ++j)
-          for (std::int64_t i = 0; i < cx; ++i) {
-            const std::size_t c = std::size_t(j * cx + i);
-            if (same(front[c], far[c]) == kVisible) words[j * m_rowWords + (i >> 5)] |= 1u << (i & 31);
-            else ++emptyHere;
+        for (std::int64_t j = 0; j < cy; ++j) {
+          const std::uint16_t* line = cell + j * cx;
+          for (std::int64_t w = 0; w * 32 < cx; ++w) {
+            const std::int64_t n = std::min<std::int64_t>(32, cx - w * 32);
+            std::uint32_t bits = 0;
+            for (std::int64_t b = 0; b < n; ++b) bits |= std::uint32_t(line[w * 32 + b] == kVisible) << b;
+            words[j * m_rowWords + w] = bits;
           }
+        }
         if (dz) std::swap(front, back);
       }
       empty += emptyHere;
@@ -115,12 +131,22 @@ VoxelCells::VoxelCells(const Volume& volume, const TfTable& table) : m_prefix(ta
   m_emptyFraction = double(empty.load()) / double(cx * cy * cz);
 }
 
-std::shared_ptr<const VoxelCells> voxelCellsOf(const Volume& volume, const TfTable& table) {
+std::shared_ptr<const VoxelCells> voxelCellsOf(const Volume& volume, const TfTable& table, VoxelCellsWhen when) {
   const std::vector<std::uint32_t> prefix = table.opaquePrefix();
-  const std::string key = "voxel cells " + transparencyKey(table, prefix);
+  const std::string transparency = transparencyKey(table, prefix), key = "voxel cells " + transparency;
   if (auto kept = std::static_pointer_cast<const VoxelCells>(VolumeCache::derived(volume, key));
       kept && kept->opaquePrefix() == prefix)
     return kept;
+  if (when == VoxelCellsWhen::IfKept) return nullptr;
+  if (when == VoxelCellsWhen::SecondAsk) {
+    // The first ask leaves the prefix behind; a later one with the same prefix builds.
+    const std::string asked = "voxel cells asked " + transparency;
+    auto before = std::static_pointer_cast<const std::vector<std::uint32_t>>(VolumeCache::derived(volume, asked));
+    if (!before || *before != prefix) {
+      VolumeCache::keep(volume, asked, std::make_shared<const std::vector<std::uint32_t>>(prefix));
+      return nullptr;
+    }
+  }
   auto cells = std::make_shared<const VoxelCells>(volume, table);
   VolumeCache::keep(volume, key, cells, cells->bytes());
   return cells;

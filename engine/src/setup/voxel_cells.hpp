@@ -49,9 +49,17 @@ class VoxelCells {
   double m_emptyFraction = 0;
 };
 
+// When voxel cells are built. They cost a pass over the voxels (about 19 ms for the CT head's
+// 7.4 M voxels and 130 ms for 57 M at 2 threads) and save a tenth of a frame or so, so a frame
+// whose transfer function is new (dragging it changes it every frame) goes without, and the
+// second frame with the same one builds them (SecondAsk). Probes off the image, which ask many
+// times within one frame, only take them where they are kept (IfKept).
+enum class VoxelCellsWhen { SecondAsk, IfKept, Now };
+
 // The voxel cells of `volume` under `table`, kept with the volume (VolumeCache::derived) like
 // emptyCellsOf's: they depend on the table only through where it is transparent and how it maps
-// values to entries, not on its step.
-std::shared_ptr<const VoxelCells> voxelCellsOf(const Volume& volume, const TfTable& table);
+// values to entries, not on its step. Null where `when` does not build them yet.
+std::shared_ptr<const VoxelCells> voxelCellsOf(const Volume& volume, const TfTable& table,
+                                               VoxelCellsWhen when = VoxelCellsWhen::Now);
 
 }  // namespace tilecast::detail
