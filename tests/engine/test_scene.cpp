@@ -114,6 +114,17 @@ TEST_CASE("resolveSettings makes every default concrete from the primary field a
     d.dose.floorPercent = bad;
     CHECK_THROWS_WITH(resolveSettings(d, two, {16, 16}), Catch::Contains("doseFloor"));
   }
+  // Isodose levels: the range the parameter table gives the CLI, the protocol and sessions.
+  for (double level : {1.0, 1000.0}) {
+    RenderSettings d;
+    d.dose.levelsPercent = {level};
+    CHECK_NOTHROW(resolveSettings(d, two, {16, 16}));
+  }
+  for (double bad : {0.5, 1000.5, -5.0, double(NAN)}) {
+    RenderSettings d;
+    d.dose.levelsPercent = {bad};
+    CHECK_THROWS_WITH(resolveSettings(d, two, {16, 16}), Catch::Contains("isodose") && Catch::Contains("1..1000"));
+  }
 }
 
 TEST_CASE("an engine renders its own fields only, with whatever transfer function a request brings",

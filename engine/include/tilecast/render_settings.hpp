@@ -68,7 +68,8 @@ struct DoseRendering {
     Outlines,
   };
   StructureStyle structureStyle = StructureStyle::Surfaces;
-  /// Isodose and Surfaces: the levels, in % of the prescription, ascending (1..kMaxIsodoseLevels).
+  /// Isodose and Surfaces: the levels, in % of the prescription, ascending, each in 1..1000
+  /// (1..kMaxIsodoseLevels of them; the range the parameter table gives the CLI and protocol).
   std::vector<double> levelsPercent{50, 80, 95, 100, 107};
   /// The prescribed dose the percentages refer to, in Gy; 0: the dose field's maximum.
   double prescriptionGy = 0;

@@ -154,9 +154,9 @@ void checkDoseAndRegion(const RenderSettings& s) {
     throw std::invalid_argument("isodose: 1 to " + std::to_string(kMaxIsodoseLevels) + " levels, got " +
                                 std::to_string(d.levelsPercent.size()));
   for (std::size_t i = 0; i < d.levelsPercent.size(); ++i)
-    if (!(d.levelsPercent[i] > 0 && d.levelsPercent[i] <= 1000) ||
+    if (!(d.levelsPercent[i] >= 1 && d.levelsPercent[i] <= 1000) ||
         (i > 0 && !(d.levelsPercent[i] > d.levelsPercent[i - 1])))
-      throw std::invalid_argument("isodose: levels must be ascending percentages in (0, 1000], got " +
+      throw std::invalid_argument("isodose: levels must be ascending percentages in 1..1000, got " +
                                   shortNumber(d.levelsPercent[i]) +
                                   (i > 0 ? " after " + shortNumber(d.levelsPercent[i - 1]) : std::string()));
   if (s.cropped) {
