@@ -7,7 +7,7 @@ the ratio B/A of the medians.
   bench/interleave_render.py OLD_TILECAST NEW_TILECAST [--rounds 9] [--repeat 0] [--data ../shared/data]
                              [--case 'NAME=RENDER ARGS' ...]
 
-With --repeat N each run renders a warm-up frame and N timed ones (a session's steady state, the
+With --repeat N each run renders two warm-up frames and N timed ones (a session's steady state, the
 volume's derived data built) and contributes the median of those N. --case (repeatable) times
 the given render arguments instead of the built-in cases; the samples of both builds are printed
 too, so a change that should take the same samples shows that it does.

@@ -13,6 +13,7 @@ import argparse
 import datetime
 import os
 import re
+import shlex
 import statistics
 import sys
 
@@ -30,14 +31,19 @@ import vtk_peer  # noqa: E402
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--tilecast", required=True, help="the tilecast binary")
-    p.add_argument("--out", required=True, help="folder for peers.md, peers.csv, peers.png")
+    p.add_argument("--out", help="folder for peers.md, peers.csv, peers.png (required but with --print-cases)")
     p.add_argument("--chart", help="where the bar chart goes (default: OUT/peers.png)")
     p.add_argument("--cache", default="/tmp/tilecast-peers", help="folder for volumes, references, images")
     p.add_argument("--rounds", type=int, default=5, help="interleaved rounds (each renderer once a round)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--only", default="", help="run only the scenes whose name contains this")
     p.add_argument("--smoke", action="store_true", help="64x64 images, a small synthetic volume, one round")
+    p.add_argument("--print-cases", action="store_true",
+                   help="print each scene's Tilecast arguments as NAME=ARGS (for bench/interleave_render.py --case) "
+                        "and stop")
     args = p.parse_args()
+    if not args.out and not args.print_cases:
+        p.error("--out is required")
     if args.smoke:
         args.rounds = 1
     return args
@@ -85,6 +91,16 @@ class Peers:
         self.light_option = tc.has_light_option(self.tilecast)
         self.lighting = tc.VTK_DEFAULT_LIGHTING if self.light_option else tc.TILECAST_LIGHTING
         self.lights = None
+
+    def print_cases(self, path, volume_scenes):
+        """NAME=ARGS per scene: what Tilecast is timed with, the volume and threads included."""
+        image = vtk_peer.read_volume(path)
+        views = {kind: vtk_peer.VtkView(kind, image, self.args.threads) for kind in vtk_peer.MAPPERS}
+        for scene in volume_scenes:
+            _, targs = self.prepare(scene, image, views)
+            print(f"{scene.name}={shlex.join([path, *targs, '--threads', str(self.args.threads)])}", flush=True)
+        for view in views.values():
+            view.close()
 
     def run_volume(self, key, path, volume_scenes):
         image = vtk_peer.read_volume(path)
@@ -157,11 +173,16 @@ def main():
     args = parse_args()
     import vtk
     vtk.vtkMultiThreader.SetGlobalMaximumNumberOfThreads(args.threads)
-    header = machine(args)
-    print("\n".join(f"# {k}: {v}" for k, v in header.items()), flush=True)
     peers = Peers(args)
     paths = scenes.volume_paths(args.cache, args.smoke)
     todo = [s for s in scenes.all_scenes(args.smoke) if args.only in s.name]
+    if args.print_cases:
+        for key in dict.fromkeys(s.volume for s in todo):
+            if paths[key] is not None:
+                peers.print_cases(paths[key], [s for s in todo if s.volume == key])
+        return
+    header = machine(args)
+    print("\n".join(f"# {k}: {v}" for k, v in header.items()), flush=True)
     rows = []
     for key in dict.fromkeys(s.volume for s in todo):
         if paths[key] is None:
