@@ -84,12 +84,18 @@ class CellLocator {
   std::int64_t m_last[3] = {0, 0, 0};
 };
 
+// Sample k of a run: o + t·d at t = t0 + (float(k) + 0.5)·step, the arithmetic every kernel mirrors.
+TILECAST_HOT Vec3f runPoint(Vec3f o, Vec3f d, float t0, float step, std::int64_t k) {
+  const float t = t0 + (float(k) + 0.5f) * step;
+  return {o.x + t * d.x, o.y + t * d.y, o.z + t * d.z};
+}
+
 // A run of samples one at a time: what every sampler's run() computes.
 template <class S>
 TILECAST_HOT void runScalar(const S& s, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out) {
   for (int i = 0; i < n; ++i) {
-    const float t = t0 + (float(k0 + i) + 0.5f) * step;
-    out[i] = s.sample(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z);
+    const Vec3f p = runPoint(o, d, t0, step, k0 + i);
+    out[i] = s.sample(p.x, p.y, p.z);
   }
 }
 
@@ -101,12 +107,11 @@ TILECAST_HOT int runVisibleScalar(const S& s, const CellLocator& locator, const 
                                   float t0, float step, std::int64_t k0, int n, std::int32_t* idx, float* out) {
   int q = 0;
   for (int i = 0; i < n; ++i) {
-    const float t = t0 + (float(k0 + i) + 0.5f) * step;
-    const float x = o.x + t * d.x, y = o.y + t * d.y, z = o.z + t * d.z;
-    const CellLocator::Cell c = locator.locate(x, y, z);
+    const Vec3f p = runPoint(o, d, t0, step, k0 + i);
+    const CellLocator::Cell c = locator.locate(p.x, p.y, p.z);
     if (!cells.visible(c.i, c.j, c.k)) continue;
     idx[q] = i;
-    out[q++] = s.sample(x, y, z);
+    out[q++] = s.sample(p.x, p.y, p.z);
   }
   return q;
 }

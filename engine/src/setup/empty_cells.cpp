@@ -83,7 +83,10 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     const TfTable::EntrySpan read = preIntegrated ? table.entriesReadIntegrated(lo, hi) : table.entriesRead(lo, hi);
     TILECAST_DCHECK(0 <= read.first && read.first <= read.last && read.last <= TfTable::kEntries);
     m_entries[std::size_t(c)] = {std::uint16_t(read.first), std::uint16_t(read.last)};
-    if (m_prefix[std::size_t(read.last) + 1] == m_prefix[std::size_t(read.first)]) m_state[std::size_t(c)] = kEmpty;
+    if (m_prefix[std::size_t(read.last) + 1] == m_prefix[std::size_t(read.first)]) {
+      m_state[std::size_t(c)] = kEmpty;
+      ++m_emptyCount;
+    }
   }
   if (!preIntegrated && reach == Reach::Leap) m_reach = leapReach(m_grid, m_state);
 }
@@ -109,6 +112,7 @@ void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
         for (std::int64_t i = first[0]; i <= last[0]; ++i) {
           std::uint8_t& e = m_state[std::size_t(i + m_grid.n[0] * (j + m_grid.n[1] * k))];
           changed |= e != kOverlaid;
+          m_emptyCount -= e == kEmpty;
           e = kOverlaid;
         }
   }

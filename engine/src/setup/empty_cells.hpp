@@ -49,6 +49,8 @@ class EmptyCells {
   const CellGrid& grid() const { return m_grid; }
   std::int64_t cellAt(float x, float y, float z) const { return m_grid.cellAt(x, y, z); }
   bool empty(std::int64_t cell) const { return m_state[std::size_t(cell)] == kEmpty; }
+  // The share of the cells that are empty.
+  double emptyFraction() const { return m_state.empty() ? 0.0 : double(m_emptyCount) / double(m_state.size()); }
   // Per cell, leapReach(): every cell less than reach(c) cells from c on every axis is in c's
   // state (empty, visible, or visible and overlaid), so a ray may cross that cube at once,
   // skipping an empty one (space leaping) or taking a non-empty one's samples as one run.
@@ -71,6 +73,7 @@ class EmptyCells {
   static constexpr std::uint8_t kVisible = 0, kEmpty = 1, kOverlaid = 2;
   CellGrid m_grid;
   std::vector<std::uint8_t> m_state;  // kVisible, kEmpty or kOverlaid
+  std::int64_t m_emptyCount = 0;       // of m_state
   std::vector<std::uint8_t> m_reach;
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()

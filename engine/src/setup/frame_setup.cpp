@@ -202,11 +202,8 @@ std::shared_ptr<const VoxelCells> voxelCellsWorthTesting(const EmptyCells& empty
   constexpr double kWorthIt = 0.05;
   const std::vector<std::uint32_t>& prefix = empty.opaquePrefix();
   if (prefix.back() == prefix.size() - 1) return nullptr;
-  const std::int64_t cells = empty.grid().count();
-  std::int64_t emptyCells = 0;
-  for (std::int64_t c = 0; c < cells; ++c) emptyCells += empty.empty(c);
   auto voxels = voxelCellsOf(volume, table, when);
-  if (!voxels || voxels->emptyFraction() - double(emptyCells) / double(cells) < kWorthIt) return nullptr;
+  if (!voxels || voxels->emptyFraction() - empty.emptyFraction() < kWorthIt) return nullptr;
   return voxels;
 }
 
