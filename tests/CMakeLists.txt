@@ -8,6 +8,7 @@ add_executable(tilecast_tests
   engine/test_volume_io.cpp
   engine/test_sampler.cpp
   engine/test_cell_walk.cpp
+  engine/test_packet.cpp
   engine/test_simd.cpp
   engine/test_ready_heaps.cpp
   engine/test_transfer_function.cpp

@@ -128,6 +128,7 @@ template <bool Shade, class S> struct PrimaryRuns {
 // One sample per segment, at its midpoint. A cell the transfer function makes transparent holds
 // only samples of opacity 0: skipping them changes nothing.
 template <bool Shade> struct CompositeIntegrator {
+  static constexpr bool kShade = Shade;
   template <class S> static PixelResult integrate(const RayMarch<S>& ray) {
     const FrameSetup& f = ray.f;
     const Segments& seg = ray.seg;

@@ -145,6 +145,8 @@ template <class T> class Sampler {
     m_gradientRun = kernels.gradient;
     m_shadeRun = kernels.shade;
     m_runVisible = kernels.sampleVisible;
+    m_packet = kernels.packet;
+    m_shadeLitRun = kernels.shadeLit;
     if (m_run) {
       m_view.data = volume.bytes().data();
       m_view.sy = std::int32_t(m_sy), m_view.sz = std::int32_t(m_sz);
@@ -203,6 +205,11 @@ template <class T> class Sampler {
   }
   // The shading kernel of the chosen instruction set, or nullptr.
   ShadeRunFn shadeKernel() const { return m_shadeRun; }
+  // The packet kernel (PacketAdvanceFn) of the chosen instruction set, or nullptr; the volume as
+  // the kernels read it.
+  PacketAdvanceFn packetKernel() const { return m_packet; }
+  ShadeLitRunFn shadeLitKernel() const { return m_shadeLitRun; }
+  const LinearVolumeView& kernelView() const { return m_view; }
 
   TILECAST_HOT Vec3f gradient(float x, float y, float z) const {
     if (!m_cells.interior(x, y, z)) return centralGradient(*this, x, y, z);
@@ -222,6 +229,8 @@ template <class T> class Sampler {
   GradientRunFn m_gradientRun = nullptr;
   ShadeRunFn m_shadeRun = nullptr;
   SampleVisibleRunFn m_runVisible = nullptr;
+  PacketAdvanceFn m_packet = nullptr;
+  ShadeLitRunFn m_shadeLitRun = nullptr;
   LinearVolumeView m_view;
 };
 

@@ -16,6 +16,7 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 #include <algorithm>
+#include <cmath>
 
 #include "render/simd.hpp"
 
@@ -146,6 +147,144 @@ std::int32_t SampleVisibleRunT(const LinearVolumeView& v, const VoxelCellView& c
   return q;
 }
 
+// A packet of rays, a lane each: see PacketAdvanceFn. kPacketMax lanes make one vector or
+// several, stepped side by side. Each turn, every lane that is not done takes one step: a leap
+// over an empty cube, or one sample. A lane's next sample never waits for this one's value (only
+// the macrocell's code, read where the lane enters a new cube, decides where it goes), so the
+// reads of consecutive turns overlap.
+template <class T> std::int32_t PacketAdvanceT(const PacketView& v, PacketLanes& L) {
+  const DF df;
+  const DI di;
+  const DU du;
+  using MI = hn::Mask<DI>;
+  constexpr std::size_t kLanes = hn::MaxLanes(DF());
+  constexpr int V = int(kPacketMax / kLanes);
+  static_assert(V >= 1 && V * kLanes == kPacketMax);
+  const VI one = hn::Set(di, 1), zeroI = hn::Zero(di);
+  const VF half = hn::Set(df, 0.5f), step = hn::Set(df, v.step), zero = hn::Zero(df), oneF = hn::Set(df, 1.f);
+  const VF cellInv = hn::Set(df, v.cellInvSize), invStep = hn::Set(df, v.invStep), stopBelow = hn::Set(df, v.stopBelow);
+  const VI cellSize = hn::Set(di, v.cellSize), nx = hn::Set(di, v.cells[0]), ny = hn::Set(di, v.cells[1]);
+  const VI rowWords = hn::Set(di, v.voxelCells.rowWords), sliceWords = hn::Set(di, v.voxelCells.sliceWords);
+  const VF tfLo = hn::Set(df, v.tfLo), tfScale = hn::Set(df, v.tfScale), tfTop = hn::Set(df, v.tfLast);
+  const auto* words = reinterpret_cast<const std::int32_t*>(v.voxelCells.words);
+  const auto* leap = reinterpret_cast<const std::int32_t*>(v.leap);
+  // CellGrid::indexOf.
+  auto cellIndex = [&](VF x, std::int32_t n) HWY_ATTR {
+    const VF shifted = hn::Add(x, half);
+    const VF clamped = hn::IfThenElse(hn::Gt(shifted, zero), shifted, zero);  // NaN: cell 0
+    return hn::Min(hn::ConvertTo(di, hn::Mul(clamped, cellInv)), hn::Set(di, n - 1));
+  };
+  // Where the ray leaves the cube of cells less than `reach` from cell c of an axis (+∞ on an
+  // axis it runs parallel to): the face reach cells on, or reach − 1 cells back, as it goes.
+  auto cubeExit = [&](VI c, VI reach, VF o, VF d, VF invD) HWY_ATTR {
+    const auto up = hn::RebindMask(di, hn::Gt(d, zero));
+    const VI face = hn::IfThenElse(up, hn::Add(c, reach), hn::Sub(hn::Add(c, one), reach));
+    const VF t = hn::Mul(hn::Sub(hn::Sub(hn::ConvertTo(df, hn::Mul(face, cellSize)), half), o), invD);
+    return hn::IfThenElse(hn::Eq(d, zero), hn::Set(df, HUGE_VALF), t);
+  };
+  VI k[V], taken[V], runEnd[V];
+  VF tr[V];
+  for (int p = 0; p < V; ++p) {
+    k[p] = hn::Load(di, L.k + p * kLanes);
+    taken[p] = hn::Load(di, L.taken + p * kLanes);
+    runEnd[p] = hn::Load(di, L.runEnd + p * kLanes);
+    tr[p] = hn::Load(df, L.transmission + p * kLanes);
+  }
+  std::int32_t logged = 0;
+  bool anyPending = true;
+  while (anyPending && logged < kPacketLogTurns) {
+    anyPending = false;
+    bool anyVisible = false;
+    for (int p = 0; p < V; ++p) {
+      const std::size_t at = std::size_t(p) * kLanes;
+      const VF ox = hn::Load(df, L.ox + at), oy = hn::Load(df, L.oy + at), oz = hn::Load(df, L.oz + at);
+      const VF dx = hn::Load(df, L.dx + at), dy = hn::Load(df, L.dy + at), dz = hn::Load(df, L.dz + at);
+      const VF t0 = hn::Load(df, L.t0 + at), lastT = hn::Load(df, L.lastT + at);
+      const VI count = hn::Load(di, L.count + at);
+      const MI pending = hn::Lt(k[p], count);
+      const VI next = hn::Add(k[p], one);
+      const VF tRegular = hn::Add(t0, hn::Mul(hn::Add(hn::ConvertTo(df, k[p]), half), step));
+      const VF t = hn::IfThenElse(hn::RebindMask(df, hn::Lt(next, count)), tRegular, lastT);
+      const VF px = hn::Add(ox, hn::Mul(t, dx)), py = hn::Add(oy, hn::Mul(t, dy)), pz = hn::Add(oz, hn::Mul(t, dz));
+      MI sample = pending;
+      if (leap) {
+        // Lanes entering a new cube read its cell's code: an empty cube is leapt over to the first
+        // sample at or after its exit (Segments::firstSampleFrom; the samples before it are in
+        // the cube, and so is sample k); the samples of a cube that is not empty are all taken.
+        const MI enter = hn::AndNot(hn::Lt(k[p], runEnd[p]), pending);
+        if (!hn::AllFalse(di, enter)) {
+          const VI ci = cellIndex(px, v.cells[0]), cj = cellIndex(py, v.cells[1]), ck = cellIndex(pz, v.cells[2]);
+          const VI cell = hn::Add(ci, hn::Mul(nx, hn::Add(cj, hn::Mul(ny, ck))));
+          const VI code = hn::And(hn::GatherOffset(di, leap, hn::IfThenElseZero(enter, cell)), hn::Set(di, 0xFF));
+          const VI reach = hn::And(code, hn::Set(di, 127));
+          const VF invDx = hn::Load(df, L.invDx + at), invDy = hn::Load(df, L.invDy + at), invDz = hn::Load(df, L.invDz + at);
+          const VF exit = hn::Min(cubeExit(ci, reach, ox, dx, invDx),
+                                  hn::Min(cubeExit(cj, reach, oy, dy, invDy), cubeExit(ck, reach, oz, dz, invDz)));
+          const VF kf = hn::Ceil(hn::Sub(hn::Mul(hn::Sub(exit, t0), invStep), half));
+          const VI inside = hn::IfThenElse(hn::RebindMask(di, hn::Gt(kf, zero)), hn::ConvertTo(di, kf), zeroI);
+          const VI atEnd = hn::IfThenElse(hn::RebindMask(di, hn::Ge(lastT, exit)), hn::Sub(count, one), count);
+          VI beyond = hn::IfThenElse(hn::RebindMask(di, hn::Lt(kf, hn::ConvertTo(df, hn::Sub(count, one)))), inside, atEnd);
+          beyond = hn::IfThenElse(hn::RebindMask(di, hn::Eq(exit, exit)), hn::Max(beyond, next), next);
+          const MI empty = hn::And(enter, hn::Ne(hn::And(code, hn::Set(di, 128)), zeroI));
+          k[p] = hn::IfThenElse(empty, beyond, k[p]);
+          runEnd[p] = hn::IfThenElse(hn::AndNot(empty, enter), beyond, runEnd[p]);
+          sample = hn::AndNot(empty, pending);
+        }
+      }
+      taken[p] = hn::Add(taken[p], hn::IfThenElseZero(sample, one));
+      const VI sampled = k[p];
+      MI visible = hn::FirstN(di, 0);
+      if (!hn::AllFalse(di, sample)) {
+        Located c;
+        locate(px, v.volume.max[0], v.volume.last[0], c.ci, c.fx);
+        locate(py, v.volume.max[1], v.volume.last[1], c.cj, c.fy);
+        locate(pz, v.volume.max[2], v.volume.last[2], c.ck, c.fz);
+        MI look = sample;
+        if (words) {
+          const VI word = hn::Add(hn::ShiftRight<5>(c.ci), hn::Add(hn::Mul(c.cj, rowWords), hn::Mul(c.ck, sliceWords)));
+          const auto w = hn::BitCast(du, hn::GatherIndex(di, words, hn::IfThenElseZero(sample, word)));
+          const auto bit = hn::And(hn::Shr(w, hn::BitCast(du, hn::And(c.ci, hn::Set(di, 31)))), hn::Set(du, 1));
+          look = hn::And(sample, hn::RebindMask(di, hn::Ne(bit, hn::Zero(du))));
+        }
+        // The values and opacities, where some lane's voxel cell may be visible.
+        if (!hn::AllFalse(di, look)) {
+          const VF s = trilinearAt<T>(v.volume, c);
+          // The opacity as TfTable::lookup gives it: position(), then entries i and i + 1.
+          const VF x = hn::Mul(hn::Sub(s, tfLo), tfScale);
+          const VF u = hn::IfThenElse(hn::Ge(x, zero), hn::IfThenElse(hn::Lt(x, tfTop), x, tfTop),
+                                      hn::IfThenElse(hn::Lt(x, zero), zero, hn::Set(df, -1.f)));
+          const VI i = hn::ConvertTo(di, u);
+          const VF f = hn::Sub(u, hn::ConvertTo(df, i));
+          const VI entry = hn::IfThenElseZero(look, hn::Add(hn::ShiftLeft<2>(hn::Add(i, one)), hn::Set(di, 3)));
+          const VF a = hn::GatherIndex(df, v.tfEntries, entry);
+          const VF b = hn::GatherIndex(df, v.tfEntries, hn::Add(entry, hn::Set(di, 4)));
+          const VF alpha = hn::Add(a, hn::Mul(f, hn::Sub(b, a)));
+          visible = hn::And(look, hn::RebindMask(di, hn::Gt(alpha, zero)));
+          hn::Store(s, df, L.logValue[logged] + at);
+          tr[p] = hn::IfThenElse(hn::RebindMask(df, visible), hn::Mul(tr[p], hn::Sub(oneF, alpha)), tr[p]);
+        }
+        // Sampled lanes go on to their next sample; those surely ended stop.
+        const MI stop = hn::And(visible, hn::RebindMask(di, hn::Lt(tr[p], stopBelow)));
+        k[p] = hn::IfThenElse(stop, count, hn::IfThenElse(sample, next, k[p]));
+        anyVisible = anyVisible || !hn::AllFalse(di, visible);
+      }
+      hn::Store(hn::VecFromMask(di, visible), di, L.logVisible[logged] + at);
+      hn::Store(sampled, di, L.logK[logged] + at);
+      hn::Store(taken[p], di, L.logTaken[logged] + at);
+      anyPending = anyPending || !hn::AllFalse(di, hn::Lt(k[p], count));
+    }
+    logged += anyVisible ? 1 : 0;
+  }
+  for (int p = 0; p < V; ++p) {
+    const std::size_t at = std::size_t(p) * kLanes;
+    hn::Store(k[p], di, L.k + at);
+    hn::Store(taken[p], di, L.taken + at);
+    hn::Store(runEnd[p], di, L.runEnd + at);
+    hn::Store(tr[p], df, L.transmission + at);
+  }
+  return logged;
+}
+
 // Central-difference gradients at given points, as cellGradient: the difference of the voxels
 // one apart along each axis, interpolated trilinearly. Lanes whose point is not interior (where
 // the scalar code clamps) read a clamped cell's voxels; the caller recomputes them.
@@ -216,9 +355,12 @@ void GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const
 
 // Blinn–Phong with a headlight, as shadeColour for a whole-number shininess: colours r, g, b
 // shaded in place by the gradients gx, gy, gz (index space).
-void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* HWY_RESTRICT gy,
-              const float* HWY_RESTRICT gz, std::int32_t n, float* HWY_RESTRICT r, float* HWY_RESTRICT g,
-              float* HWY_RESTRICT b) {
+// Each sample's light is lx[i], ly[i], lz[i] with kLights, else p.light.
+template <bool kLights>
+HWY_INLINE void ShadeRunT(const ShadeParams& p, const float* HWY_RESTRICT lx, const float* HWY_RESTRICT ly,
+                          const float* HWY_RESTRICT lz, const float* HWY_RESTRICT gx, const float* HWY_RESTRICT gy,
+                          const float* HWY_RESTRICT gz, std::int32_t n, float* HWY_RESTRICT r, float* HWY_RESTRICT g,
+                          float* HWY_RESTRICT b) {
   const DF df;
   const std::int32_t lanes = std::int32_t(hn::Lanes(df));
   auto s = [&](float x) HWY_ATTR { return hn::Set(df, x); };
@@ -233,7 +375,10 @@ void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* H
     const VF len2 = hn::Add(hn::Add(hn::Mul(wx, wx), hn::Mul(wy, wy)), hn::Mul(wz, wz));
     const auto lit = hn::Gt(len2, s(1e-20f));
     const VF inv = hn::Div(one, hn::Sqrt(len2));
-    const VF dot = hn::Add(hn::Add(hn::Mul(wx, s(p.light[0])), hn::Mul(wy, s(p.light[1]))), hn::Mul(wz, s(p.light[2])));
+    const VF lightX = kLights ? hn::LoadU(df, lx + i) : s(p.light[0]);
+    const VF lightY = kLights ? hn::LoadU(df, ly + i) : s(p.light[1]);
+    const VF lightZ = kLights ? hn::LoadU(df, lz + i) : s(p.light[2]);
+    const VF dot = hn::Add(hn::Add(hn::Mul(wx, lightX), hn::Mul(wy, lightY)), hn::Mul(wz, lightZ));
     const VF ndl = hn::IfThenElse(lit, minOf(hn::Abs(hn::Mul(dot, inv)), one), one);
     VF power = one, x = ndl;
     for (int e = p.power; e > 0; e >>= 1) {
@@ -246,6 +391,15 @@ void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* H
     hn::StoreU(minOf(hn::Add(hn::Mul(hn::LoadU(df, g + i), diff), spec), one), df, g + i);
     hn::StoreU(minOf(hn::Add(hn::Mul(hn::LoadU(df, b + i), diff), spec), one), df, b + i);
   }
+}
+
+void ShadeRun(const ShadeParams& p, const float* gx, const float* gy, const float* gz, std::int32_t n, float* r,
+              float* g, float* b) {
+  ShadeRunT<false>(p, nullptr, nullptr, nullptr, gx, gy, gz, n, r, g, b);
+}
+void ShadeLitRun(const ShadeParams& p, const float* lx, const float* ly, const float* lz, const float* gx,
+                 const float* gy, const float* gz, std::int32_t n, float* r, float* g, float* b) {
+  ShadeRunT<true>(p, lx, ly, lz, gx, gy, gz, n, r, g, b);
 }
 
 #define TILECAST_RUN_KERNELS(NAME, T)                                                                                  \
@@ -261,7 +415,8 @@ void ShadeRun(const ShadeParams& p, const float* HWY_RESTRICT gx, const float* H
   void GradientRun##NAME(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs, std::int32_t n, \
                          float* gx, float* gy, float* gz) {                                                         \
     GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                                   \
-  }
+  }                                                                                                                  \
+  std::int32_t PacketAdvance##NAME(const PacketView& v, PacketLanes& lanes) { return PacketAdvanceT<T>(v, lanes); }
 TILECAST_RUN_KERNELS(U8, std::uint8_t)
 TILECAST_RUN_KERNELS(I16, std::int16_t)
 TILECAST_RUN_KERNELS(U16, std::uint16_t)
@@ -296,6 +451,11 @@ HWY_EXPORT(GradientRunI16);
 HWY_EXPORT(GradientRunU16);
 HWY_EXPORT(GradientRunF32);
 HWY_EXPORT(ShadeRun);
+HWY_EXPORT(ShadeLitRun);
+HWY_EXPORT(PacketAdvanceU8);
+HWY_EXPORT(PacketAdvanceI16);
+HWY_EXPORT(PacketAdvanceU16);
+HWY_EXPORT(PacketAdvanceF32);
 
 namespace {
 
@@ -385,25 +545,26 @@ RunKernels runKernels(const Volume& volume) {
   switch (volume.type()) {
     case VoxelType::U8:
       k = {HWY_DISPATCH_TABLE(SampleRunU8)[index], HWY_DISPATCH_TABLE(GradientRunU8)[index], nullptr,
-           HWY_DISPATCH_TABLE(SampleVisibleRunU8)[index]};
+           HWY_DISPATCH_TABLE(SampleVisibleRunU8)[index], HWY_DISPATCH_TABLE(PacketAdvanceU8)[index]};
       break;
     case VoxelType::I16:
       k = {HWY_DISPATCH_TABLE(SampleRunI16)[index], HWY_DISPATCH_TABLE(GradientRunI16)[index], nullptr,
-           HWY_DISPATCH_TABLE(SampleVisibleRunI16)[index]};
+           HWY_DISPATCH_TABLE(SampleVisibleRunI16)[index], HWY_DISPATCH_TABLE(PacketAdvanceI16)[index]};
       break;
     case VoxelType::U16:
       k = {HWY_DISPATCH_TABLE(SampleRunU16)[index], HWY_DISPATCH_TABLE(GradientRunU16)[index], nullptr,
-           HWY_DISPATCH_TABLE(SampleVisibleRunU16)[index]};
+           HWY_DISPATCH_TABLE(SampleVisibleRunU16)[index], HWY_DISPATCH_TABLE(PacketAdvanceU16)[index]};
       break;
     case VoxelType::F32:
       k = {HWY_DISPATCH_TABLE(SampleRunF32)[index], HWY_DISPATCH_TABLE(GradientRunF32)[index], nullptr,
-           HWY_DISPATCH_TABLE(SampleVisibleRunF32)[index]};
+           HWY_DISPATCH_TABLE(SampleVisibleRunF32)[index], HWY_DISPATCH_TABLE(PacketAdvanceF32)[index]};
       break;
   }
   // Gradients read a voxel beyond the cell on every side: only a volume of 4 or more a side has
   // interior points at all.
   if (dims[0] < 4 || dims[1] < 4 || dims[2] < 4) k.gradient = nullptr;
   k.shade = HWY_DISPATCH_TABLE(ShadeRun)[index];
+  k.shadeLit = HWY_DISPATCH_TABLE(ShadeLitRun)[index];
   return k;
 }
 

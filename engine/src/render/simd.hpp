@@ -53,6 +53,66 @@ struct ShadeParams {
 // exactly as shadeColour does one at a time.
 using ShadeRunFn = void (*)(const ShadeParams& p, const float* gx, const float* gy, const float* gz, std::int32_t n,
                             float* r, float* g, float* b);
+// The same with each sample's own light (lx, ly, lz)[i] instead of p.light: samples of several
+// rays of a perspective view.
+using ShadeLitRunFn = void (*)(const ShadeParams& p, const float* lx, const float* ly, const float* lz,
+                               const float* gx, const float* gy, const float* gz, std::int32_t n, float* r, float* g,
+                               float* b);
+
+// Packets of rays, one ray per lane, marched together: what a lane of PacketAdvanceFn reads of
+// the frame. The macrocells' codes and the voxel cells are optional (nullptr: none).
+inline constexpr int kPacketMax = 16;
+// What a call of PacketAdvanceFn logs at most: turns in which some lane had a visible sample.
+inline constexpr int kPacketLogTurns = 16;
+struct PacketView {
+  LinearVolumeView volume;
+  // Per macrocell (EmptyCells::leapCodes): its leap reach (1 … 127), plus 128 where it is empty;
+  // readable 3 bytes past the last cell.
+  const std::uint8_t* leap = nullptr;
+  std::int32_t cellSize = 1, cells[3] = {0, 0, 0};
+  float cellInvSize = 1;
+  VoxelCellView voxelCells;  // words nullptr: none
+  // TfTable's entries from the transparent one kept for NaN on: r, g, b, alpha each.
+  const float* tfEntries = nullptr;
+  float tfLo = 0, tfScale = 0, tfLast = 0;  // TfTable::lo(), scale() and kEntries − 1
+  float step = 1, invStep = 1;  // Segments::step and invStep, the same for every ray of a frame
+  // A lane stops once its transmission, as the kernel estimates it in float, is below this:
+  // 0.9 of the frame's early termination, so that it stops only where the exact transmission
+  // has ended the ray (the estimate's relative error over kMaxSamplesPerPixel samples is under
+  // 4 %); 0 or less: never.
+  float stopBelow = 0;
+};
+
+// The lanes of a packet. Lane j's ray is o + t·d (voxel coordinates); its samples are Segments'
+// (t0 + (k + 0.5)·step for k < count − 1, lastT for the last); k is its next sample to look at,
+// and a lane with k ≥ count is done (set k = count to end one). invD is 1/d, 0 where d is 0.
+struct alignas(64) PacketLanes {
+  float ox[kPacketMax], oy[kPacketMax], oz[kPacketMax];
+  float dx[kPacketMax], dy[kPacketMax], dz[kPacketMax];
+  float invDx[kPacketMax], invDy[kPacketMax], invDz[kPacketMax];
+  float t0[kPacketMax], lastT[kPacketMax];
+  std::int32_t k[kPacketMax], count[kPacketMax];
+  // The kernel's own: where the lane's current cube of cells that are not empty ends (a sample
+  // index; start at 0), its transmission estimate (start at 1), and the samples it has looked at
+  // in such cells.
+  std::int32_t runEnd[kPacketMax];
+  float transmission[kPacketMax];
+  std::int32_t taken[kPacketMax];
+  // The log: in turn t of the call, lane j's sample logK[t][j] (with value logValue[t][j], and
+  // logTaken[t][j] samples looked at so far) is visible where logVisible[t][j] is −1.
+  std::int32_t logVisible[kPacketLogTurns][kPacketMax];
+  std::int32_t logK[kPacketLogTurns][kPacketMax];
+  std::int32_t logTaken[kPacketLogTurns][kPacketMax];
+  float logValue[kPacketLogTurns][kPacketMax];
+};
+
+// Marches every lane that is not done: it leaps over the empty macrocells' cubes
+// (EmptyCells::reach), passes over the samples whose voxel cell is not visible, and logs those
+// that the table makes visible (opacity > 0 before any rescaling of the last sample's), each
+// with its value bit for bit Sampler<T>::sample. It stops once kPacketLogTurns turns are logged
+// or every lane is done, and returns the turns logged. A lane may go on past the sample where
+// its exact transmission ends it, but stops soon after (stopBelow).
+using PacketAdvanceFn = std::int32_t (*)(const PacketView& v, PacketLanes& lanes);
 
 // The kernels for this voxel type and volume on the chosen instruction set; nullptr where the
 // scalar sampler is to be used: the "scalar" target, or a volume the kernel does not take (an x
@@ -63,6 +123,8 @@ struct RunKernels {
   GradientRunFn gradient = nullptr;
   ShadeRunFn shade = nullptr;
   SampleVisibleRunFn sampleVisible = nullptr;
+  PacketAdvanceFn packet = nullptr;
+  ShadeLitRunFn shadeLit = nullptr;
 };
 RunKernels runKernels(const Volume& volume);
 

@@ -2,13 +2,16 @@
 // sampler and integrator fixed at compile time.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "volume/voxel_dispatch.hpp"
 #include "render/integrators.hpp"
+#include "render/packet.hpp"
 #include "render/sampler.hpp"
 #include "tilecast/refinement.hpp"
 #include "volume/volume_cache.hpp"
@@ -56,6 +59,60 @@ TileResult renderTileLevel(const FrameSetup& f, const S& sampler, const TileJob&
   return r;
 }
 
+// The same, a packet of rays at a time (render/packet.hpp): the level's pixels in the same order,
+// each the same bit for bit. A packet takes pixels that lie close together (blocks of 4 columns
+// of 4 rows), whose rays stay close.
+template <bool Shade, class T>
+TileResult renderTileLevelPackets(const FrameSetup& f, const Sampler<T>& sampler, const PacketView& view,
+                                  const TileJob& job, const std::atomic<bool>* cancel) {
+  const float bgR = float(f.background.x), bgG = float(f.background.y), bgB = float(f.background.z);
+  constexpr int kRows = 4, kColumns = 4;
+  struct Pixel {
+    int x, y, slot;
+  };
+  thread_local std::vector<Pixel> group;
+  group.clear();
+  TileResult r;
+  int rows = 0;
+  auto trace = [&] {
+    std::sort(group.begin(), group.end(), [](const Pixel& a, const Pixel& b) {
+      const int ba = a.x / kColumns, bb = b.x / kColumns;
+      return ba != bb ? ba < bb : a.slot < b.slot;
+    });
+    Ray rays[kPacketMax];
+    PixelResult results[kPacketMax];
+    for (std::size_t first = 0; first < group.size(); first += kPacketMax) {
+      const int n = int(std::min<std::size_t>(kPacketMax, group.size() - first));
+      for (int q = 0; q < n; ++q) rays[q] = pixelRay(f, job.x0 + group[first + q].x, job.y0 + group[first + q].y);
+      tracePacket<Shade>(f, sampler, view, rays, n, results);
+      for (int q = 0; q < n; ++q) {
+        const PixelResult& p = results[q];
+        const int slot = group[first + q].slot;
+        const float tr = 1.f - p.a;
+        float* out = job.rgba + 4 * slot;
+        out[0] = p.r + tr * bgR;
+        out[1] = p.g + tr * bgG;
+        out[2] = p.b + tr * bgB;
+        out[3] = p.a;
+        job.value[slot] = p.value;
+        r.rays += p.hit;
+        r.samples += p.samples;
+      }
+    }
+    r.pixels += int(group.size());
+    group.clear();
+    rows = 0;
+  };
+  r.cancelled = !forEachNewRow(job.refinement, job.height, job.level, [&](int ty, int xFirst, int xStep) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) return false;
+    for (int tx = xFirst; tx < job.width; tx += xStep) group.push_back({tx, ty, r.pixels + int(group.size())});
+    if (++rows == kRows) trace();
+    return true;
+  });
+  if (!r.cancelled && !group.empty()) trace();
+  return r;
+}
+
 // fn(sampler, integrator, keepAlive) for the frame's sampler (the primary field's voxel type, in
 // blocks of blockSize³ from the volume's cache or, for blockSize 0, linear) and integrator (the
 // setup's mode); keepAlive owns what the sampler reads. Picked once, at compile time.
@@ -79,6 +136,15 @@ using TileRenderer = std::function<TileResult(const TileJob&, const std::atomic<
 inline TileRenderer makeTileRenderer(const FrameSetup& setup, const Volume& volume, int blockSize) {
   return withFrameSampler(setup, volume, blockSize, [&setup](auto sampler, auto integrator, auto keepAlive) {
     using I = decltype(integrator);
+    using S = decltype(sampler);
+    if constexpr (kPacketCapable<I, S>) {
+      if (sampler.packetKernel() && packetsPay(setup)) {
+        const PacketView view = packetView(setup, sampler.kernelView());
+        return TileRenderer([&setup, sampler, view](const TileJob& job, const std::atomic<bool>* cancel) {
+          return renderTileLevelPackets<I::kShade>(setup, sampler, view, job, cancel);
+        });
+      }
+    }
     return TileRenderer([&setup, sampler, keepAlive](const TileJob& job, const std::atomic<bool>* cancel) {
       return renderTileLevel<I>(setup, sampler, job, cancel);
     });

@@ -89,6 +89,13 @@ EmptyCells::EmptyCells(const Macrocells& cells, const TfTable& table, bool preIn
     }
   }
   if (!preIntegrated && reach == Reach::Leap) m_reach = leapReach(m_grid, m_state);
+  makeLeapCodes();
+}
+
+void EmptyCells::makeLeapCodes() {
+  m_leapCodes.assign(m_state.size() + 3, 0);
+  for (std::size_t c = 0; c < m_state.size(); ++c)
+    m_leapCodes[c] = std::uint8_t((m_reach.empty() ? 1 : std::clamp<int>(m_reach[c], 1, 127)) | (m_state[c] == kEmpty ? 128 : 0));
 }
 
 void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
@@ -117,6 +124,7 @@ void EmptyCells::keepVisible(std::span<const Bounds3> boxes) {
         }
   }
   if (changed && !m_reach.empty()) m_reach = leapReach(m_grid, m_state);
+  if (changed) makeLeapCodes();
 }
 
 std::string transparencyKey(const TfTable& table, const std::vector<std::uint32_t>& prefix) {

@@ -57,6 +57,9 @@ class EmptyCells {
   // Point-sampled classification only (empty for pre-integration and Reach::None).
   static constexpr int kMaxReach = 255;
   const std::uint8_t* reach() const { return m_reach.data(); }
+  // Per cell, its reach (1 without one; at most 127), plus 128 where it is empty, with 3 bytes of
+  // padding after the last: what packets of rays read (PacketView::leap).
+  const std::uint8_t* leapCodes() const { return m_leapCodes.data(); }
   // TfTable::opaquePrefix() of the table the cells were classified with.
   const std::vector<std::uint32_t>& opaquePrefix() const { return m_prefix; }
   // Whether the transfer function is transparent over both cells' ranges and everything between
@@ -75,6 +78,8 @@ class EmptyCells {
   std::vector<std::uint8_t> m_state;  // kVisible, kEmpty or kOverlaid
   std::int64_t m_emptyCount = 0;       // of m_state
   std::vector<std::uint8_t> m_reach;
+  std::vector<std::uint8_t> m_leapCodes;
+  void makeLeapCodes();
   std::vector<Entries> m_entries;
   std::vector<std::uint32_t> m_prefix;  // TfTable::opaquePrefix()
 };

@@ -68,6 +68,9 @@ class TfTable {
   float lo() const { return m_lo; }
   float scale() const { return m_scale; }
   const TfEntry& entry(int i) const { return table()[i]; }
+  // The entries as lookup() reads them, from the transparent one kept for NaN (entry −1) to the
+  // copy of the last (entry kEntries).
+  const TfEntry* rawEntries() const { return m_entries.data(); }
   // The entry a lookup of v starts from (clamped like lookup()).
   int indexOf(float v) const {
     const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));
