@@ -84,7 +84,11 @@ TileResult renderTileLevelPackets(const FrameSetup& f, const Sampler<T>& sampler
     for (std::size_t first = 0; first < group.size(); first += kPacketMax) {
       const int n = int(std::min<std::size_t>(kPacketMax, group.size() - first));
       for (int q = 0; q < n; ++q) rays[q] = pixelRay(f, job.x0 + group[first + q].x, job.y0 + group[first + q].y);
-      tracePacket<Shade>(f, sampler, view, rays, n, results);
+      // A packet's turns cost the same however few of its lanes are used: a few rays (the coarse
+      // levels' sparse pixels, a group's remainder) go one at a time.
+      if (n >= kPacketMax / 2) tracePacket<Shade>(f, sampler, view, rays, n, results);
+      else
+        for (int q = 0; q < n; ++q) results[q] = tracePixel<CompositeIntegrator<Shade>>(f, sampler, rays[q]);
       for (int q = 0; q < n; ++q) {
         const PixelResult& p = results[q];
         const int slot = group[first + q].slot;
