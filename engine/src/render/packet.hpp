@@ -104,14 +104,7 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
   // Shading as RayMarch::shadeAll does it, a vector at a time where the CPU has the
   // instructions, with each term's own light: bit for bit shadeColour.
   const ShadeLitRunFn shadeKernel = f.shininessPower >= 0 ? sampler.shadeLitKernel() : nullptr;
-  ShadeParams params;
-  if (Shade && shadeKernel) {
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < 3; ++c) params.m[a][c] = f.worldGradientFromVoxel.m[a][c];
-    params.light[0] = params.light[1] = params.light[2] = 0.f;
-    params.ka = float(f.lighting.ambient), params.kd = float(f.lighting.diffuse), params.ks = float(f.lighting.specular);
-    params.power = f.shininessPower;
-  }
+  const ShadeParams params = shadeParamsOf(f, {0.f, 0.f, 0.f});  // each term's light instead
   auto addTerms = [&] {
     if constexpr (Shade) {
       float gx[kSampleRunCapacity], gy[kSampleRunCapacity], gz[kSampleRunCapacity];

@@ -60,6 +60,17 @@ inline Segments makeSegments(Interval in, float stepMm) {
   return s;
 }
 
+// The shading kernels' parameters (ShadeRunFn) for a frame whose shininess is a whole number.
+inline ShadeParams shadeParamsOf(const FrameSetup& f, Vec3f light) {
+  ShadeParams p;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) p.m[a][c] = f.worldGradientFromVoxel.m[a][c];
+  p.light[0] = light.x, p.light[1] = light.y, p.light[2] = light.z;
+  p.ka = float(f.lighting.ambient), p.kd = float(f.lighting.diffuse), p.ks = float(f.lighting.specular);
+  p.power = f.shininessPower;
+  return p;
+}
+
 // A ray clipped to the primary field's cell box, in voxel coordinates, with its sampler. The float
 // part of the ray starts at its entry point, computed in double: measured from a far eye, t and
 // the origin would be large and their float sum would lose the sample's position (a camera 10^7
@@ -111,13 +122,7 @@ template <class S> struct RayMarch {
     sampler.gradients(xs, ys, zs, m, gx, gy, gz);
     const ShadeRunFn kernel = sampler.shadeKernel();
     if (kernel && f.shininessPower >= 0) {
-      ShadeParams p;
-      for (int a = 0; a < 3; ++a)
-        for (int c = 0; c < 3; ++c) p.m[a][c] = f.worldGradientFromVoxel.m[a][c];
-      p.light[0] = light.x, p.light[1] = light.y, p.light[2] = light.z;
-      p.ka = float(f.lighting.ambient), p.kd = float(f.lighting.diffuse), p.ks = float(f.lighting.specular);
-      p.power = f.shininessPower;
-      kernel(p, gx, gy, gz, m, r, g, b);
+      kernel(shadeParamsOf(f, light), gx, gy, gz, m, r, g, b);
       return;
     }
     for (int j = 0; j < m; ++j) {
