@@ -6,6 +6,7 @@
 // bit, whatever rays share its packet.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <limits>
 
@@ -133,12 +134,14 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
   };
   const PacketAdvanceFn advance = sampler.packetKernel();
   const double ert = double(f.ertTransmission);
+  static_assert(kPacketMax < 32);
+  std::uint32_t going = (1u << n) - 1;  // the lanes not yet ended
   for (;;) {
     const int turns = advance(view, L);
     for (int t = 0; t < turns; ++t) {
       if (m > kSampleRunMax - kPacketMax) addTerms();
-      for (int j = 0; j < n; ++j) {
-        if (!L.logVisible[t][j] || ended[j]) continue;
+      for (std::uint32_t lanes = L.logVisible[t] & going; lanes != 0; lanes &= lanes - 1) {
+        const int j = std::countr_zero(lanes);
         const std::int64_t k = L.logK[t][j];
         TfEntry e = f.table.lookup(L.logValue[t][j]);
         if (k + 1 == seg[j].count) e.alpha = rescaleAlpha(e.alpha, seg[j].lastLen / seg[j].step);
@@ -154,6 +157,7 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
         a.tr *= 1.0 - double(e.alpha);
         if (!(a.tr > ert)) {  // opaque enough: the ray ends here
           ended[j] = true;
+          going &= ~(1u << j);
           taken[j] = L.logTaken[t][j];
           L.k[j] = L.count[j];
         }

@@ -194,7 +194,7 @@ template <class T> std::int32_t PacketAdvanceT(const PacketView& v, PacketLanes&
   bool anyPending = true;
   while (anyPending && logged < kPacketLogTurns) {
     anyPending = false;
-    bool anyVisible = false;
+    std::uint32_t visibleLanes = 0;
     for (int p = 0; p < V; ++p) {
       const std::size_t at = std::size_t(p) * kLanes;
       const VF ox = hn::Load(df, L.ox + at), oy = hn::Load(df, L.oy + at), oz = hn::Load(df, L.oz + at);
@@ -266,14 +266,16 @@ template <class T> std::int32_t PacketAdvanceT(const PacketView& v, PacketLanes&
         // Sampled lanes go on to their next sample; those surely ended stop.
         const MI stop = hn::And(visible, hn::RebindMask(di, hn::Lt(tr[p], stopBelow)));
         k[p] = hn::IfThenElse(stop, count, hn::IfThenElse(sample, next, k[p]));
-        anyVisible = anyVisible || !hn::AllFalse(di, visible);
+        std::uint8_t bits[8] = {};
+        hn::StoreMaskBits(di, visible, bits);
+        visibleLanes |= (std::uint32_t(bits[0]) | std::uint32_t(bits[1]) << 8) << at;
       }
-      hn::Store(hn::VecFromMask(di, visible), di, L.logVisible[logged] + at);
       hn::Store(sampled, di, L.logK[logged] + at);
       hn::Store(taken[p], di, L.logTaken[logged] + at);
       anyPending = anyPending || !hn::AllFalse(di, hn::Lt(k[p], count));
     }
-    logged += anyVisible ? 1 : 0;
+    L.logVisible[logged] = visibleLanes;
+    logged += visibleLanes != 0 ? 1 : 0;
   }
   for (int p = 0; p < V; ++p) {
     const std::size_t at = std::size_t(p) * kLanes;

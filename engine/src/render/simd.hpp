@@ -99,8 +99,8 @@ struct alignas(64) PacketLanes {
   float transmission[kPacketMax];
   std::int32_t taken[kPacketMax];
   // The log: in turn t of the call, lane j's sample logK[t][j] (with value logValue[t][j], and
-  // logTaken[t][j] samples looked at so far) is visible where logVisible[t][j] is −1.
-  std::int32_t logVisible[kPacketLogTurns][kPacketMax];
+  // logTaken[t][j] samples looked at so far) is visible where bit j of logVisible[t] is set.
+  std::uint32_t logVisible[kPacketLogTurns];
   std::int32_t logK[kPacketLogTurns][kPacketMax];
   std::int32_t logTaken[kPacketLogTurns][kPacketMax];
   float logValue[kPacketLogTurns][kPacketMax];

@@ -70,15 +70,20 @@ TileResult renderTileLevelPackets(const FrameSetup& f, const Sampler<T>& sampler
   struct Pixel {
     int x, y, slot;
   };
-  thread_local std::vector<Pixel> group;
+  thread_local std::vector<Pixel> group, byBlock;
+  thread_local std::vector<int> blockStart;
   group.clear();
   TileResult r;
   int rows = 0;
+  const int blocks = (job.width + kColumns - 1) / kColumns;
   auto trace = [&] {
-    std::sort(group.begin(), group.end(), [](const Pixel& a, const Pixel& b) {
-      const int ba = a.x / kColumns, bb = b.x / kColumns;
-      return ba != bb ? ba < bb : a.slot < b.slot;
-    });
+    // The rows' pixels by block of columns, each block's in the order they came (a counting sort).
+    blockStart.assign(std::size_t(blocks) + 1, 0);
+    for (const Pixel& p : group) ++blockStart[std::size_t(p.x / kColumns) + 1];
+    for (int b = 0; b < blocks; ++b) blockStart[std::size_t(b) + 1] += blockStart[std::size_t(b)];
+    byBlock.resize(group.size());
+    for (const Pixel& p : group) byBlock[std::size_t(blockStart[std::size_t(p.x / kColumns)]++)] = p;
+    group.swap(byBlock);
     Ray rays[kPacketMax];
     PixelResult results[kPacketMax];
     for (std::size_t first = 0; first < group.size(); first += kPacketMax) {
