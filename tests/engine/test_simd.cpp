@@ -51,7 +51,7 @@ Volume texturedVolume(std::array<std::int64_t, 3> dims, VoxelType type, std::uin
 struct Case {
   const char* name;
   RenderSettings settings;
-  std::string preset;  // empty: the default transfer function
+  std::string preset;  // empty: the default transfer function; "visible": no value transparent
 };
 
 std::vector<Case> cases() {
@@ -67,6 +67,8 @@ std::vector<Case> cases() {
   add("composite, unshaded", [](RenderSettings& s) { s.shade = false; });
   add("composite, glass, no termination", [](RenderSettings& s) { s.ertAlpha = 1; }, "ct-glass");
   add("composite, bone (voxel cells)", [](RenderSettings&) {}, "ct-bone");
+  add("composite, every value visible (values with gradients)", [](RenderSettings&) {}, "visible");
+  add("composite, every value visible, last sample short", [](RenderSettings& s) { s.stepMm = 0.93; }, "visible");
   add("composite, bone, unshaded", [](RenderSettings& s) { s.shade = false; }, "ct-bone");
   add("composite, shininess 7.5 (powf)", [](RenderSettings& s) { s.lighting.shininess = 7.5; });
   add("composite, quality-chosen step", [](RenderSettings& s) { s.stepMm = 0; });
@@ -81,8 +83,11 @@ std::vector<Case> cases() {
 Image renderWith(const std::string& target, const Volume& v, const Case& c, const Camera& camera) {
   setSimdTarget(target);
   auto shared = std::make_shared<const Volume>(v);
-  TransferFunction tf = c.preset.empty() ? defaultTransferFunction(v)
-                                         : presetTransferFunction(c.preset, v.range(), guessHuOffset(v));
+  const ValueRange r = v.range();
+  TransferFunction tf = c.preset.empty()       ? defaultTransferFunction(v)
+                        : c.preset == "visible" ? TransferFunction({{r.lo, {0.9, 0.5, 0.3}}, {r.hi, {1, 1, 0.9}}},
+                                                                   {{r.lo, 0.02}, {r.hi, 0.4}})
+                                                : presetTransferFunction(c.preset, r, guessHuOffset(v));
   RenderSettings s = c.settings;
   if (s.mode == BlendMode::Iso) s.isoValue = 0.5 * (v.range().lo + v.range().hi);
   return render(Scene::single(shared, tf), camera, s, {48, 40});

@@ -60,9 +60,18 @@ template <bool Shade, class S> struct PrimaryRuns {
     const double ert = double(f.ertTransmission);
     // The samples that may be visible (the others have opacity 0): sample k + at[j] has values[j].
     std::int32_t at[kSampleRunCapacity];
-    const int q = ray.visibleValuesAt(k, n, at, values);
     if constexpr (Shade) {
-      // Classified first, then the gradients of the visible samples a vector at a time.
+      // Classified first, then the gradients of the visible samples a vector at a time; where
+      // every sample is visible, the gradients of all are read with the values.
+      float gxs[kSampleRunCapacity], gys[kSampleRunCapacity], gzs[kSampleRunCapacity];
+      const bool withValues = f.gradientsWithValues;
+      int q = n;
+      if (withValues) {
+        ray.valuesAndGradientsAt(k, n, values, gxs, gys, gzs);
+        for (int j = 0; j < n; ++j) at[j] = j;
+      } else {
+        q = ray.visibleValuesAt(k, n, at, values);
+      }
       TfEntry te[kSampleRunMax];
       int visible[kSampleRunMax], m = 0;
       for (int j = 0; j < q; ++j) {
@@ -85,8 +94,10 @@ template <bool Shade, class S> struct PrimaryRuns {
       for (int v = 0; v < m; ++v) {
         const int j = visible[v];
         offsets[v] = at[j], r[v] = te[j].r, g[v] = te[j].g, bl[v] = te[j].b;
+        if (withValues) gxs[v] = gxs[j], gys[v] = gys[j], gzs[v] = gzs[j];  // j ≥ v: in place
       }
-      if (m > 0) ray.shadeAll(k, offsets, m, r, g, bl);
+      if (m > 0 && withValues) ray.shadeBy(gxs, gys, gzs, m, r, g, bl);
+      else if (m > 0) ray.shadeAll(k, offsets, m, r, g, bl);
       for (int v = 0; v < m; ++v) {
         if (!acc.add(te[visible[v]].alpha, {r[v], g[v], bl[v]}, ert)) {
           taken += std::uint32_t(offsets[v] + 1);  // the samples up to the one that ended the ray
@@ -96,6 +107,7 @@ template <bool Shade, class S> struct PrimaryRuns {
       taken += std::uint32_t(n);
       return true;
     }
+    const int q = ray.visibleValuesAt(k, n, at, values);
     for (int j = 0; j < q; ++j) {
       const TfEntry te = f.table.lookup(values[j]);
       float a = te.alpha;

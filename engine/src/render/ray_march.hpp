@@ -95,6 +95,18 @@ template <class S> struct RayMarch {
     if (regular > 0) sampler.run(o, d, seg.t0, seg.step, k, regular, out);
     for (int i = regular; i < n; ++i) out[i] = valueAt(seg.tAt(k + i));
   }
+  // valuesAt(k, n, out), and (gx, gy, gz)[i] the gradient at sample k + i (arrays of
+  // kSampleRunCapacity floats), from one read of the voxels where the sampler can.
+  TILECAST_HOT void valuesAndGradientsAt(std::int64_t k, int n, float* out, float* gx, float* gy, float* gz) const {
+    const int regular = int(std::clamp<std::int64_t>(seg.count - 1 - k, 0, n));
+    if (regular > 0) sampler.valuesAndGradients(o, d, seg.t0, seg.step, k, regular, out, gx, gy, gz);
+    for (int i = regular; i < n; ++i) {
+      const Vec3f p = at(seg.tAt(k + i));
+      out[i] = sampler.sample(p.x, p.y, p.z);
+      const Vec3f g = sampler.gradient(p.x, p.y, p.z);
+      gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+    }
+  }
   // Samples of [k, k + n) in order, among them every one that may be visible under the frame's
   // voxel cells (all of them without): idx[q] = i and out[q] = valueAt(seg.tAt(k + i)), for q
   // below the count returned (idx and out: kSampleRunCapacity values). The others have opacity 0.
@@ -120,6 +132,11 @@ template <class S> struct RayMarch {
     }
     float gx[kSampleRunCapacity], gy[kSampleRunCapacity], gz[kSampleRunCapacity];
     sampler.gradients(xs, ys, zs, m, gx, gy, gz);
+    shadeBy(gx, gy, gz, m, r, g, b);
+  }
+  // The same with the samples' gradients given.
+  TILECAST_HOT void shadeBy(const float* gx, const float* gy, const float* gz, int m, float* r, float* g,
+                            float* b) const {
     const ShadeRunFn kernel = sampler.shadeKernel();
     if (kernel && f.shininessPower >= 0) {
       kernel(shadeParamsOf(f, light), gx, gy, gz, m, r, g, b);

@@ -116,6 +116,18 @@ TILECAST_HOT int runVisibleScalar(const S& s, const CellLocator& locator, const 
   return q;
 }
 
+// The samples of a run with their gradients, one at a time (the samplers' valuesAndGradients()).
+template <class S>
+TILECAST_HOT void valuesAndGradientsScalar(const S& s, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n,
+                                           float* out, float* gx, float* gy, float* gz) {
+  for (int i = 0; i < n; ++i) {
+    const Vec3f p = runPoint(o, d, t0, step, k0 + i);
+    out[i] = s.sample(p.x, p.y, p.z);
+    const Vec3f g = s.gradient(p.x, p.y, p.z);
+    gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+  }
+}
+
 // Gradients one at a time.
 template <class S>
 TILECAST_HOT void gradientsScalar(const S& s, const float* xs, const float* ys, const float* zs, int n, float* gx,
@@ -147,6 +159,7 @@ template <class T> class Sampler {
     m_runVisible = kernels.sampleVisible;
     m_packet = kernels.packet;
     m_shadeLitRun = kernels.shadeLit;
+    m_valueGradientRun = kernels.valueGradient;
     if (m_run) {
       m_view.data = volume.bytes().data();
       m_view.sy = std::int32_t(m_sy), m_view.sz = std::int32_t(m_sz);
@@ -203,6 +216,24 @@ template <class T> class Sampler {
         gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
       }
   }
+  // A run's samples, as run() gives them, and their gradients, as gradients() gives them (arrays
+  // of kSampleRunCapacity floats): with SIMD where the CPU has it, from one read of the voxels.
+  TILECAST_HOT void valuesAndGradients(Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out,
+                                       float* gx, float* gy, float* gz) const {
+    if (!m_valueGradientRun) {
+      valuesAndGradientsScalar(*this, o, d, t0, step, k0, n, out, gx, gy, gz);
+      return;
+    }
+    const float ov[3] = {o.x, o.y, o.z}, dv[3] = {d.x, d.y, d.z};
+    m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
+    for (int i = 0; i < n; ++i) {
+      const Vec3f p = runPoint(o, d, t0, step, k0 + i);
+      if (m_cells.interior(p.x, p.y, p.z)) continue;
+      out[i] = sample(p.x, p.y, p.z);
+      const Vec3f g = centralGradient(*this, p.x, p.y, p.z);
+      gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+    }
+  }
   // The shading kernel of the chosen instruction set, or nullptr.
   ShadeRunFn shadeKernel() const { return m_shadeRun; }
   // The packet kernel (PacketAdvanceFn) of the chosen instruction set, or nullptr; the volume as
@@ -231,6 +262,7 @@ template <class T> class Sampler {
   SampleVisibleRunFn m_runVisible = nullptr;
   PacketAdvanceFn m_packet = nullptr;
   ShadeLitRunFn m_shadeLitRun = nullptr;
+  ValueGradientRunFn m_valueGradientRun = nullptr;
   LinearVolumeView m_view;
 };
 
@@ -261,6 +293,10 @@ template <class T> class BlockedSampler {
   }
   TILECAST_HOT void gradients(float* xs, float* ys, float* zs, int n, float* gx, float* gy, float* gz) const {
     gradientsScalar(*this, xs, ys, zs, n, gx, gy, gz);
+  }
+  TILECAST_HOT void valuesAndGradients(Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n, float* out,
+                                       float* gx, float* gy, float* gz) const {
+    valuesAndGradientsScalar(*this, o, d, t0, step, k0, n, out, gx, gy, gz);
   }
   ShadeRunFn shadeKernel() const { return nullptr; }
 

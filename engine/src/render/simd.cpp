@@ -287,71 +287,106 @@ template <class T> std::int32_t PacketAdvanceT(const PacketView& v, PacketLanes&
   return logged;
 }
 
-// Central-difference gradients at given points, as cellGradient: the difference of the voxels
-// one apart along each axis, interpolated trilinearly. Lanes whose point is not interior (where
-// the scalar code clamps) read a clamped cell's voxels; the caller recomputes them.
+// Central-difference gradients at points (x, y, z), as cellGradient: the difference of the
+// voxels one apart along each axis, interpolated trilinearly; with `value`, also the trilinear
+// sample there, from the cell's own eight voxels among those read, as trilinearAt gives it. Lanes
+// whose point is not interior (where the scalar code clamps) read a clamped cell's voxels; the
+// caller recomputes them.
+template <class T>
+HWY_INLINE void gradientAt(const LinearVolumeView& v, VF x, VF y, VF z, VF& gx, VF& gy, VF& gz, VF* value) {
+  const DF df;
+  const DI di;
+  const VI one = hn::Set(di, 1), sy = hn::Set(di, v.sy), sz = hn::Set(di, v.sz);
+  const VF halfF = hn::Set(df, 0.5f);
+  // A coordinate's cell, kept 1 … dims − 3 so that every voxel read is in the volume.
+  auto cellOf = [&](VF p, std::int32_t inner, VI& c, VF& frac) HWY_ATTR {
+    c = hn::Min(hn::Max(hn::ConvertTo(di, hn::Max(p, hn::Zero(df))), one), hn::Set(di, inner));
+    frac = hn::Sub(p, hn::ConvertTo(df, c));
+  };
+  VI ci, cj, ck;
+  VF fx, fy, fz;
+  cellOf(x, v.last[0] - 1, ci, fx);
+  cellOf(y, v.last[1] - 1, cj, fy);
+  cellOf(z, v.last[2] - 1, ck, fz);
+  const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, sy), hn::Mul(ck, sz)));
+  // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2).
+  auto row = [&](std::int32_t b, std::int32_t c, VF& m1, VF& p0, VF& p1, VF& p2) HWY_ATTR {
+    const VI r = hn::Add(at, hn::Set(di, b * v.sy + c * v.sz));
+    edge<T>(v, hn::Sub(r, one), m1, p0);
+    edge<T>(v, hn::Add(r, one), p1, p2);
+  };
+  auto pair = [&](std::int32_t b, std::int32_t c, VF& p0, VF& p1) HWY_ATTR {
+    edge<T>(v, hn::Add(at, hn::Set(di, b * v.sy + c * v.sz)), p0, p1);
+  };
+  // v(a, b, c) for a, b, c in 0 … 1, with the x neighbours −1 and 2 of those rows.
+  VF m[2][2], x0[2][2], x1[2][2], x2[2][2];
+  for (int b = 0; b < 2; ++b)
+    for (int c = 0; c < 2; ++c) row(b, c, m[b][c], x0[b][c], x1[b][c], x2[b][c]);
+  // The y neighbours −1 and 2 and the z neighbours −1 and 2 of the cell's voxels.
+  VF ym[2][2], yp[2][2], zm[2][2], zp[2][2];  // [c][a] for y, [b][a] for z
+  for (int c = 0; c < 2; ++c) {
+    pair(-1, c, ym[c][0], ym[c][1]);
+    pair(2, c, yp[c][0], yp[c][1]);
+  }
+  for (int b = 0; b < 2; ++b) {
+    pair(b, -1, zm[b][0], zm[b][1]);
+    pair(b, 2, zp[b][0], zp[b][1]);
+  }
+  auto vox = [&](int a, int b, int c) HWY_ATTR { return a == 0 ? x0[b][c] : x1[b][c]; };
+  auto dx = [&](int a, int b, int c) HWY_ATTR {
+    return hn::Mul(halfF, hn::Sub(a == 0 ? x1[b][c] : x2[b][c], a == 0 ? m[b][c] : x0[b][c]));
+  };
+  auto dy = [&](int a, int b, int c) HWY_ATTR {
+    return hn::Mul(halfF, hn::Sub(b == 0 ? vox(a, 1, c) : yp[c][a], b == 0 ? ym[c][a] : vox(a, 0, c)));
+  };
+  auto dz = [&](int a, int b, int c) HWY_ATTR {
+    return hn::Mul(halfF, hn::Sub(c == 0 ? vox(a, b, 1) : zp[b][a], c == 0 ? zm[b][a] : vox(a, b, 0)));
+  };
+  auto tri = [&](auto&& f) HWY_ATTR {
+    const VF c00 = lerp(f(0, 0, 0), f(1, 0, 0), fx), c10 = lerp(f(0, 1, 0), f(1, 1, 0), fx);
+    const VF c01 = lerp(f(0, 0, 1), f(1, 0, 1), fx), c11 = lerp(f(0, 1, 1), f(1, 1, 1), fx);
+    return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+  };
+  gx = tri(dx);
+  gy = tri(dy);
+  gz = tri(dz);
+  if (value) *value = tri(vox);
+}
+
 template <class T>
 void GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const float* HWY_RESTRICT ys,
                   const float* HWY_RESTRICT zs, std::int32_t n, float* HWY_RESTRICT gx, float* HWY_RESTRICT gy,
                   float* HWY_RESTRICT gz) {
   const DF df;
+  const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  for (std::int32_t i = 0; i < n; i += lanes) {
+    VF x, y, z;
+    gradientAt<T>(v, hn::LoadU(df, xs + i), hn::LoadU(df, ys + i), hn::LoadU(df, zs + i), x, y, z, nullptr);
+    hn::StoreU(x, df, gx + i);
+    hn::StoreU(y, df, gy + i);
+    hn::StoreU(z, df, gz + i);
+  }
+}
+
+// The samples of a run (SampleRunT's points) with their gradients: one read of the voxels for both.
+template <class T>
+void ValueGradientRunT(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
+                       std::int32_t k0, std::int32_t n, float* HWY_RESTRICT out, float* HWY_RESTRICT gx,
+                       float* HWY_RESTRICT gy, float* HWY_RESTRICT gz) {
+  const DF df;
   const DI di;
   const std::int32_t lanes = std::int32_t(hn::Lanes(df));
-  const VI one = hn::Set(di, 1), sy = hn::Set(di, v.sy), sz = hn::Set(di, v.sz);
-  const VF halfF = hn::Set(df, 0.5f);
-  // A coordinate's cell, kept 1 … dims − 3 so that every voxel read is in the volume.
-  auto cellOf = [&](VF x, std::int32_t inner, VI& c, VF& frac) HWY_ATTR {
-    c = hn::Min(hn::Max(hn::ConvertTo(di, hn::Max(x, hn::Zero(df))), one), hn::Set(di, inner));
-    frac = hn::Sub(x, hn::ConvertTo(df, c));
-  };
+  const VF ox = hn::Set(df, o[0]), oy = hn::Set(df, o[1]), oz = hn::Set(df, o[2]);
+  const VF dx = hn::Set(df, d[0]), dy = hn::Set(df, d[1]), dz = hn::Set(df, d[2]);
   for (std::int32_t i = 0; i < n; i += lanes) {
-    VI ci, cj, ck;
-    VF fx, fy, fz;
-    cellOf(hn::LoadU(df, xs + i), v.last[0] - 1, ci, fx);
-    cellOf(hn::LoadU(df, ys + i), v.last[1] - 1, cj, fy);
-    cellOf(hn::LoadU(df, zs + i), v.last[2] - 1, ck, fz);
-    const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, sy), hn::Mul(ck, sz)));
-    // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2).
-    auto row = [&](std::int32_t b, std::int32_t c, VF& m1, VF& p0, VF& p1, VF& p2) HWY_ATTR {
-      const VI r = hn::Add(at, hn::Set(di, b * v.sy + c * v.sz));
-      edge<T>(v, hn::Sub(r, one), m1, p0);
-      edge<T>(v, hn::Add(r, one), p1, p2);
-    };
-    auto pair = [&](std::int32_t b, std::int32_t c, VF& p0, VF& p1) HWY_ATTR {
-      edge<T>(v, hn::Add(at, hn::Set(di, b * v.sy + c * v.sz)), p0, p1);
-    };
-    // v(a, b, c) for a, b, c in 0 … 1, with the x neighbours −1 and 2 of those rows.
-    VF m[2][2], x0[2][2], x1[2][2], x2[2][2];
-    for (int b = 0; b < 2; ++b)
-      for (int c = 0; c < 2; ++c) row(b, c, m[b][c], x0[b][c], x1[b][c], x2[b][c]);
-    // The y neighbours −1 and 2 and the z neighbours −1 and 2 of the cell's voxels.
-    VF ym[2][2], yp[2][2], zm[2][2], zp[2][2];  // [c][a] for y, [b][a] for z
-    for (int c = 0; c < 2; ++c) {
-      pair(-1, c, ym[c][0], ym[c][1]);
-      pair(2, c, yp[c][0], yp[c][1]);
-    }
-    for (int b = 0; b < 2; ++b) {
-      pair(b, -1, zm[b][0], zm[b][1]);
-      pair(b, 2, zp[b][0], zp[b][1]);
-    }
-    auto vox = [&](int a, int b, int c) HWY_ATTR { return a == 0 ? x0[b][c] : x1[b][c]; };
-    auto dx = [&](int a, int b, int c) HWY_ATTR {
-      return hn::Mul(halfF, hn::Sub(a == 0 ? x1[b][c] : x2[b][c], a == 0 ? m[b][c] : x0[b][c]));
-    };
-    auto dy = [&](int a, int b, int c) HWY_ATTR {
-      return hn::Mul(halfF, hn::Sub(b == 0 ? vox(a, 1, c) : yp[c][a], b == 0 ? ym[c][a] : vox(a, 0, c)));
-    };
-    auto dz = [&](int a, int b, int c) HWY_ATTR {
-      return hn::Mul(halfF, hn::Sub(c == 0 ? vox(a, b, 1) : zp[b][a], c == 0 ? zm[b][a] : vox(a, b, 0)));
-    };
-    auto tri = [&](auto&& f) HWY_ATTR {
-      const VF c00 = lerp(f(0, 0, 0), f(1, 0, 0), fx), c10 = lerp(f(0, 1, 0), f(1, 1, 0), fx);
-      const VF c01 = lerp(f(0, 0, 1), f(1, 0, 1), fx), c11 = lerp(f(0, 1, 1), f(1, 1, 1), fx);
-      return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
-    };
-    hn::StoreU(tri(dx), df, gx + i);
-    hn::StoreU(tri(dy), df, gy + i);
-    hn::StoreU(tri(dz), df, gz + i);
+    const VF t = sampleT(hn::Iota(di, k0 + i), t0, step);
+    VF x, y, z, value;
+    gradientAt<T>(v, hn::Add(ox, hn::Mul(t, dx)), hn::Add(oy, hn::Mul(t, dy)), hn::Add(oz, hn::Mul(t, dz)), x, y, z,
+                  &value);
+    hn::StoreU(value, df, out + i);
+    hn::StoreU(x, df, gx + i);
+    hn::StoreU(y, df, gy + i);
+    hn::StoreU(z, df, gz + i);
   }
 }
 
@@ -418,6 +453,10 @@ void ShadeLitRun(const ShadeParams& p, const float* lx, const float* ly, const f
                          float* gx, float* gy, float* gz) {                                                         \
     GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                                   \
   }                                                                                                                  \
+  void ValueGradientRun##NAME(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,      \
+                              std::int32_t k0, std::int32_t n, float* out, float* gx, float* gy, float* gz) {       \
+    ValueGradientRunT<T>(v, o, d, t0, step, k0, n, out, gx, gy, gz);                                                 \
+  }                                                                                                                  \
   std::int32_t PacketAdvance##NAME(const PacketView& v, PacketLanes& lanes) { return PacketAdvanceT<T>(v, lanes); }
 TILECAST_RUN_KERNELS(U8, std::uint8_t)
 TILECAST_RUN_KERNELS(I16, std::int16_t)
@@ -449,9 +488,13 @@ HWY_EXPORT(SampleVisibleRunI16);
 HWY_EXPORT(SampleVisibleRunU16);
 HWY_EXPORT(SampleVisibleRunF32);
 HWY_EXPORT(GradientRunU8);
+HWY_EXPORT(ValueGradientRunU8);
 HWY_EXPORT(GradientRunI16);
+HWY_EXPORT(ValueGradientRunI16);
 HWY_EXPORT(GradientRunU16);
+HWY_EXPORT(ValueGradientRunU16);
 HWY_EXPORT(GradientRunF32);
+HWY_EXPORT(ValueGradientRunF32);
 HWY_EXPORT(ShadeRun);
 HWY_EXPORT(ShadeLitRun);
 HWY_EXPORT(PacketAdvanceU8);
@@ -565,6 +608,13 @@ RunKernels runKernels(const Volume& volume) {
   // Gradients read a voxel beyond the cell on every side: only a volume of 4 or more a side has
   // interior points at all.
   if (dims[0] < 4 || dims[1] < 4 || dims[2] < 4) k.gradient = nullptr;
+  if (k.gradient) {
+    const ValueGradientRunFn* table[] = {HWY_DISPATCH_TABLE(ValueGradientRunU8), HWY_DISPATCH_TABLE(ValueGradientRunI16),
+                                         HWY_DISPATCH_TABLE(ValueGradientRunU16), HWY_DISPATCH_TABLE(ValueGradientRunF32)};
+    const VoxelType types[] = {VoxelType::U8, VoxelType::I16, VoxelType::U16, VoxelType::F32};
+    for (int i = 0; i < 4; ++i)
+      if (volume.type() == types[i]) k.valueGradient = table[i][index];
+  }
   k.shade = HWY_DISPATCH_TABLE(ShadeRun)[index];
   k.shadeLit = HWY_DISPATCH_TABLE(ShadeLitRun)[index];
   return k;

@@ -42,6 +42,12 @@ using SampleVisibleRunFn = std::int32_t (*)(const LinearVolumeView& v, const Vox
 using GradientRunFn = void (*)(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs,
                                std::int32_t n, float* gx, float* gy, float* gz);
 
+// out[i] as SampleRunFn gives it and (gx, gy, gz)[i] as GradientRunFn gives it at that sample's
+// point, for i < n ≤ kSampleRunMax, from one read of the voxels; a sample whose point is not
+// interior gets unspecified values instead.
+using ValueGradientRunFn = void (*)(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
+                                    std::int32_t k0, std::int32_t n, float* out, float* gx, float* gy, float* gz);
+
 // Blinn–Phong with a headlight (shadeColour), for a whole-number shininess `power`.
 struct ShadeParams {
   float m[3][3];    // world gradient from index-space gradient
@@ -125,6 +131,7 @@ struct RunKernels {
   SampleVisibleRunFn sampleVisible = nullptr;
   PacketAdvanceFn packet = nullptr;
   ShadeLitRunFn shadeLit = nullptr;
+  ValueGradientRunFn valueGradient = nullptr;  // null where gradient is
 };
 RunKernels runKernels(const Volume& volume);
 

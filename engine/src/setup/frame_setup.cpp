@@ -263,6 +263,7 @@ FrameSetup makeFrameSetup(const Scene& scene, const Camera& camera, const Render
   f.background = s.background;
   f.mode = s.mode;
   setClassification(f, field, s);
+  f.gradientsWithValues = s.mode == BlendMode::Composite && f.shade && f.table.everyEntryVisible();
   setOverlays(f, scene, s);
   setSkipping(f, *field.volume, s, voxelCells);
   return f;

@@ -50,6 +50,9 @@ struct FrameSetup {
   std::shared_ptr<const Macrocells> ranges;
   Lighting lighting;
   int shininessPower = -1;  // lighting.shininess when it is a whole number in 0..256, else −1
+  // Shaded composite whose table makes every value visible: a run's gradients are all needed,
+  // and are read with its values (RayMarch::valuesAndGradientsAt).
+  bool gradientsWithValues = false;
   Vec3 background;
   float windowLo = 0, windowScale = 1;
   double muPerUnit = 0, muZero = 0;

@@ -76,6 +76,12 @@ class TfTable {
     const float u = clampLow((v - m_lo) * m_scale, 0.f, float(kEntries - 1));
     return int(u);
   }
+  // Whether every entry has non-zero opacity: no value but NaN is transparent.
+  bool everyEntryVisible() const {
+    for (int i = 0; i <= kEntries; ++i)
+      if (!(table()[i].alpha > 0.f)) return false;
+    return true;
+  }
   // prefix[i] = number of entries before i with non-zero opacity (kEntries + 2 values), so that
   // a run of entries is fully transparent when the difference of two prefixes is 0.
   std::vector<std::uint32_t> opaquePrefix() const {
