@@ -68,7 +68,7 @@ std::vector<Case> cases() {
   add("composite, glass, no termination", [](RenderSettings& s) { s.ertAlpha = 1; }, "ct-glass");
   add("composite, bone (voxel cells)", [](RenderSettings&) {}, "ct-bone");
   add("composite, every value visible (values with gradients)", [](RenderSettings&) {}, "visible");
-  add("composite, every value visible, last sample short", [](RenderSettings& s) { s.stepMm = 0.93; }, "visible");
+  add("composite, every value visible, step 0.93", [](RenderSettings& s) { s.stepMm = 0.93; }, "visible");
   add("composite, bone, unshaded", [](RenderSettings& s) { s.shade = false; }, "ct-bone");
   add("composite, shininess 7.5 (powf)", [](RenderSettings& s) { s.lighting.shininess = 7.5; });
   add("composite, quality-chosen step", [](RenderSettings& s) { s.stepMm = 0; });

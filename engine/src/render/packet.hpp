@@ -65,7 +65,7 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
   Segments seg[kPacketMax];
   Accumulator acc[kPacketMax];
   Vec3f light[kPacketMax];
-  bool marched[kPacketMax] = {}, ended[kPacketMax] = {};
+  bool marched[kPacketMax] = {};
   std::int32_t taken[kPacketMax] = {};
   for (int j = 0; j < kPacketMax; ++j) {
     L.ox[j] = L.oy[j] = L.oz[j] = L.dx[j] = L.dy[j] = L.dz[j] = 0.f;
@@ -135,7 +135,7 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
   const PacketAdvanceFn advance = sampler.packetKernel();
   const double ert = double(f.ertTransmission);
   static_assert(kPacketMax < 32);
-  std::uint32_t going = (1u << n) - 1;  // the lanes not yet ended
+  std::uint32_t going = (1u << n) - 1;  // the lanes whose ray has not ended
   for (;;) {
     const int turns = advance(view, L);
     for (int t = 0; t < turns; ++t) {
@@ -156,7 +156,6 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
         ++m;
         a.tr *= 1.0 - double(e.alpha);
         if (!(a.tr > ert)) {  // opaque enough: the ray ends here
-          ended[j] = true;
           going &= ~(1u << j);
           taken[j] = L.logTaken[t][j];
           L.k[j] = L.count[j];
@@ -168,7 +167,8 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
   if (m > 0) addTerms();
   for (int j = 0; j < n; ++j) {
     if (!marched[j]) continue;
-    out[j] = acc[j].result(std::uint32_t(ended[j] ? taken[j] : L.taken[j]));
+    const bool ended = !(going & (1u << j));
+    out[j] = acc[j].result(std::uint32_t(ended ? taken[j] : L.taken[j]));
     out[j].hit = true;
   }
 }

@@ -591,29 +591,29 @@ RunKernels runKernels(const Volume& volume) {
     case VoxelType::U8:
       k = {HWY_DISPATCH_TABLE(SampleRunU8)[index], HWY_DISPATCH_TABLE(GradientRunU8)[index], nullptr,
            HWY_DISPATCH_TABLE(SampleVisibleRunU8)[index], HWY_DISPATCH_TABLE(PacketAdvanceU8)[index]};
+      k.valueGradient = HWY_DISPATCH_TABLE(ValueGradientRunU8)[index];
       break;
     case VoxelType::I16:
       k = {HWY_DISPATCH_TABLE(SampleRunI16)[index], HWY_DISPATCH_TABLE(GradientRunI16)[index], nullptr,
            HWY_DISPATCH_TABLE(SampleVisibleRunI16)[index], HWY_DISPATCH_TABLE(PacketAdvanceI16)[index]};
+      k.valueGradient = HWY_DISPATCH_TABLE(ValueGradientRunI16)[index];
       break;
     case VoxelType::U16:
       k = {HWY_DISPATCH_TABLE(SampleRunU16)[index], HWY_DISPATCH_TABLE(GradientRunU16)[index], nullptr,
            HWY_DISPATCH_TABLE(SampleVisibleRunU16)[index], HWY_DISPATCH_TABLE(PacketAdvanceU16)[index]};
+      k.valueGradient = HWY_DISPATCH_TABLE(ValueGradientRunU16)[index];
       break;
     case VoxelType::F32:
       k = {HWY_DISPATCH_TABLE(SampleRunF32)[index], HWY_DISPATCH_TABLE(GradientRunF32)[index], nullptr,
            HWY_DISPATCH_TABLE(SampleVisibleRunF32)[index], HWY_DISPATCH_TABLE(PacketAdvanceF32)[index]};
+      k.valueGradient = HWY_DISPATCH_TABLE(ValueGradientRunF32)[index];
       break;
   }
   // Gradients read a voxel beyond the cell on every side: only a volume of 4 or more a side has
   // interior points at all.
-  if (dims[0] < 4 || dims[1] < 4 || dims[2] < 4) k.gradient = nullptr;
-  if (k.gradient) {
-    const ValueGradientRunFn* table[] = {HWY_DISPATCH_TABLE(ValueGradientRunU8), HWY_DISPATCH_TABLE(ValueGradientRunI16),
-                                         HWY_DISPATCH_TABLE(ValueGradientRunU16), HWY_DISPATCH_TABLE(ValueGradientRunF32)};
-    const VoxelType types[] = {VoxelType::U8, VoxelType::I16, VoxelType::U16, VoxelType::F32};
-    for (int i = 0; i < 4; ++i)
-      if (volume.type() == types[i]) k.valueGradient = table[i][index];
+  if (dims[0] < 4 || dims[1] < 4 || dims[2] < 4) {
+    k.gradient = nullptr;
+    k.valueGradient = nullptr;
   }
   k.shade = HWY_DISPATCH_TABLE(ShadeRun)[index];
   k.shadeLit = HWY_DISPATCH_TABLE(ShadeLitRun)[index];

@@ -200,8 +200,7 @@ void setClassification(FrameSetup& f, const Field& field, const RenderSettings& 
 std::shared_ptr<const VoxelCells> voxelCellsWorthTesting(const EmptyCells& empty, const Volume& volume,
                                                          const TfTable& table, VoxelCellsWhen when) {
   constexpr double kWorthIt = 0.05;
-  const std::vector<std::uint32_t>& prefix = empty.opaquePrefix();
-  if (prefix.back() == prefix.size() - 1) return nullptr;
+  if (table.everyEntryVisible()) return nullptr;
   auto voxels = voxelCellsOf(volume, table, when);
   if (!voxels || voxels->emptyFraction() - empty.emptyFraction() < kWorthIt) return nullptr;
   return voxels;
