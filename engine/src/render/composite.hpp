@@ -72,37 +72,50 @@ template <bool Shade, class S> struct PrimaryRuns {
       } else {
         q = ray.visibleValuesAt(k, n, at, values);
       }
-      TfEntry te[kSampleRunMax];
-      int visible[kSampleRunMax], m = 0;
+      // Sample k + at[j]'s opacity a[j] and colour (r, g, bl)[j].
+      float a[kSampleRunMax], r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
       for (int j = 0; j < q; ++j) {
-        te[j] = f.table.lookup(values[j]);
-        if (k + at[j] + 1 == seg.count) te[j].alpha = rescaleAlpha(te[j].alpha, seg.lastLen / seg.step);
-        if (te[j].alpha > 0.f) visible[m++] = j;
+        const TfEntry te = f.table.lookup(values[j]);
+        a[j] = te.alpha, r[j] = te.r, g[j] = te.g, bl[j] = te.b;
       }
-      // Transmission depends on opacity alone: the samples after the one that ends the ray need
-      // no gradient (an opaque ray ends within a few of a run's visible samples).
+      if (q > 0 && k + at[q - 1] + 1 == seg.count) a[q - 1] = rescaleAlpha(a[q - 1], seg.lastLen / seg.step);
+      // The visible ones (all of them, where every value is visible and none is missing) moved to
+      // the front, in order.
+      int m = 0;
+      for (int j = 0; j < q; ++j) {
+        if (!(a[j] > 0.f)) continue;
+        if (m < j) {
+          at[m] = at[j], a[m] = a[j], r[m] = r[j], g[m] = g[j], bl[m] = bl[j];
+          if (withValues) gxs[m] = gxs[j], gys[m] = gys[j], gzs[m] = gzs[j];
+        }
+        ++m;
+      }
+      // Accumulator::add's weights and transmission, up to the sample that ends the ray:
+      // transmission depends on opacity alone, so the samples after it need no gradient (an opaque
+      // ray ends within a few of a run's visible samples).
       double tr = acc.tr;
+      float w[kSampleRunMax];
+      bool ended = false;
       for (int v = 0; v < m; ++v) {
-        tr *= 1.0 - double(te[visible[v]].alpha);
+        w[v] = float(tr) * a[v];
+        tr *= 1.0 - double(a[v]);
         if (!(tr > ert)) {
-          m = v + 1;
+          m = v + 1, ended = true;
           break;
         }
       }
-      int offsets[kSampleRunMax];
-      float r[kSampleRunCapacity], g[kSampleRunCapacity], bl[kSampleRunCapacity];
-      for (int v = 0; v < m; ++v) {
-        const int j = visible[v];
-        offsets[v] = at[j], r[v] = te[j].r, g[v] = te[j].g, bl[v] = te[j].b;
-        if (withValues) gxs[v] = gxs[j], gys[v] = gys[j], gzs[v] = gzs[j];  // j ≥ v: in place
-      }
       if (m > 0 && withValues) ray.shadeBy(gxs, gys, gzs, m, r, g, bl);
-      else if (m > 0) ray.shadeAll(k, offsets, m, r, g, bl);
+      else if (m > 0) ray.shadeAll(k, at, m, r, g, bl);
+      // Its colour sums, in order.
       for (int v = 0; v < m; ++v) {
-        if (!acc.add(te[visible[v]].alpha, {r[v], g[v], bl[v]}, ert)) {
-          taken += std::uint32_t(offsets[v] + 1);  // the samples up to the one that ended the ray
-          return false;
-        }
+        acc.r += w[v] * r[v];
+        acc.g += w[v] * g[v];
+        acc.b += w[v] * bl[v];
+      }
+      acc.tr = tr;
+      if (ended) {
+        taken += std::uint32_t(at[m - 1] + 1);  // the samples up to the one that ended the ray
+        return false;
       }
       taken += std::uint32_t(n);
       return true;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 
 #include "core/check.hpp"
@@ -209,12 +210,12 @@ template <class T> class Sampler {
       return;
     }
     for (int i = n; i < n + 16; ++i) xs[i] = ys[i] = zs[i] = 0.f;  // lanes past the run read defined values
-    m_gradientRun(m_view, xs, ys, zs, n, gx, gy, gz);
-    for (int i = 0; i < n; ++i)
-      if (!m_cells.interior(xs[i], ys[i], zs[i])) {
-        const Vec3f g = centralGradient(*this, xs[i], ys[i], zs[i]);
-        gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
-      }
+    // The points that are not interior, one at a time.
+    for (std::uint32_t edge = m_gradientRun(m_view, xs, ys, zs, n, gx, gy, gz); edge != 0; edge &= edge - 1) {
+      const int i = std::countr_zero(edge);
+      const Vec3f g = centralGradient(*this, xs[i], ys[i], zs[i]);
+      gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+    }
   }
   // A run's samples, as run() gives them, and their gradients, as gradients() gives them (arrays
   // of kSampleRunCapacity floats): with SIMD where the CPU has it, from one read of the voxels.
@@ -225,10 +226,10 @@ template <class T> class Sampler {
       return;
     }
     const float ov[3] = {o.x, o.y, o.z}, dv[3] = {d.x, d.y, d.z};
-    m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
-    for (int i = 0; i < n; ++i) {
+    const std::uint32_t edge = m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
+    for (std::uint32_t left = edge; left != 0; left &= left - 1) {  // the points that are not interior
+      const int i = std::countr_zero(left);
       const Vec3f p = runPoint(o, d, t0, step, k0 + i);
-      if (m_cells.interior(p.x, p.y, p.z)) continue;
       out[i] = sample(p.x, p.y, p.z);
       const Vec3f g = centralGradient(*this, p.x, p.y, p.z);
       gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;

@@ -309,11 +309,22 @@ HWY_INLINE void gradientAt(const LinearVolumeView& v, VF x, VF y, VF z, VF& gx, 
   cellOf(y, v.last[1] - 1, cj, fy);
   cellOf(z, v.last[2] - 1, ck, fz);
   const VI at = hn::Add(ci, hn::Add(hn::Mul(cj, sy), hn::Mul(ck, sz)));
-  // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2).
+  // row(b, c): the voxels x = −1 … 2 of the row at y + b, z + c (m1, p0, p1, p2). Bytes are read
+  // as one word: half the gathers. (Two 64-bit gathers for a vector of 16-bit rows were slower than
+  // the two 32-bit ones: BENCHMARKS §9.)
   auto row = [&](std::int32_t b, std::int32_t c, VF& m1, VF& p0, VF& p1, VF& p2) HWY_ATTR {
     const VI r = hn::Add(at, hn::Set(di, b * v.sy + c * v.sz));
-    edge<T>(v, hn::Sub(r, one), m1, p0);
-    edge<T>(v, hn::Add(r, one), p1, p2);
+    if constexpr (std::is_same_v<T, std::uint8_t>) {
+      const VI w = hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(v.data), hn::Sub(r, one));
+      const VI byte = hn::Set(di, 0xFF);
+      m1 = hn::ConvertTo(df, hn::And(w, byte));
+      p0 = hn::ConvertTo(df, hn::And(hn::ShiftRight<8>(w), byte));
+      p1 = hn::ConvertTo(df, hn::And(hn::ShiftRight<16>(w), byte));
+      p2 = hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<24>(hn::BitCast(DU(), w))));
+    } else {
+      edge<T>(v, hn::Sub(r, one), m1, p0);
+      edge<T>(v, hn::Add(r, one), p1, p2);
+    }
   };
   auto pair = [&](std::int32_t b, std::int32_t c, VF& p0, VF& p1) HWY_ATTR {
     edge<T>(v, hn::Add(at, hn::Set(di, b * v.sy + c * v.sz)), p0, p1);
@@ -353,41 +364,71 @@ HWY_INLINE void gradientAt(const LinearVolumeView& v, VF x, VF y, VF z, VF& gx, 
   if (value) *value = tri(vox);
 }
 
+// The lanes of `inside` that are false, as bits from `first` on (a vector has at most 16 lanes).
+HWY_INLINE std::uint64_t falseLaneBits(hn::Mask<DF> inside, std::int32_t first) {
+  std::uint8_t bits[8] = {};
+  hn::StoreMaskBits(DF(), hn::Not(inside), bits);
+  return (std::uint64_t(bits[0]) | std::uint64_t(bits[1]) << 8) << first;
+}
+
+// Whether points are interior, as CellLocator::interior: 1 ≤ x < dims − 2 on every axis (false for
+// NaN). The gradient kernels take only volumes of 4 or more a side, where last is dims − 2.
+HWY_INLINE hn::Mask<DF> interiorAt(const LinearVolumeView& v, VF x, VF y, VF z) {
+  const DF df;
+  const VF one = hn::Set(df, 1.f);
+  const auto low = hn::And(hn::Ge(x, one), hn::And(hn::Ge(y, one), hn::Ge(z, one)));
+  const auto high = hn::And(hn::Lt(x, hn::Set(df, float(v.last[0]))),
+                            hn::And(hn::Lt(y, hn::Set(df, float(v.last[1]))), hn::Lt(z, hn::Set(df, float(v.last[2])))));
+  return hn::And(low, high);
+}
+
+// The bits of the samples i < n.
+HWY_INLINE std::uint32_t firstBits(std::uint64_t bits, std::int32_t n) {
+  return std::uint32_t(bits & ((std::uint64_t(1) << n) - 1));
+}
+
 template <class T>
-void GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const float* HWY_RESTRICT ys,
-                  const float* HWY_RESTRICT zs, std::int32_t n, float* HWY_RESTRICT gx, float* HWY_RESTRICT gy,
-                  float* HWY_RESTRICT gz) {
+std::uint32_t GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT xs, const float* HWY_RESTRICT ys,
+                           const float* HWY_RESTRICT zs, std::int32_t n, float* HWY_RESTRICT gx, float* HWY_RESTRICT gy,
+                           float* HWY_RESTRICT gz) {
   const DF df;
   const std::int32_t lanes = std::int32_t(hn::Lanes(df));
+  std::uint64_t outside = 0;
   for (std::int32_t i = 0; i < n; i += lanes) {
+    const VF px = hn::LoadU(df, xs + i), py = hn::LoadU(df, ys + i), pz = hn::LoadU(df, zs + i);
     VF x, y, z;
-    gradientAt<T>(v, hn::LoadU(df, xs + i), hn::LoadU(df, ys + i), hn::LoadU(df, zs + i), x, y, z, nullptr);
+    gradientAt<T>(v, px, py, pz, x, y, z, nullptr);
+    outside |= falseLaneBits(interiorAt(v, px, py, pz), i);
     hn::StoreU(x, df, gx + i);
     hn::StoreU(y, df, gy + i);
     hn::StoreU(z, df, gz + i);
   }
+  return firstBits(outside, n);
 }
 
 // The samples of a run (SampleRunT's points) with their gradients: one read of the voxels for both.
 template <class T>
-void ValueGradientRunT(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
-                       std::int32_t k0, std::int32_t n, float* HWY_RESTRICT out, float* HWY_RESTRICT gx,
-                       float* HWY_RESTRICT gy, float* HWY_RESTRICT gz) {
+std::uint32_t ValueGradientRunT(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
+                                std::int32_t k0, std::int32_t n, float* HWY_RESTRICT out, float* HWY_RESTRICT gx,
+                                float* HWY_RESTRICT gy, float* HWY_RESTRICT gz) {
   const DF df;
   const DI di;
   const std::int32_t lanes = std::int32_t(hn::Lanes(df));
   const VF ox = hn::Set(df, o[0]), oy = hn::Set(df, o[1]), oz = hn::Set(df, o[2]);
   const VF dx = hn::Set(df, d[0]), dy = hn::Set(df, d[1]), dz = hn::Set(df, d[2]);
+  std::uint64_t outside = 0;
   for (std::int32_t i = 0; i < n; i += lanes) {
     const VF t = sampleT(hn::Iota(di, k0 + i), t0, step);
+    const VF px = hn::Add(ox, hn::Mul(t, dx)), py = hn::Add(oy, hn::Mul(t, dy)), pz = hn::Add(oz, hn::Mul(t, dz));
     VF x, y, z, value;
-    gradientAt<T>(v, hn::Add(ox, hn::Mul(t, dx)), hn::Add(oy, hn::Mul(t, dy)), hn::Add(oz, hn::Mul(t, dz)), x, y, z,
-                  &value);
+    gradientAt<T>(v, px, py, pz, x, y, z, &value);
+    outside |= falseLaneBits(interiorAt(v, px, py, pz), i);
     hn::StoreU(value, df, out + i);
     hn::StoreU(x, df, gx + i);
     hn::StoreU(y, df, gy + i);
     hn::StoreU(z, df, gz + i);
   }
+  return firstBits(outside, n);
 }
 
 // Blinn–Phong with a headlight, as shadeColour for a whole-number shininess: colours r, g, b
@@ -449,13 +490,14 @@ void ShadeLitRun(const ShadeParams& p, const float* lx, const float* ly, const f
                                       std::int32_t* idx, float* out) {                                              \
     return SampleVisibleRunT<T>(v, cells, o, d, t0, step, k0, n, idx, out);                                          \
   }                                                                                                                  \
-  void GradientRun##NAME(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs, std::int32_t n, \
-                         float* gx, float* gy, float* gz) {                                                         \
-    GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                                   \
+  std::uint32_t GradientRun##NAME(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs,      \
+                                  std::int32_t n, float* gx, float* gy, float* gz) {                                \
+    return GradientRunT<T>(v, xs, ys, zs, n, gx, gy, gz);                                                            \
   }                                                                                                                  \
-  void ValueGradientRun##NAME(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,      \
-                              std::int32_t k0, std::int32_t n, float* out, float* gx, float* gy, float* gz) {       \
-    ValueGradientRunT<T>(v, o, d, t0, step, k0, n, out, gx, gy, gz);                                                 \
+  std::uint32_t ValueGradientRun##NAME(const LinearVolumeView& v, const float* o, const float* d, float t0,         \
+                                       float step, std::int32_t k0, std::int32_t n, float* out, float* gx, float* gy, \
+                                       float* gz) {                                                                 \
+    return ValueGradientRunT<T>(v, o, d, t0, step, k0, n, out, gx, gy, gz);                                          \
   }                                                                                                                  \
   std::int32_t PacketAdvance##NAME(const PacketView& v, PacketLanes& lanes) { return PacketAdvanceT<T>(v, lanes); }
 TILECAST_RUN_KERNELS(U8, std::uint8_t)

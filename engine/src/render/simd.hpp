@@ -38,15 +38,17 @@ using SampleVisibleRunFn = std::int32_t (*)(const LinearVolumeView& v, const Vox
                                             std::int32_t* idx, float* out);
 
 // g{x,y,z}[i] = cellGradient at the point (xs[i], ys[i], zs[i]) for i < n ≤ kSampleRunMax, exactly;
-// a point that is not interior (CellLocator::interior) gets an unspecified value instead.
-using GradientRunFn = void (*)(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs,
-                               std::int32_t n, float* gx, float* gy, float* gz);
+// a point that is not interior (CellLocator::interior) gets an unspecified value instead. Returns
+// those points: bit i set where point i is not interior.
+using GradientRunFn = std::uint32_t (*)(const LinearVolumeView& v, const float* xs, const float* ys, const float* zs,
+                                        std::int32_t n, float* gx, float* gy, float* gz);
 
 // out[i] as SampleRunFn gives it and (gx, gy, gz)[i] as GradientRunFn gives it at that sample's
 // point, for i < n ≤ kSampleRunMax, from one read of the voxels; a sample whose point is not
-// interior gets unspecified values instead.
-using ValueGradientRunFn = void (*)(const LinearVolumeView& v, const float* o, const float* d, float t0, float step,
-                                    std::int32_t k0, std::int32_t n, float* out, float* gx, float* gy, float* gz);
+// interior gets unspecified values instead, and its bit set in the result.
+using ValueGradientRunFn = std::uint32_t (*)(const LinearVolumeView& v, const float* o, const float* d, float t0,
+                                             float step, std::int32_t k0, std::int32_t n, float* out, float* gx,
+                                             float* gy, float* gz);
 
 // Blinn–Phong with a headlight (shadeColour), for a whole-number shininess `power`.
 struct ShadeParams {
