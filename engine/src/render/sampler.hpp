@@ -226,9 +226,10 @@ template <class T> class Sampler {
       return;
     }
     const float ov[3] = {o.x, o.y, o.z}, dv[3] = {d.x, d.y, d.z};
-    const std::uint32_t edge = m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
-    for (std::uint32_t left = edge; left != 0; left &= left - 1) {  // the points that are not interior
-      const int i = std::countr_zero(left);
+    // The points that are not interior, one at a time.
+    for (std::uint32_t edge = m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
+         edge != 0; edge &= edge - 1) {
+      const int i = std::countr_zero(edge);
       const Vec3f p = runPoint(o, d, t0, step, k0 + i);
       out[i] = sample(p.x, p.y, p.z);
       const Vec3f g = centralGradient(*this, p.x, p.y, p.z);
