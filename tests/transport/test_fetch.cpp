@@ -264,6 +264,26 @@ TEST_CASE("a fetch restart sends the frame again from level 0", "[transport][fet
   CHECK(all(true) == once);
 }
 
+TEST_CASE("once a streaming viewer has a frame, one fetch returns all of it", "[transport][fetch]") {
+  // The store takes a message's records before the message goes out: a fetch that follows a
+  // streaming viewer's last message finds them. The window this closes is short, so many frames.
+  ServerOptions o = smallFrames({64, 48});
+  RunningServer rs(o);
+  Subscriber watcher(viewer(rs.endpoint(), Delivery::Stream));
+  RawClient c(rs.endpoint());
+  REQUIRE(c.ask({{"type", "hello"}})["type"] == "welcome");
+  for (int k = 0; k < 40; ++k) {
+    const std::uint64_t epoch = watcher.setCamera(10.0 + 7 * k, 5, 1.1);
+    REQUIRE(watcher.waitForComplete(epoch, 20000));
+    c.send({{"type", "fetch"}, {"credit", 1 << 24}});
+    auto f = c.next();
+    const FetchReply r = decodeReply(f);
+    INFO("frame " << k << ", epoch " << epoch);
+    REQUIRE(r.head["epoch"] == epoch);
+    CHECK(r.head["complete"] == true);
+  }
+}
+
 TEST_CASE("fetch and probe fields out of range or of the wrong type are refused by name", "[transport][fetch][malformed]") {
   ServerOptions o = smallFrames({32, 32});
   RunningServer rs(o);

@@ -127,16 +127,18 @@ struct Publisher::Impl {
     const std::size_t raw = builder.rawPixelBytes();
     const std::uint32_t records = builder.records();
     std::vector<std::uint8_t> bytes = builder.finish(complete ? kFlagFrameComplete : 0);
-    // PUB never blocks: at the high-water mark it drops for that subscriber, who sees the gap.
-    socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
-    ++sequence;
-    // The snapshot store holds exactly what has been published, up to `sequence`.
+    // The snapshot store holds exactly what has been published, up to `sequence`. It takes the
+    // message's records before the message goes out, so that a fetch made after a viewer has seen
+    // the message on the stream finds them (snapshots are served on this thread, between messages).
     const TileGrid tiles = sending.tiles();
     {
       std::lock_guard lock(storeMutex);
       for (QueuedTile& t : unpublished) store[std::size_t(tiles.indexOf(t.tileX, t.tileY))].push_back(std::move(t));
     }
     unpublished.clear();
+    // PUB never blocks: at the high-water mark it drops for that subscriber, who sees the gap.
+    socket.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    ++sequence;
     ++version;
     if (options.onPublished) options.onPublished();
     std::lock_guard lock(mutex);
