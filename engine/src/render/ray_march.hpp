@@ -7,6 +7,7 @@
 
 #include "core/float_math.hpp"
 #include "render/cell_walk.hpp"
+#include "render/sampler.hpp"
 #include "render/shading.hpp"
 #include "render/simd.hpp"
 #include "setup/frame_setup.hpp"
@@ -100,12 +101,7 @@ template <class S> struct RayMarch {
   TILECAST_HOT void valuesAndGradientsAt(std::int64_t k, int n, float* out, float* gx, float* gy, float* gz) const {
     const int regular = int(std::clamp<std::int64_t>(seg.count - 1 - k, 0, n));
     if (regular > 0) sampler.valuesAndGradients(o, d, seg.t0, seg.step, k, regular, out, gx, gy, gz);
-    for (int i = regular; i < n; ++i) {
-      const Vec3f p = at(seg.tAt(k + i));
-      out[i] = sampler.sample(p.x, p.y, p.z);
-      const Vec3f g = sampler.gradient(p.x, p.y, p.z);
-      gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
-    }
+    for (int i = regular; i < n; ++i) valueAndGradientAt(sampler, at(seg.tAt(k + i)), i, out, gx, gy, gz);
   }
   // Samples of [k, k + n) in order, among them every one that may be visible under the frame's
   // voxel cells (all of them without): idx[q] = i and out[q] = valueAt(seg.tAt(k + i)), for q

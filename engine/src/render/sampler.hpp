@@ -117,16 +117,19 @@ TILECAST_HOT int runVisibleScalar(const S& s, const CellLocator& locator, const 
   return q;
 }
 
+// out[i] and (gx, gy, gz)[i]: the sample and the gradient at p, one point at a time.
+template <class S>
+TILECAST_HOT void valueAndGradientAt(const S& s, Vec3f p, int i, float* out, float* gx, float* gy, float* gz) {
+  out[i] = s.sample(p.x, p.y, p.z);
+  const Vec3f g = s.gradient(p.x, p.y, p.z);
+  gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+}
+
 // The samples of a run with their gradients, one at a time (the samplers' valuesAndGradients()).
 template <class S>
 TILECAST_HOT void valuesAndGradientsScalar(const S& s, Vec3f o, Vec3f d, float t0, float step, std::int64_t k0, int n,
                                            float* out, float* gx, float* gy, float* gz) {
-  for (int i = 0; i < n; ++i) {
-    const Vec3f p = runPoint(o, d, t0, step, k0 + i);
-    out[i] = s.sample(p.x, p.y, p.z);
-    const Vec3f g = s.gradient(p.x, p.y, p.z);
-    gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
-  }
+  for (int i = 0; i < n; ++i) valueAndGradientAt(s, runPoint(o, d, t0, step, k0 + i), i, out, gx, gy, gz);
 }
 
 // Gradients one at a time.
@@ -230,10 +233,7 @@ template <class T> class Sampler {
     for (std::uint32_t edge = m_valueGradientRun(m_view, ov, dv, t0, step, std::int32_t(k0), n, out, gx, gy, gz);
          edge != 0; edge &= edge - 1) {
       const int i = std::countr_zero(edge);
-      const Vec3f p = runPoint(o, d, t0, step, k0 + i);
-      out[i] = sample(p.x, p.y, p.z);
-      const Vec3f g = centralGradient(*this, p.x, p.y, p.z);
-      gx[i] = g.x, gy[i] = g.y, gz[i] = g.z;
+      valueAndGradientAt(*this, runPoint(o, d, t0, step, k0 + i), i, out, gx, gy, gz);
     }
   }
   // The shading kernel of the chosen instruction set, or nullptr.

@@ -147,6 +147,13 @@ std::int32_t SampleVisibleRunT(const LinearVolumeView& v, const VoxelCellView& c
   return q;
 }
 
+// Bit i for lane i of mask m (a vector has at most 16 lanes).
+template <class D> HWY_INLINE std::uint32_t laneBits(D d, hn::Mask<D> m) {
+  std::uint8_t bits[8] = {};
+  hn::StoreMaskBits(d, m, bits);
+  return std::uint32_t(bits[0]) | std::uint32_t(bits[1]) << 8;
+}
+
 // A packet of rays, a lane each: see PacketAdvanceFn. kPacketMax lanes make one vector or
 // several, stepped side by side. Each turn, every lane that is not done takes one step: a leap
 // over an empty cube, or one sample. A lane's next sample never waits for this one's value (only
@@ -266,9 +273,7 @@ template <class T> std::int32_t PacketAdvanceT(const PacketView& v, PacketLanes&
         // Sampled lanes go on to their next sample; those surely ended stop.
         const MI stop = hn::And(visible, hn::RebindMask(di, hn::Lt(tr[p], stopBelow)));
         k[p] = hn::IfThenElse(stop, count, hn::IfThenElse(sample, next, k[p]));
-        std::uint8_t bits[8] = {};
-        hn::StoreMaskBits(di, visible, bits);
-        visibleLanes |= (std::uint32_t(bits[0]) | std::uint32_t(bits[1]) << 8) << at;
+        visibleLanes |= laneBits(di, visible) << at;
       }
       hn::Store(sampled, di, L.logK[logged] + at);
       hn::Store(taken[p], di, L.logTaken[logged] + at);
@@ -364,13 +369,6 @@ HWY_INLINE void gradientAt(const LinearVolumeView& v, VF x, VF y, VF z, VF& gx, 
   if (value) *value = tri(vox);
 }
 
-// The lanes of `inside` that are false, as bits from `first` on (a vector has at most 16 lanes).
-HWY_INLINE std::uint64_t falseLaneBits(hn::Mask<DF> inside, std::int32_t first) {
-  std::uint8_t bits[8] = {};
-  hn::StoreMaskBits(DF(), hn::Not(inside), bits);
-  return (std::uint64_t(bits[0]) | std::uint64_t(bits[1]) << 8) << first;
-}
-
 // Whether points are interior, as CellLocator::interior: 1 ≤ x < dims − 2 on every axis (false for
 // NaN). The gradient kernels take only volumes of 4 or more a side, where last is dims − 2.
 HWY_INLINE hn::Mask<DF> interiorAt(const LinearVolumeView& v, VF x, VF y, VF z) {
@@ -398,7 +396,7 @@ std::uint32_t GradientRunT(const LinearVolumeView& v, const float* HWY_RESTRICT 
     const VF px = hn::LoadU(df, xs + i), py = hn::LoadU(df, ys + i), pz = hn::LoadU(df, zs + i);
     VF x, y, z;
     gradientAt<T>(v, px, py, pz, x, y, z, nullptr);
-    outside |= falseLaneBits(interiorAt(v, px, py, pz), i);
+    outside |= std::uint64_t(laneBits(df, hn::Not(interiorAt(v, px, py, pz)))) << i;
     hn::StoreU(x, df, gx + i);
     hn::StoreU(y, df, gy + i);
     hn::StoreU(z, df, gz + i);
@@ -422,7 +420,7 @@ std::uint32_t ValueGradientRunT(const LinearVolumeView& v, const float* o, const
     const VF px = hn::Add(ox, hn::Mul(t, dx)), py = hn::Add(oy, hn::Mul(t, dy)), pz = hn::Add(oz, hn::Mul(t, dz));
     VF x, y, z, value;
     gradientAt<T>(v, px, py, pz, x, y, z, &value);
-    outside |= falseLaneBits(interiorAt(v, px, py, pz), i);
+    outside |= std::uint64_t(laneBits(df, hn::Not(interiorAt(v, px, py, pz)))) << i;
     hn::StoreU(value, df, out + i);
     hn::StoreU(x, df, gx + i);
     hn::StoreU(y, df, gy + i);
