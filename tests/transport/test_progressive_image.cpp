@@ -109,3 +109,37 @@ TEST_CASE("one tile written alone is that tile of the whole image, in either fil
       }
   }
 }
+
+TEST_CASE("every pixel of every level lands where forEachNewPixel puts it, in both pixel formats",
+          "[transport][progressive-image]") {
+  for (PixelFormat format : {PixelFormat::Rgba8, PixelFormat::RgbaF32}) {
+    ProgressiveImage img(1, kW, kH, kRef);
+    std::vector<std::uint8_t> expected(std::size_t(kW) * kH * 4, 0);
+    std::uint32_t serial = 0;  // each pixel a different colour, so a misplaced one shows
+    for (int k = 0; k < kRef.levels; ++k)
+      for (std::uint16_t ty = 0; ty < 2; ++ty)
+        for (std::uint16_t tx = 0; tx < 3; ++tx) {
+          TileRecord r;
+          r.tileX = tx, r.tileY = ty, r.level = std::uint8_t(k), r.format = format;
+          const int w = std::min(8, kW - tx * 8), h = std::min(8, kH - ty * 8);
+          r.pixelCount = std::uint32_t(kRef.newPixels(w, h, k));
+          forEachNewPixel(kRef, w, h, k, [&](int x, int y) {
+            const std::uint8_t c[4] = {std::uint8_t(serial), std::uint8_t(serial >> 8), std::uint8_t(k), 255};
+            ++serial;
+            std::memcpy(&expected[(std::size_t(ty * 8 + y) * kW + std::size_t(tx * 8 + x)) * 4], c, 4);
+            for (std::uint8_t v : c) {
+              if (format == PixelFormat::Rgba8) {
+                r.pixels.push_back(v);
+                continue;
+              }
+              const float f = float(v) / 255.f;
+              const auto* b = reinterpret_cast<const std::uint8_t*>(&f);
+              r.pixels.insert(r.pixels.end(), b, b + 4);
+            }
+          });
+          img.apply(r);
+        }
+    CHECK(img.complete());
+    CHECK(img.rgba8(Fill::Replicate) == expected);
+  }
+}

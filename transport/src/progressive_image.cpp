@@ -94,9 +94,21 @@ void ProgressiveImage::apply(const TileRecord& r, bool fromSnapshot) {
     m_known += std::int64_t(tile.width) * tile.height;
     return;
   }
+  // The level's new pixels in forEachNewPixel's order, a row at a time: where a row has every
+  // pixel (half the rows of the finest level) its RGBA8 pixels are one copy.
   std::size_t n = 0;
-  forEachNewPixel(m_refinement, tile.width, tile.height, r.level,
-                  [&](int x, int y) { toRgba8(r, n++, pixel(b, tile, x, y)); });
+  forEachNewRow(m_refinement, tile.height, r.level, [&](int y, int xFirst, int xStep) {
+    if (xFirst >= tile.width) return true;
+    const int count = (tile.width - xFirst + xStep - 1) / xStep;
+    std::uint8_t* dst = pixel(b, tile, xFirst, y);
+    if (xStep == 1 && r.format == PixelFormat::Rgba8) {
+      std::memcpy(dst, r.pixels.data() + 4 * n, 4 * std::size_t(count));
+      n += std::size_t(count);
+    } else {
+      for (int i = 0; i < count; ++i) toRgba8(r, n++, dst + 4 * std::size_t(i) * std::size_t(xStep));
+    }
+    return true;
+  });
   best = std::int8_t(r.level);
   m_known += std::int64_t(r.pixelCount);
 }

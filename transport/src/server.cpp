@@ -9,14 +9,12 @@
 #include <map>
 #include <mutex>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
 #include "viewer_requests.hpp"
+#include "wake_pipe.hpp"
 #include "zap.hpp"
 #include "zmq_context.hpp"
 
@@ -86,26 +84,7 @@ struct Server::Impl {
   std::string advertisedPub;
   // Written by the publisher's thread after each publication, read by the serving loop's poll:
   // a parked fetch is answered as soon as its tiles exist. Made before the publisher starts.
-  struct WakePipe {
-    int fd[2] = {-1, -1};
-    WakePipe() {
-      if (::pipe2(fd, O_NONBLOCK | O_CLOEXEC) != 0) throw std::runtime_error(std::string("server: pipe: ") + std::strerror(errno));
-    }
-    ~WakePipe() {
-      ::close(fd[0]);
-      ::close(fd[1]);
-    }
-    void wake() const {
-      const char b = 1;
-      [[maybe_unused]] const auto n = ::write(fd[1], &b, 1);  // full (EAGAIN): a wake is pending anyway
-    }
-    void drain() const {
-      char buf[256];
-      while (::read(fd[0], buf, sizeof buf) > 0) {
-      }
-    }
-  };
-  std::shared_ptr<WakePipe> wakePipe = std::make_shared<WakePipe>();
+  std::shared_ptr<WakePipe> wakePipe = std::make_shared<WakePipe>("server");
 
   static PublisherOptions withWake(PublisherOptions p, std::shared_ptr<WakePipe> pipe) {
     auto previous = std::move(p.onPublished);

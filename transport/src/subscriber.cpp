@@ -1,7 +1,9 @@
 #include "tilecast/transport/subscriber.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <future>
@@ -13,6 +15,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "wake_pipe.hpp"
 #include "zmq_context.hpp"
 
 namespace tilecast::transport {
@@ -40,12 +43,16 @@ struct Pending {
 // A reply that has not come in this long is given up (the server may have dropped it, or us),
 // unless the link as measured needs longer for what is in flight ahead of it.
 constexpr double kReplyTimeoutMs = 3000;
+double givesUpAfterMs(const Pending& p) { return p.timeoutMs > 0 ? p.timeoutMs : kReplyTimeoutMs; }
 // How long a fetch may wait at the server for tiles: a viewer on the per-viewer path always has
 // one such fetch out, so a new frame's first tiles leave the server as soon as they are published.
 constexpr double kFetchWaitMs = 1000;
 // Stream messages handled before the network thread looks at the control socket again: a flood
 // of tiles must not keep a snapshot reply (or a user's request) waiting.
 constexpr int kStreamMessagesPerTurn = 64;
+// The network thread sleeps until a socket or the wake pipe has something, or its next deadline
+// (pollTimeout); never longer than this, so a wait it does not know of is late by at most that.
+constexpr double kMaxPollMs = 250;
 
 // "tcp://HOST:PORT" or "ipc://..."; anything else is a user's mistake worth a clear message.
 void checkEndpoint(const std::string& endpoint) {
@@ -102,6 +109,7 @@ struct Subscriber::Impl {
   mutable std::mutex mutex;
   mutable std::condition_variable changed;
   std::deque<Pending> outbox;  // requests from the API, sent by the network thread
+  WakePipe wake{"subscriber"};  // a request or stopping wakes the network thread: a request leaves at once
   ProgressiveImage image;
   SubscriberStats stats;
   std::mutex callbackMutex;  // held while the callback runs, and to replace it
@@ -211,6 +219,7 @@ struct Subscriber::Impl {
       std::lock_guard lock(mutex);
       stopping = true;
     }
+    wake.wake();
     thread.join();
   }
 
@@ -261,7 +270,7 @@ struct Subscriber::Impl {
     const auto now = Clock::now();
     for (auto it = awaiting.begin(); it != awaiting.end();) {
       const Pending& p = it->second;
-      if (msBetween(p.sent, now) < (p.timeoutMs > 0 ? p.timeoutMs : kReplyTimeoutMs)) {
+      if (msBetween(p.sent, now) < givesUpAfterMs(p)) {
         ++it;
         continue;
       }
@@ -450,11 +459,15 @@ struct Subscriber::Impl {
   }
   void deliver(const Message& m, bool fromSnapshot, std::size_t wireBytes) {
     std::lock_guard calling(callbackMutex);  // onUpdate() waits for a call in progress
+    bool complete;
     {
       std::lock_guard lock(mutex);
       applyLocked(m, fromSnapshot, wireBytes);
+      complete = image.complete();
     }
-    changed.notify_all();
+    // Only waitForComplete waits on `changed`: it is woken when there is a complete frame to see,
+    // not at every message.
+    if (complete) changed.notify_all();
     if (options.onMessage) options.onMessage(m, fromSnapshot, wireBytes);
     // Only this thread writes `image`, so the callback may read it without the lock (and
     // without a copy per message).
@@ -601,6 +614,27 @@ struct Subscriber::Impl {
     if (p.reply) p.reply->set_value(r.dump(-1, ' ', false, json::error_handler_t::replace));
   }
 
+  // Incomplete, or a newer frame exists that we have seen nothing of (its messages may have gone
+  // out before our subscription took effect).
+  bool behind() const {
+    std::lock_guard lock(mutex);
+    return !image.complete() || image.epoch() < expectedEpoch;
+  }
+
+  // Until the network thread has something to do with no socket or request to wake it: the first
+  // reply that gives up, the idle repair, or a snapshot held back by its back-off.
+  std::chrono::milliseconds pollTimeout() {
+    const auto now = Clock::now();
+    double ms = kMaxPollMs;
+    for (const auto& [id, p] : awaiting) ms = std::min(ms, givesUpAfterMs(p) - msBetween(p.sent, now));
+    if (!fetching) {
+      if (behind()) ms = std::min(ms, idleRepairAfterMs() - msBetween(lastTiles, now));
+      if (needSnapshot && !snapshotPending) ms = std::min(ms, msBetween(now, nextSnapshotAt));
+    }
+    // At least 1 ms: the checks compare with `>` and `<`, so a deadline is past only after it.
+    return std::chrono::milliseconds(std::max(1L, long(std::ceil(ms))));
+  }
+
   void run() {
     // On the per-viewer path the first fetch asks for the frame as it is: the join's picture.
     if (options.snapshotOnJoin && !fetching) askSnapshot();
@@ -615,13 +649,18 @@ struct Subscriber::Impl {
           outbox.pop_front();
         }
       }
-      zmq::pollitem_t items[] = {{sub.handle(), 0, ZMQ_POLLIN, 0}, {dealer.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::pollitem_t items[] = {{sub.handle(), 0, ZMQ_POLLIN, 0},
+                                 {dealer.handle(), 0, ZMQ_POLLIN, 0},
+                                 {nullptr, wake.fd[0], ZMQ_POLLIN, 0}};
       try {
-        zmq::poll(items, 2, std::chrono::milliseconds(5));
+        zmq::poll(items, 3, pollTimeout());
       } catch (const zmq::error_t& e) {
         if (e.num() != EINTR) throw;
         continue;  // interrupted by a signal: poll again
       }
+      // Drained before the outbox is read at the top of the loop: a request queued after this
+      // finds its wake still in the pipe.
+      if (items[2].revents & ZMQ_POLLIN) wake.drain();
       if (items[0].revents & ZMQ_POLLIN) {
         zmq::message_t raw;
         for (int n = 0; n < kStreamMessagesPerTurn && sub.recv(raw, zmq::recv_flags::dontwait); ++n) onStream(raw);
@@ -641,14 +680,7 @@ struct Subscriber::Impl {
         pumpFetches();
         continue;
       }
-      bool behind;
-      {
-        std::lock_guard lock(mutex);
-        // Incomplete, or a newer frame exists that we have seen nothing of (its messages may
-        // have gone out before our subscription took effect).
-        behind = !image.complete() || image.epoch() < expectedEpoch;
-      }
-      if (behind && msBetween(lastTiles, Clock::now()) > idleRepairAfterMs()) {
+      if (behind() && msBetween(lastTiles, Clock::now()) > idleRepairAfterMs()) {
         needSnapshot = true;
         lastTiles = Clock::now();
       }
@@ -672,6 +704,7 @@ std::string Subscriber::request(const std::string& body, double timeoutMs,
     p.timeoutMs = timeoutMs + 1000;  // kept for its reply as long as the caller waits for it
     m_impl->outbox.push_back(std::move(p));
   }
+  m_impl->wake.wake();
   const auto start = Clock::now();
   for (;;) {
     const double waited = msBetween(start, Clock::now());
