@@ -2,6 +2,11 @@
 // (which holds exactly what was published).
 #include <catch2/catch.hpp>
 
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <vector>
+
 #include "tilecast/tilecast.hpp"
 #include "tilecast/transport/progressive_image.hpp"
 #include "tilecast/transport/publisher.hpp"
@@ -82,4 +87,49 @@ TEST_CASE("empty tiles are published as fills: the same image in fewer bytes", "
     CHECK(with.stats.bytes < without.stats.bytes);
     CHECK(with.stats.records == with.records);
   }
+}
+
+TEST_CASE("a frame's first message goes out on its own delay, the later ones on theirs",
+          "[transport][publisher]") {
+  // A frame's first message is due after maxBatchDelayMs (here at once), the others after
+  // laterBatchDelayMs (here far longer than the test): so after the first message, the rest of
+  // the frame waits for its last tile-level and goes as one message, marked complete.
+  std::promise<void> firstSent, secondSent;
+  std::atomic<int> published{0};
+  PublisherOptions o;
+  o.maxBatchBytes = 1 << 30;
+  o.maxBatchDelayMs = 0;
+  o.laterBatchDelayMs = 600000;
+  o.onPublished = [&] {
+    const int n = published.fetch_add(1);
+    if (n == 0) firstSent.set_value();
+    if (n == 1) secondSent.set_value();
+  };
+  Publisher publisher(o);
+  const Refinement ref = Refinement::fromLevels(2);  // 2-pixel tiles: levels of 1 and 3 pixels
+  publisher.beginFrame(7, 4, 2, ref);                // 2 × 1 tiles
+  auto level = [&](int tileX, int k) {
+    const int n = ref.newPixels(2, 2, k);
+    const std::vector<float> rgba(std::size_t(4 * n), 0.5f), value(std::size_t(n), 0.5f);
+    TileLevel t;
+    t.epoch = 7, t.tileX = tileX, t.x0 = 2 * tileX, t.width = 2, t.height = 2, t.level = k, t.refinement = ref;
+    t.rgba = rgba, t.value = value, t.pixelCount = n;
+    publisher.deliver(t);
+  };
+  level(0, 0);
+  firstSent.get_future().wait();
+  // A later tile-level opens the frame's second message, which is not due for minutes: nothing
+  // is sent while the test waits (with one delay for every message, it would go at once).
+  level(1, 0);
+  auto second = secondSent.get_future();
+  CHECK(second.wait_for(std::chrono::milliseconds(200)) == std::future_status::timeout);
+  level(0, 1);
+  level(1, 1);  // the frame's last: the open message goes now
+  second.wait();
+  const Publisher::Snapshot s = publisher.snapshot();  // served once everything queued was sent
+  CHECK(publisher.stats().messages == 2);
+  CHECK(publisher.stats().completeEpoch == 7);
+  std::size_t records = 0;
+  for (const auto& bytes : s.messages) records += decodeMessage(bytes).records.size();
+  CHECK(records == 4);
 }

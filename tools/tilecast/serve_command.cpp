@@ -24,7 +24,7 @@ struct ServeOptions {
   std::string codec = "lz4", format = "rgba8";
   int zstdLevel = 3;
   std::size_t batchBytes = 64 * 1024;
-  double batchMs = 2;
+  double batchMs = 2, batchLaterMs = 8;
   int hwm = 1000;
   bool noOverlap = false;
   int threads = 0;
@@ -89,6 +89,7 @@ void run(const ServeOptions& o) {
   s.publisher.encode.zstdLevel = o.zstdLevel;
   s.publisher.maxBatchBytes = o.batchBytes;
   s.publisher.maxBatchDelayMs = o.batchMs;
+  s.publisher.laterBatchDelayMs = o.batchLaterMs;
   s.publisher.sendHighWaterMark = o.hwm;
   s.publisher.holdUntilComplete = o.noOverlap;
   if (!o.quiet) {
@@ -167,7 +168,10 @@ void addServeCommand(CLI::App& app) {
       ->capture_default_str();
   wire->add_option("--batch-bytes", o->batchBytes, "Send a message once it holds this many bytes (0: one per tile-level)")
       ->capture_default_str();
-  wire->add_option("--batch-ms", o->batchMs, "... or once its first tile-level waited this long")
+  wire->add_option("--batch-ms", o->batchMs, "... or, a frame's first message, once its first tile-level waited this long")
+      ->check(CLI::Range(0.0, 10000.0))
+      ->capture_default_str();
+  wire->add_option("--batch-later-ms", o->batchLaterMs, "... and the frame's later messages, this long")
       ->check(CLI::Range(0.0, 10000.0))
       ->capture_default_str();
   wire->add_option("--hwm", o->hwm, "PUB high-water mark in messages")->check(CLI::Range(1, 1000000))->capture_default_str();

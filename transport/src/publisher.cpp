@@ -86,6 +86,7 @@ struct Publisher::Impl {
   std::vector<QueuedTile> unpublished;  // in the message being built
   MessageBuilder builder;
   Clock::time_point batchStart;
+  bool firstOfFrame = true;  // the open message is its frame's first
   std::thread thread;
 
   explicit Impl(PublisherOptions o)
@@ -119,6 +120,13 @@ struct Publisher::Impl {
   void startMessage() {
     builder.begin(sending.header(MessageType::Tiles, sequence + 1));
     batchStart = Clock::now();
+    firstOfFrame = sentTileLevels == 0;
+  }
+
+  // When the open message must go: soon for a frame's first, later for the others.
+  Clock::time_point batchDeadline() const {
+    const double ms = firstOfFrame ? options.maxBatchDelayMs : options.laterBatchDelayMs;
+    return batchStart + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms));
   }
 
   void flush() {
@@ -190,8 +198,7 @@ struct Publisher::Impl {
       FrameInfo newest;
       {
         std::unique_lock lock(mutex);
-        auto deadline = batchStart + std::chrono::duration_cast<Clock::duration>(
-                                         std::chrono::duration<double, std::milli>(options.maxBatchDelayMs));
+        const auto deadline = batchDeadline();
         // With a message open, wait for its deadline, for enough bytes to fill it, or for the
         // frame's last tile-level: not for every tile-level (a wake per tile-level would take
         // the render threads' cores thousands of times a frame).
@@ -229,9 +236,7 @@ struct Publisher::Impl {
         }
         add(std::move(t));
       }
-      if (builder.records() > 0 && !options.holdUntilComplete &&
-          Clock::now() - batchStart >= std::chrono::duration<double, std::milli>(options.maxBatchDelayMs))
-        flush();
+      if (builder.records() > 0 && !options.holdUntilComplete && Clock::now() >= batchDeadline()) flush();
       for (auto& r : requests) {
         // A snapshot covers everything queued before it was asked for; a held frame stays held.
         if (!options.holdUntilComplete) flush();

@@ -19,10 +19,14 @@ namespace tilecast::transport {
 struct PublisherOptions {
   std::string endpoint = "tcp://127.0.0.1:*";  ///< where the PUB socket binds
   EncodeOptions encode;
-  /// A message is sent when it holds this many bytes, or its first record has waited this long,
-  /// or the frame is complete. maxBatchBytes = 0 sends every tile-level in its own message.
+  /// A message is sent when it holds this many bytes, or its first record has waited
+  /// maxBatchDelayMs (a frame's first message: its first pixels leave at once) or laterBatchDelayMs
+  /// (the frame's other messages: each message costs every viewer a wake-up, so fewer and larger
+  /// ones cost less per frame), or the frame is complete. maxBatchBytes = 0 sends every tile-level
+  /// in its own message.
   std::size_t maxBatchBytes = 64 * 1024;
   double maxBatchDelayMs = 2.0;
+  double laterBatchDelayMs = 8.0;
   int sendHighWaterMark = 1000;  ///< messages queued per subscriber before PUB drops
   /// The kernel's send buffer per subscriber connection (SO_SNDBUF, bytes); 0 keeps the OS's.
   /// Small values make a lagging subscriber's queue fill, and PUB drop, after little data.
