@@ -7,15 +7,18 @@ Gaps are interleaved within each round, so a drift of the machine hits every gap
 What the machine does during the gap is the experiment:
   sleep   nothing runs (as when a slow viewer's transfer is all that happens between frames);
   spin    two processes (one per core) spin on registers, touching next to no memory;
-  thrash  two processes stream through 64 MiB each, evicting every cache level.
+  thrash  two processes stream through 64 MiB each, evicting every cache level;
+  awake   one spinner per core at the scheduler's idle class (SCHED_IDLE) runs through the gap and
+          the frame: it only gets a core that nothing else wants, so no core ever halts.
 If `sleep` is slower after a gap and `spin` is not, the slowness belongs to idle cores (the
 hypervisor's scheduling or frequency), not to the renderer's caches; `thrash` tells the caches'
 share.
 
   bench/link/idle_render.py build/tools/tilecast/tilecast [--gaps 0,0.1,0.5,1,2,4.5] [--rounds 6]
-      [--during sleep,spin,thrash]
+      [--during sleep,spin,thrash,awake]
 """
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -63,7 +66,7 @@ class Client:
 def wait(gap, during):
     if gap <= 0:
         return
-    if during == "sleep":
+    if during in ("sleep", "awake"):
         time.sleep(gap)
         return
     code = SPIN if during == "spin" else THRASH
@@ -89,8 +92,9 @@ def main():
     print("\n| during the gap | " + " | ".join(f"{g:g} s" for g in gaps) + " |")
     print("|---|" + "---|" * len(gaps))
     for during in a.during.split(","):
+        awake = shaped_link.Awake() if during == "awake" else contextlib.nullcontext()
         with shaped_link.serving([os.path.abspath(a.tilecast), "serve", volume, "--size", a.size, "--tf", a.tf,
-                                  "--bind", ENDPOINT]):
+                                  "--bind", ENDPOINT]), awake:
             client = Client()
             ms = {g: [] for g in gaps}
             for _ in range(a.rounds):

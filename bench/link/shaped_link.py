@@ -38,6 +38,26 @@ import bench_common  # noqa: E402
 PORT = 5555
 
 
+# One spinner per core in the scheduler's idle class (SCHED_IDLE): any other runnable thread
+# preempts it at once, so it only fills time a core would otherwise spend halted.
+IDLE_CLASS_SPIN = "import os\nos.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))\nwhile True: pass"
+
+
+class Awake:
+    """Keeps every core from halting while the block runs. On a virtual machine whose idle vCPUs
+    halt, a frame after a pause renders up to a fifth slower (bench/link/idle_render.py, `awake`
+    against `sleep`); this control takes the machine's idleness out of a comparison."""
+
+    def __enter__(self):
+        self.busy = [subprocess.Popen(["/usr/bin/python3", "-c", IDLE_CLASS_SPIN]) for _ in range(os.cpu_count() or 2)]
+        return self
+
+    def __exit__(self, *exc):
+        for p in self.busy:
+            p.kill()
+            p.wait()
+
+
 def sh(*cmd, check=True, **kw):
     return subprocess.run(list(cmd), check=check, capture_output=True, text=True, **kw)
 
@@ -415,6 +435,9 @@ def main():
     p.add_argument("--curve", choices=["on", "off"], default="on",
                    help="CURVE keys on every socket (the default, as a deployment across machines has them); "
                         "off: plain TCP, the server started with --insecure")
+    p.add_argument("--awake", action="store_true",
+                   help="keep every core from halting throughout (class Awake: a SCHED_IDLE spinner per core), "
+                        "R and the viewers alike")
     p.add_argument("--csv", help="write every viewer's times here")
     p.add_argument("--plot", help="draw first pixel, 30 %% and complete against the link rate into this PNG")
     p.add_argument("--data", default=bench_common.DEFAULT_DATA)
@@ -422,6 +445,11 @@ def main():
     if not namespaces_allowed():
         print("shaped_link: cannot make network namespaces here (needs root or CAP_NET_ADMIN); skipped")
         return
+    with Awake() if a.awake else contextlib.nullcontext():
+        measure(a)
+
+
+def measure(a):
     tilecast = os.path.abspath(a.tilecast)
     volume = bench_common.ct_head_or_phantom(a.data)
     keys = Keys(tilecast) if a.curve == "on" else NoKeys()
@@ -430,7 +458,8 @@ def main():
     print(f"volume {volume}, {a.size}, {a.tf}; {a.runs} viewers per rate, each joining after the first frame "
           "and turning the camera (azimuth 30, 40, ...)"
           + (f"; relay: {a.delay_ms:g} ms one-way delay, loss {a.loss:g}" if a.delay_ms or a.loss else "")
-          + ("; CURVE on both connections" if a.curve == "on" else "; plain TCP, no CURVE"))
+          + ("; CURVE on both connections" if a.curve == "on" else "; plain TCP, no CURVE")
+          + ("; cores kept awake (a SCHED_IDLE spinner per core)" if a.awake else ""))
     r_each = [render_ms(tilecast, volume, common, 30 + 10 * k) for k in range(a.runs)]
     r_ms = statistics.median(r_each)
     print(f"R (render time of these views with no viewer, median): {r_ms:.1f} ms "

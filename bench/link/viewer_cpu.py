@@ -3,14 +3,17 @@
 VIEWERS long-lived `tilecast view --headless --next` processes, and a control connection that turns
 the camera FRAMES times, each time waiting until every viewer has the frame. The processes' user +
 system times come from /proc/PID/stat (clock ticks), read after a warm-up frame and after the last
-one; then, with nothing rendered, over IDLE seconds.
+one; then, with nothing rendered, over IDLE seconds. With --response N, then N one-shot viewers
+in turn (`view --headless --azimuth A --delivery stream`, the long-lived ones still subscribed)
+give the medians of their first pixel, 30 % of the pixels, complete and messages a frame.
 
   bench/link/viewer_cpu.py build/tools/tilecast/tilecast [--viewers 3] [--frames 60] [--idle 10]
-      [--size 512x512] [--tf ct-bone] [--data ../shared/data]
+      [--response 0] [--size 512x512] [--tf ct-bone] [--data ../shared/data]
 """
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import threading
@@ -37,6 +40,7 @@ def main():
     p.add_argument("--viewers", type=int, default=3)
     p.add_argument("--frames", type=int, default=60)
     p.add_argument("--idle", type=float, default=10.0)
+    p.add_argument("--response", type=int, default=0)
     p.add_argument("--size", default="512x512")
     p.add_argument("--tf", default="ct-bone")
     p.add_argument("--data", default=bench_common.DEFAULT_DATA)
@@ -95,6 +99,17 @@ def main():
         per_s = [1000 * (y - x) / a.idle for x, y in zip(before, after)]
         print("idle, per second: viewers " + ", ".join(f"{ms:.1f}" for ms in per_s[:-1])
               + f" ms of CPU; the server {per_s[-1]:.1f} ms")
+        keys = ("first_pixel_ms", "pixels30_ms", "complete_ms", "messages")
+        seen = {k: [] for k in keys}
+        for k in range(a.response):
+            out = subprocess.run([tilecast, "view", "--headless", ENDPOINT, "--azimuth", str(100 + k % 40),
+                                  "--delivery", "stream", "--timeout", "30"], capture_output=True, text=True).stdout
+            st = json.loads((out.strip().splitlines() or ["{}"])[-1])
+            for key in keys:
+                seen[key].append(st.get(key, float("nan")))
+        if a.response:
+            print(f"one-shot viewers, medians of {a.response}: " + ", ".join(
+                f"{key} {statistics.median(seen[key]):.1f}" for key in keys))
     finally:
         for v in viewers:
             v.kill()
