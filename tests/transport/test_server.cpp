@@ -376,3 +376,20 @@ TEST_CASE("a subscriber rejects malformed tile messages and keeps following", "[
   CHECK(sub.image().rgba8() == pixels);
   CHECK(sub.stats().malformed >= 2);
 }
+
+TEST_CASE("servers closed just after their viewers leave the process's other sockets working",
+          "[transport][server]") {
+  // A viewer's disconnection reaches the server's control socket as a monitor event, sent by
+  // ZeroMQ's I/O thread, which the transport's sockets share. Sent after the server's reading
+  // end had closed, such an event used to stall that thread for good: every later socket of the
+  // process went silent. The window is short, so the test opens it many times.
+  for (int round = 0; round < 40; ++round) {
+    RunningServer rs(smallFrames({16, 16}));
+    auto v = std::make_unique<Subscriber>(viewer(rs.endpoint()));  // throws if no server answers
+    v.reset();  // the viewer leaves, and the server closes at once after it
+  }
+  RunningServer last(smallFrames({16, 16}));
+  Subscriber v(viewer(last.endpoint()));
+  const std::uint64_t epoch = v.setCamera(30, 20, 1.0);
+  CHECK(v.waitForComplete(epoch, 30000));
+}
