@@ -99,8 +99,8 @@ struct Server::Impl {
   Engine engine;
   zmq::socket_t control, monitor;
   // Stops control's monitor before either socket closes. ZeroMQ's I/O thread sends monitor events
-  // blocking: one sent after the reading end (monitor) has closed, such as the disconnections that
-  // closing control causes, would stall that thread and with it every socket of the context.
+  // blocking: one sent after the reading end (monitor) has closed, such as a viewer's disconnection
+  // while the server closes, would stall that thread and with it every socket of the context.
   struct MonitorStop {
     zmq::socket_t& monitored;
     ~MonitorStop() { zmq_socket_monitor(monitored.handle(), nullptr, 0); }
