@@ -6,6 +6,8 @@ import statistics
 import subprocess
 
 DEFAULT_DATA = os.path.join(os.path.dirname(__file__), "../../shared/data")
+# A process that spins on registers, touching next to no memory (`python3 -c SPIN`): keeps a core busy.
+SPIN = "while True: pass"
 
 
 def ct_head_or_phantom(data):

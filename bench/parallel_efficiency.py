@@ -19,7 +19,7 @@ import statistics
 import subprocess
 import sys
 
-from bench_common import DEFAULT_DATA, ct_head_or_phantom, frame_ms, machine_line, render_stats
+from bench_common import DEFAULT_DATA, SPIN, ct_head_or_phantom, frame_ms, machine_line, render_stats
 
 
 def render_ms(binary, args, repeat):
@@ -52,7 +52,7 @@ def main():
     times = {name: ([], []) for name, _, _ in cases}
     for _ in range(o.rounds):
         for name, binary, args in cases:
-            spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if o.spin else None
+            spinner = subprocess.Popen([sys.executable, "-c", SPIN]) if o.spin else None
             try:
                 times[name][0].append(render_ms(binary, args + ["--threads", "1"], o.repeat))
             finally:

@@ -34,7 +34,6 @@ import shaped_link  # noqa: E402  (its `serving`: a server up until the block en
 import zmq  # noqa: E402  (Debian's python3-zmq)
 
 ENDPOINT = "tcp://127.0.0.1:5593"
-SPIN = "while True: pass"
 THRASH = "import numpy as np\na = np.ones(64 << 20, np.uint8)\nwhile True: a += 1"
 
 
@@ -69,7 +68,7 @@ def wait(gap, during):
     if during in ("sleep", "awake"):
         time.sleep(gap)
         return
-    code = SPIN if during == "spin" else THRASH
+    code = bench_common.SPIN if during == "spin" else THRASH
     busy = [subprocess.Popen(["timeout", str(gap), "/usr/bin/python3", "-c", code]) for _ in range(os.cpu_count() or 2)]
     for p in busy:
         p.wait()

@@ -40,7 +40,7 @@ PORT = 5555
 
 # One spinner per core in the scheduler's idle class (SCHED_IDLE): any other runnable thread
 # preempts it at once, so it only fills time a core would otherwise spend halted.
-IDLE_CLASS_SPIN = "import os\nos.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))\nwhile True: pass"
+IDLE_CLASS_SPIN = "import os\nos.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))\n" + bench_common.SPIN
 
 
 class Awake:
