@@ -15,6 +15,7 @@ packages=(
   libglfw3-dev libimgui-dev libgl-dev libgl1-mesa-dri xvfb xauth
   clang-14 libfuzzer-14-dev
   python3 python3-zmq python3-lz4 python3-numpy python3-matplotlib
+  iproute2
 )
 
 missing=()

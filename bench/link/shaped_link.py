@@ -93,6 +93,12 @@ class ShapedNamespace:
     def run(self, *cmd, **kw):
         return sh(*self.command(*cmd), **kw)
 
+    def counters(self):
+        """(bytes, packets) tbf has let through so far, as tbf counts them: whole packets, their
+        headers (Ethernet, IP, TCP) included, both directions and both connections."""
+        st = json.loads(self.run("tc", "-s", "-j", "qdisc", "show", "dev", "lo").stdout)[0]
+        return st["bytes"], st["packets"]
+
 
 class VethPair:
     """Two namespaces joined by a veth pair: the server's side at 10.77.0.1, the slow viewer's at
@@ -400,10 +406,13 @@ def one_rate(tilecast, volume, common, rate, runs, timeout_s, delivery, keys, de
             serving(ns.command(tilecast, "serve", volume, *common, *bind, *keys.serve)):
         for run in range(runs):
             azimuth = 30 + 10 * run  # a new camera each run, so a new frame
+            before = ns.counters()
             v = ns.run(tilecast, "view", "--headless", endpoint, "--azimuth", str(azimuth),
                        "--timeout", str(timeout_s), "--delivery", delivery, *keys.view, check=False,
                        timeout=timeout_s + 30)
+            after = ns.counters()
             rows.append({"azimuth": azimuth, "rc": v.returncode, "stats": last_json(v.stdout),
+                         "wire_bytes": after[0] - before[0], "wire_packets": after[1] - before[1],
                          "error": (v.stderr.strip().splitlines() or [""])[-1] if v.returncode else ""})
     return rows
 
@@ -528,6 +537,14 @@ def measure(a):
         print(f"| {label} | {delivery} | {fmt(fp)} | {fmt(p30)} | {fmt(done)} | {n} of {len(rows)} | {fmt(nbytes)} | "
               f"{fmt(bound)} | {within} of {len(rows)} | {fails} |", flush=True)
         table.append((rate, delivery, fp, p30, done, bound))
+        for row, b in zip(rows, b_each):
+            st = row["stats"] or {}
+            if st.get("complete_ms", -1) >= 0 and b:
+                # What the link carried against B, and how much of the time was the link busy.
+                print(f"  run azimuth {row['azimuth']}: complete {st['complete_ms']:.0f} ms; the viewer's bytes "
+                      f"{st.get('bytes', 0) / b:.3f} B; tbf carried {row['wire_bytes']} bytes in "
+                      f"{row['wire_packets']} packets = {row['wire_bytes'] / b:.3f} B, "
+                      f"{row['wire_bytes'] / rate * 1000:.0f} ms at the rate", flush=True)
     if a.csv:
         with open(a.csv, "w") as f:
             f.write("rate_bytes_per_s,delivery,azimuth,first_pixel_ms,pixels30_ms,complete_ms,bytes,rc\n")

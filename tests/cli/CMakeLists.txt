@@ -17,4 +17,11 @@ if(TILECAST_DEBIAN_PYTHON)
             $<TARGET_FILE:tilecast_cli>)
   set_tests_properties(python.client PROPERTIES TIMEOUT 120)
 endif()
+
+# A camera change through a namespace whose loopback the kernel shapes to 100 KB/s (needs root;
+# skipped with a message without it).
+add_test(NAME link.shaped_namespace
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shaped_link_test.sh $<TARGET_FILE:tilecast_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/work-shaped-link)
+set_tests_properties(link.shaped_namespace PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 tilecast_sanitizer_environment()

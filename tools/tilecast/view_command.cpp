@@ -215,6 +215,8 @@ void printFrameStats(const transport::Subscriber& sub, bool complete) {
              {"delivery", st.fetching ? "fetch" : "stream"},
              {"fetches", st.fetches},
              {"link_bytes_per_s", st.linkBytesPerSecond},
+             {"round_trip_ms", st.roundTripMs},
+             {"fetches_at_once", st.fetchesAtOnce},
              {"gaps", st.gaps},
              {"snapshots", st.snapshots},
              {"malformed", st.malformed}});

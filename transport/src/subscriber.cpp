@@ -47,6 +47,10 @@ double givesUpAfterMs(const Pending& p) { return p.timeoutMs > 0 ? p.timeoutMs :
 // How long a fetch may wait at the server for tiles: a viewer on the per-viewer path always has
 // one such fetch out, so a new frame's first tiles leave the server as soon as they are published.
 constexpr double kFetchWaitMs = 1000;
+// What a fetch costs the link beyond its tiles, about: the request and its packet headers, the
+// reply's head and framing (CURVE adds 34 bytes to every frame), the headers of the reply's last,
+// partly filled packet. Measured on a 100 KB/s link: 330–420 bytes a fetch.
+constexpr double kFetchOverheadBytes = 400;
 // Stream messages handled before the network thread looks at the control socket again: a flood
 // of tiles must not keep a snapshot reply (or a user's request) waiting.
 constexpr int kStreamMessagesPerTurn = 64;
@@ -204,8 +208,9 @@ struct Subscriber::Impl {
                (options.delivery == Delivery::Auto &&
                 (rate < options.streamAboveBytesPerSecond || probeRoundTripMs > options.streamWithinRoundTripMs));
     stats.linkBytesPerSecond = rate;
-    credit = std::clamp(std::size_t(rate * options.fetchTargetMs / 1000.0), options.fetchMinCredit,
-                        options.fetchMaxCredit);
+    stats.roundTripMs = probeRoundTripMs;
+    stats.fetchesAtOnce = fetchesWanted();
+    credit = std::clamp(replyBytes(), options.fetchMinCredit, options.fetchMaxCredit);
     if (!fetching) sub.set(zmq::sockopt::subscribe, "");
     sub.connect(reachable(w["pub"].get<std::string>(), options.controlEndpoint));
     stats.fetching = fetching;
@@ -283,10 +288,30 @@ struct Subscriber::Impl {
     }
   }
 
-  // Keeps fetches out: one waiting at the server for new tiles, two while replies come back full
-  // (the link stays busy while one is on its way), each of about fetchTargetMs on the link.
+  // How many fetches to keep out while replies come back full. Two keep the link busy while one
+  // is on its way. One of twice the size halves the fetches, saving a fetch's overhead every two
+  // replies' worth, but leaves the link idle for a round trip between replies, and the previews
+  // come half as often (the frame completes sooner; 30 % of it comes later by up to a reply's
+  // time). One, then, only where the saving is worth that: a fetch's overhead is at least 2 % of
+  // a reply of fetchTargetMs (slower than 200 KB/s at 100 ms), so the finished image comes at
+  // least 1 % sooner, and a round trip carries less than that overhead (nearby: 100 KB/s and
+  // 3 ms is 300 bytes). Two elsewhere, or where the round trip is unknown (no probe).
+  int fetchesWanted() const {
+    const double r = std::max(rate, probeRate);
+    const bool slow = r * options.fetchTargetMs / 1000.0 <= 50 * kFetchOverheadBytes;
+    return slow && probeRoundTripMs > 0 && r > 0 && r * probeRoundTripMs / 1000.0 < kFetchOverheadBytes ? 1 : 2;
+  }
+
+  // A reply's bytes at the measured rate: the fetches out carry about 2 × fetchTargetMs of the
+  // link between them, which is what any control reply waits behind.
+  std::size_t replyBytes() const {
+    return std::size_t(rate * options.fetchTargetMs * (2.0 / fetchesWanted()) / 1000.0);
+  }
+
+  // Keeps fetches out: one waiting at the server for new tiles, fetchesWanted() while replies
+  // come back full.
   void pumpFetches() {
-    const int want = lastFetchFull ? 2 : 1;
+    const int want = lastFetchFull ? fetchesWanted() : 1;
     while (fetchesOut < want) {
       // The first fetch, and one sent when the last reply completed its frame, waits for the
       // next frame: a small one brings its first tiles soonest; the credit goes to those after.
@@ -360,15 +385,15 @@ struct Subscriber::Impl {
     }
     lastFetchFull = full;
     lastFetchComplete = head.value("complete", false);
-    // Slow start: twice the credit after a full reply, until a reply would take longer than
-    // fetchTargetMs at the measured rate.
+    // Slow start: twice the credit after a full reply, up to replyBytes() at the measured rate.
     if (full) {
       credit = std::min(2 * credit, options.fetchMaxCredit);
-      if (rate > 0) credit = std::min(credit, std::max(options.fetchMinCredit, std::size_t(rate * options.fetchTargetMs / 1000.0)));
+      if (rate > 0) credit = std::min(credit, std::max(options.fetchMinCredit, replyBytes()));
     }
     {
       std::lock_guard lock(mutex);
       stats.linkBytesPerSecond = rate;
+      stats.fetchesAtOnce = fetchesWanted();
     }
     deliverParts(frames, MessageType::Fetched);
     // Auto: a frame that came this fast comes as fast on the stream, which costs the server

@@ -49,10 +49,12 @@ struct SubscriberOptions {
   /// the maximum, so a server whose snapshots keep failing is not asked again at once.
   double snapshotBackoffMinMs = 25, snapshotBackoffMaxMs = 2000;
   Delivery delivery = Delivery::Stream;
-  /// Fetch: each reply is sized to take about this long on the link as measured (credit = rate ×
-  /// this, within [fetchMinCredit, fetchMaxCredit], at most twice the last), so that the bytes
-  /// in flight, which any control reply waits behind, stay about two replies' worth. The fetch
-  /// that waits for a new frame asks for fetchMinCredit, so that frame's first tiles leave at once.
+  /// Fetch: the fetches out carry about twice this of the link as measured, which is what any
+  /// control reply waits behind: two replies of this each (credit = rate × this, within
+  /// [fetchMinCredit, fetchMaxCredit], at most twice the last), or, on a slow link nearby (a
+  /// fetch's ~400 bytes of overhead are ≥ 2 % of a reply, and the probe's round trip carries less
+  /// than that), one of twice this, which halves the fetches and their overhead. The fetch that
+  /// waits for a new frame asks for fetchMinCredit, so that frame's first tiles leave at once.
   double fetchTargetMs = 100;
   std::size_t fetchMinCredit = 4096, fetchMaxCredit = 4u << 20;
   /// Auto: a link measured at this many bytes per second or faster (by the probe, or while a
@@ -97,6 +99,8 @@ struct SubscriberStats {
   bool fetching = false;               ///< on the per-viewer path now (Delivery::Fetch, or Auto)
   std::uint64_t fetches = 0, fetchRestarts = 0, switches = 0;  ///< switches: Auto's changes of path
   double linkBytesPerSecond = 0;       ///< as fetch replies measured it; 0: not measured
+  double roundTripMs = 0;              ///< the probe's at connection (an empty request); 0: no probe
+  int fetchesAtOnce = 0;               ///< fetches kept out while replies come back full (1 or 2)
 };
 
 /// Runs a network thread that owns the SUB and DEALER sockets. The public calls are thread-safe.
