@@ -8,7 +8,7 @@ packages=(
   libtbb-dev libhwy-dev
   libopenimageio-dev openimageio-tools
   libzmq3-dev cppzmq-dev
-  liblz4-dev libzstd-dev zlib1g-dev
+  liblz4-dev libzstd-dev zlib1g-dev libdeflate-dev
   catch2 libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libgdcm-dev libnifti2-dev fonts-dejavu-core

@@ -1,6 +1,7 @@
 # tilecast::transport: the tile wire format, the ZeroMQ publisher and render server, the subscriber.
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(cppzmq REQUIRED)
 
 add_library(tilecast_transport SHARED
@@ -24,7 +25,7 @@ target_include_directories(tilecast_transport PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tilecast_transport
   PUBLIC tilecast_engine
-  PRIVATE $<BUILD_INTERFACE:tilecast_flags> cppzmq PkgConfig::LZ4 PkgConfig::ZSTD ZLIB::ZLIB
+  PRIVATE $<BUILD_INTERFACE:tilecast_flags> cppzmq PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::DEFLATE
           nlohmann_json::nlohmann_json Threads::Threads)
 
 install(TARGETS tilecast_transport EXPORT tilecastTargets
