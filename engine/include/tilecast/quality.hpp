@@ -10,10 +10,10 @@
 /// How, in two stages:
 /// - for the look (cached with the volume, whatever the camera): probe rays from fixed
 ///   pseudo-random directions through the volume are traced with the frame's own integrator at
-///   candidate steps, from coarse to fine (4 voxels down to 1/16 by factors of 2^(1/4)), and
-///   compared with the same rays at a quarter of the step without early termination; the first
-///   candidate whose root-mean-square colour error over the probes is within the target (with a
-///   1 dB margin) is the starting point;
+///   candidate steps, from coarse to fine (8 voxels down to 1/16 by factors of 2^(1/4)), and
+///   compared with the same rays at a quarter of the step (at most a quarter voxel) without
+///   early termination; the first candidate whose root-mean-square colour error over the probes
+///   is within the target (with a 1 dB margin) is the starting point;
 /// - for the view (every frame): about 1024 of the frame's own pixels, on a regular lattice, are
 ///   judged the same way, starting there: finer steps while they miss the target (with a 1 dB
 ///   margin), up to two coarser ones while they beat it. Views differ by several dB (a skull seen

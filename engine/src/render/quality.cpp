@@ -30,8 +30,21 @@ constexpr double kMarginDb = 1.0;
 // the sampling noise of the estimate over so many pixels.
 constexpr int kViewProbes = 1024;
 constexpr double kViewMarginDb = 1.0;
-// Candidate steps, in units of the smallest voxel spacing: 4 down to 1/16 by factors of 2^(1/4).
-constexpr double kCoarsestStep = 4.0, kFinestStep = 1.0 / 16, kLadder = 1.189207115002721;  // 2^(1/4)
+// Candidate steps, in units of the smallest voxel spacing: 8 down to 1/16 by factors of 2^(1/4).
+// Smooth, transparent looks beat a 45 dB target by 7–17 dB at 4 voxels (unshaded glass), so the
+// ladder goes on to 8: whatever the step, the probes judge it against a reference at a quarter
+// voxel at most, so a coarse step is taken only where the error stays within the target.
+constexpr double kCoarsestStep = 8.0, kFinestStep = 1.0 / 16, kLadder = 1.189207115002721;  // 2^(1/4)
+// ... and at most a quarter of the volume's shortest side, so that a ray across it always has
+// several samples: what the probes compare is colour, and a value the colours do not show (an
+// average beside NaN voxels, a window that maps everything alike) must not rest on one sample.
+constexpr double kSamplesAcross = 4;
+
+double coarsestStepMm(const Grid& grid) {
+  double shortest = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) shortest = std::min(shortest, double(grid.dims[a]) * grid.spacingMm[a]);
+  return std::min(kCoarsestStep * minComponent(grid.spacingMm), shortest / kSamplesAcross);
+}
 // The probes' reference: a step four times finer than the candidate it judges, at most a quarter
 // voxel, and early termination so late that what it leaves (1e-4) is far below any target.
 constexpr double kReferenceErt = 0.9999;
@@ -203,7 +216,7 @@ SamplingChoice search(const Scene& scene, const RenderSettings& s) {
   // A chosen step obeys the same bounds as a given one (the smallest step, the sample budget).
   const double floorMm = smallestStepMm(scene.primary().volume->grid());
   const double finest = std::max(kFinestStep * spacing, floorMm);
-  for (double h = std::max(kCoarsestStep * spacing, finest); h >= finest * 0.999; h /= kLadder) {
+  for (double h = std::max(coarsestStepMm(scene.primary().volume->grid()), finest); h >= finest * 0.999; h /= kLadder) {
     c.stepMm = std::max(h, floorMm);
     const double rms = judge.rms(c.stepMm, c.ertAlpha);
     c.predictedPsnrDb = psnrOf(rms);
@@ -265,7 +278,8 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
     c.stepMm = std::max(c.stepMm / kLadder, floorMm);
     rms = judge.rms(c.stepMm, c.ertAlpha);
   }
-  for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= kCoarsestStep * spacing * 1.001; ++rung) {
+  const double coarsest = coarsestStepMm(scene.primary().volume->grid());
+  for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001; ++rung) {
     const double coarser = judge.rms(c.stepMm * kLadder, c.ertAlpha);
     if (coarser > allowed) break;
     c.stepMm *= kLadder;
