@@ -39,7 +39,7 @@ scene=(phantom:shepp-logan:64 --size 160x120)
 mkdir allow && mv viewer.pub allow/
 
 # serve ARGS...: starts the server in the namespace on the next port; returns once it has rendered
-# its first frame (its output says so), at most 60 s.
+# its first frame (its output says so), waiting at most 60 s for each line of it.
 port=5553
 serve() {
   port=$((port + 2))
