@@ -54,8 +54,16 @@ TEST_CASE("a higher target never gets a coarser step, and a given step or termin
     s.qualityDb = target;
     const SamplingChoice c = chooseSampling(scene, s);
     CHECK(c.stepMm <= previous);
-    CHECK(c.ertAlpha > 0.99);
+    // Early termination is chosen between what leaves 12 dB below the target behind and a
+    // transmission of 0.1 (a ray's last sample takes the rest: test_render_analytic).
+    CHECK(c.ertAlpha >= 0.9);
+    CHECK(c.ertAlpha <= 1 - std::pow(10.0, -(target + 12) / 20) + 1e-12);
     previous = c.stepMm;
+    // With a second field over the anatomy, what lies beyond a ray's end may be a dose surface:
+    // early termination stays the safe one.
+    Scene withDose = scene;
+    withDose.add({"dose", FieldKind::Dose, head(), {}});
+    CHECK(chooseSampling(withDose, s).ertAlpha == 1 - std::pow(10.0, -(target + 12) / 20));
   }
   RenderSettings given;
   given.stepMm = 0.3;

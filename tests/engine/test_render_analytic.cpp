@@ -133,6 +133,30 @@ TEST_CASE("early ray termination stops at the threshold and saves samples", "[en
   }
 }
 
+TEST_CASE("a ray ended early takes the rest of its transmission as its last colour", "[engine][render][analytic]") {
+  // 32 mm of opacity 0.5 a millimetre: what a ray leaves at the back is 0.5^32, so the image
+  // without termination is the slab's colour; ended at transmission 0.1, it must be the same, not
+  // 0.9 of it.
+  Volume slab = makeBox({8, 8, 64}, {1, 1, 0.5}, 1.0);
+  TransferFunction tf = constantTf({0.8, 0.5, 0.2}, 0.5);
+  RenderSettings s;
+  s.shade = false;
+  s.qualityDb = 0;
+  RenderStats ended, whole;
+  s.ertAlpha = 0.9;
+  const Image a = render(slab, tf, orthoAlongZ(6), s, {4, 4}, &ended);
+  s.ertAlpha = 1;
+  const Image b = render(slab, tf, orthoAlongZ(6), s, {4, 4}, &whole);
+  CHECK(ended.samples < whole.samples / 4);
+  for (int i = 0; i < 16; ++i) {
+    CHECK(a.rgba[i * 4 + 3] == 1.f);
+    for (int c = 0; c < 3; ++c) {
+      CHECK(a.rgba[i * 4 + c] == Approx(b.rgba[i * 4 + c]).margin(1e-5));
+      CHECK(a.rgba[i * 4 + c] <= a.rgba[i * 4 + 3]);
+    }
+  }
+}
+
 TEST_CASE("MIP of a sphere: the sphere value inside the silhouette, the background outside", "[engine][render][analytic]") {
   const int n = 48;
   Volume ball = makeSphere(n, 0.6, 1000, 100);  // radius 14.4 voxels of 1 mm, centred at 0

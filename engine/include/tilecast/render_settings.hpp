@@ -142,8 +142,9 @@ struct RenderSettings {
   double stepMm = 0;
   bool shade = true;  ///< composite and iso: Blinn–Phong with a headlight
   Lighting lighting;
-  /// Composite: stop a ray once its opacity reaches this (1 disables early termination); NaN:
-  /// chosen for qualityDb.
+  /// Composite: stop a ray once its opacity reaches this (1 disables early termination), the
+  /// sample that ends it taking the rest of its transmission (the pixel is opaque); NaN: chosen
+  /// for qualityDb.
   double ertAlpha = NAN;
   double isoValue = 0;
   Vec3 background{0, 0, 0};

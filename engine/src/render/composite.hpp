@@ -16,21 +16,34 @@ namespace tilecast::detail {
 // Front-to-back compositing. Transmission in double: with tiny steps, 1 − α in float would round
 // the same way at every sample and bias a long ray (10⁵ samples: 5·10⁻⁴ relative); colour sums
 // stay in float.
+//
+// Early termination: the sample after which the transmission is at most the frame's
+// ertTransmission ends the ray and takes the rest of it, its weight being the transmission before
+// it (not that times its opacity): what lies beyond is taken to be of its colour, and the pixel is
+// opaque. Dropping the rest instead would darken every ended ray by up to ertTransmission; taking
+// it as the last colour errs only by how much the rest differs from that colour (the same bound
+// at worst, far less where the ray ends inside one material), which lets the quality control
+// end rays earlier (quality.cpp).
 struct Accumulator {
   double tr = 1.0;
   float r = 0.f, g = 0.f, b = 0.f;
   // Adds a sample of opacity a and colour c; false once the ray is opaque enough to stop.
   bool add(float a, Vec3f c, double ertTransmission) {
-    const float w = float(tr) * a;
+    const double next = tr * (1.0 - double(a));
+    const bool goOn = next > ertTransmission;
+    const float w = goOn ? float(tr) * a : float(tr);
     r += w * c.x;
     g += w * c.y;
     b += w * c.z;
-    tr *= 1.0 - double(a);
-    return tr > ertTransmission;
+    tr = goOn ? next : 0.0;
+    return goOn;
   }
   PixelResult result(std::uint32_t samples) const {
     PixelResult out;
-    out.r = r, out.g = g, out.b = b, out.a = float(1.0 - tr);
+    out.a = float(1.0 - tr);
+    // Colours are at most 1, so a premultiplied channel is at most the opacity, but the float
+    // sums of an ended ray's weights (about 1) can round above it.
+    out.r = std::min(r, out.a), out.g = std::min(g, out.a), out.b = std::min(b, out.a);
     out.value = out.a;
     out.samples = samples;
     return out;
@@ -97,12 +110,14 @@ template <bool Shade, class S> struct PrimaryRuns {
       float w[kSampleRunMax];
       bool ended = false;
       for (int v = 0; v < m; ++v) {
-        w[v] = float(tr) * a[v];
-        tr *= 1.0 - double(a[v]);
-        if (!(tr > ert)) {
+        const double next = tr * (1.0 - double(a[v]));
+        if (!(next > ert)) {  // the ray ends here and this sample takes the rest (Accumulator::add)
+          w[v] = float(tr), tr = 0.0;
           m = v + 1, ended = true;
           break;
         }
+        w[v] = float(tr) * a[v];
+        tr = next;
       }
       if (m > 0 && withValues) ray.shadeBy(gxs, gys, gzs, m, r, g, bl);
       else if (m > 0) ray.shadeAll(k, at, m, r, g, bl);

@@ -118,8 +118,26 @@ double rmsError(const std::vector<detail::Vec3f>& a, const std::vector<detail::V
 
 double psnrOf(double rms) { return rms > 0 ? -20 * std::log10(rms) : std::numeric_limits<double>::infinity(); }
 
-// Early termination that leaves at most a quarter of the target's error (−12 dB) behind.
+// Early termination that leaves at most a quarter of the target's error (−12 dB) behind whatever
+// lies beyond: the safe choice, and where the search starts.
 double ertFor(double qualityDb) { return 1 - std::pow(10.0, -(qualityDb + 12) / 20); }
+
+// Looser early termination, tried once a step meets the target with ertFor's, tightest first and
+// on while the probes still meet it: rays end at a transmission of 10^(−(target − x)/20) for these
+// x, at most kLoosestTransmission. A ray's last sample takes the rest of its transmission
+// (composite.hpp, Accumulator), so ending it errs only by how much what lies beyond differs from
+// that sample's colour: inside one material, little. On the bone scenes of docs/BENCHMARKS.md §5
+// the probes end rays at 1.8–10 % and take 5–29 % fewer samples.
+constexpr double kLooserErtDb[] = {0, 5, 10, 15, 20, 25};
+constexpr double kLoosestTransmission = 0.1;
+std::vector<double> looserErts(double qualityDb) {
+  std::vector<double> erts;  // tightest first
+  for (double x : kLooserErtDb) {
+    const double ert = 1 - std::min(kLoosestTransmission, std::pow(10.0, -(qualityDb - x) / 20));
+    if (ert < (erts.empty() ? ertFor(qualityDb) : erts.back())) erts.push_back(ert);
+  }
+  return erts;
+}
 
 // What changes the image and so the choice; the camera does not. Hexadecimal floats: exact.
 std::string lookKey(const Scene& scene, const RenderSettings& s) {
@@ -201,8 +219,17 @@ class ProbeJudge {
 
 double allowedRms(double qualityDb, double marginDb) { return std::pow(10.0, -(qualityDb + marginDb) / 20); }
 
+// Whether early termination is ours to choose among looserErts(): composite frames of one field
+// that leave it to the engine. With a dose or structures over the anatomy, what lies beyond a
+// ray's end may be a surface or a band of another colour, faint in the image's error but not to
+// the reader of a plan: those keep ertFor's.
+bool ertChosen(const Scene& scene, const RenderSettings& s) {
+  return std::isnan(s.ertAlpha) && s.mode == BlendMode::Composite && scene.size() == 1;
+}
+
 // The camera-independent choice: the coarsest step of the ladder whose probes from every side
-// meet the target with the margin.
+// meet the target with the margin (with ertFor's early termination), then the loosest early
+// termination that still does at that step.
 SamplingChoice search(const Scene& scene, const RenderSettings& s) {
   SamplingChoice c;
   c.chosen = true;
@@ -220,7 +247,15 @@ SamplingChoice search(const Scene& scene, const RenderSettings& s) {
     c.stepMm = std::max(h, floorMm);
     const double rms = judge.rms(c.stepMm, c.ertAlpha);
     c.predictedPsnrDb = psnrOf(rms);
-    if (rms <= allowedRms(s.qualityDb, kMarginDb)) return c;
+    if (rms > allowedRms(s.qualityDb, kMarginDb)) continue;
+    if (ertChosen(scene, s))  // tighter to looser, while the probes still meet the target
+      for (double ert : looserErts(s.qualityDb)) {
+        const double looser = judge.rms(c.stepMm, ert);
+        if (looser > allowedRms(s.qualityDb, kMarginDb)) break;
+        c.ertAlpha = ert;
+        c.predictedPsnrDb = psnrOf(looser);
+      }
+    return c;
   }
   c.belowTarget = true;
   return c;
@@ -269,14 +304,28 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
   ProbeJudge judge(scene, s, viewRays(scene, s, camera, size), spacing);
   const double allowed = allowedRms(s.qualityDb, kViewMarginDb);
-  // The view's own pixels: finer while they miss the target, coarser (at most two rungs) while
-  // they beat it with room to spare.
+  // The view's own pixels: the look's early termination made safe (ertFor) and then finer steps
+  // while they miss the target, coarser steps (at most two rungs) while they beat it with room to
+  // spare.
   double rms = judge.rms(c.stepMm, c.ertAlpha);
+  const double lookErt = c.ertAlpha;
+  const bool looser = rms > allowed && ertChosen(scene, s) && lookErt < ertFor(s.qualityDb);
+  if (looser) {
+    c.ertAlpha = ertFor(s.qualityDb);
+    rms = judge.rms(c.stepMm, c.ertAlpha);
+  }
   const double floorMm = smallestStepMm(scene.primary().volume->grid());
   const double finest = std::max(kFinestStep * spacing, floorMm);
+  bool finer = false;
   while (rms > allowed && c.stepMm / kLadder >= finest * 0.999) {
     c.stepMm = std::max(c.stepMm / kLadder, floorMm);
     rms = judge.rms(c.stepMm, c.ertAlpha);
+    finer = true;
+  }
+  // At the finer step that meets the target, the look's early termination may do so again.
+  if (looser && finer && rms <= allowed) {
+    const double again = judge.rms(c.stepMm, lookErt);
+    if (again <= allowed) c.ertAlpha = lookErt, rms = again;
   }
   const double coarsest = coarsestStepMm(scene.primary().volume->grid());
   for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001; ++rung) {

@@ -198,9 +198,14 @@ bool crossSurfaces(const Reference& ref, const RefRay& ray, std::int64_t k, doub
       if (l.outline) a *= length(grad) > 0 ? outlineOpacity(dot(grad, ray.light) / length(grad)) : 0.0;
       else c = ref.shadeWorld(c, grad, ray.light);
     }
-    r += tr * a * c.x, g += tr * a * c.y, b += tr * a * c.z;
-    tr *= 1 - a;
-    if (tr <= ref.ertTransmission) return false;
+    // With early termination, the sample that ends the ray takes the rest (Accumulator::add).
+    const double next = tr * (1 - a), w = next <= ref.ertTransmission ? tr : tr * a;
+    r += w * c.x, g += w * c.y, b += w * c.z;
+    if (next <= ref.ertTransmission) {
+      tr = 0;
+      return false;
+    }
+    tr = next;
   }
   return true;
 }
@@ -216,11 +221,15 @@ struct RefComposite {
       double alpha = 0;
       Vec3 c;
       if (!sampleAt(ref, ray, ray.at(ray.tAt(k, ref.step)), ray.segLen(k, ref.step), alpha, c)) continue;
-      r += tr * alpha * c.x;
-      g += tr * alpha * c.y;
-      b += tr * alpha * c.z;
-      tr *= 1 - alpha;
-      if (tr <= ref.ertTransmission) break;
+      const double next = tr * (1 - alpha), w = next <= ref.ertTransmission ? tr : tr * alpha;
+      r += w * c.x;
+      g += w * c.y;
+      b += w * c.z;
+      if (next <= ref.ertTransmission) {
+        tr = 0;
+        break;
+      }
+      tr = next;
     }
     return {r, g, b, 1 - tr, 1 - tr};
   }
