@@ -327,8 +327,10 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
     const double again = judge.rms(c.stepMm, lookErt);
     if (again <= allowed) c.ertAlpha = lookErt, rms = again;
   }
+  // Coarser only where the look's step was not already found wanting: after a finer step, the
+  // next coarser one is the step that missed.
   const double coarsest = coarsestStepMm(scene.primary().volume->grid());
-  for (int rung = 0; rung < 2 && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001; ++rung) {
+  for (int rung = 0; rung < 2 && !finer && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001; ++rung) {
     const double coarser = judge.rms(c.stepMm * kLadder, c.ertAlpha);
     if (coarser > allowed) break;
     c.stepMm *= kLadder;
