@@ -17,14 +17,17 @@ inline std::shared_ptr<const Volume> phantom48() {
 }
 
 // A server on loopback, serving on its own thread for the test's lifetime: on ephemeral ports, or
-// on the control endpoint given (a test that restarts a server on the same port).
+// on the endpoints given (a test that restarts a server on the same ports; an empty tile endpoint
+// is the control port + 1, which another socket may hold).
 class RunningServer {
  public:
   explicit RunningServer(transport::ServerOptions o, std::shared_ptr<const Volume> volume = phantom48(),
                          TransferFunction tf = {})
       : RunningServer(std::move(o), Scene::single(std::move(volume), std::move(tf))) {}
-  RunningServer(transport::ServerOptions o, Scene scene, std::string endpoint = "tcp://127.0.0.1:*") {
+  RunningServer(transport::ServerOptions o, Scene scene, std::string endpoint = "tcp://127.0.0.1:*",
+                std::string pubEndpoint = "") {
     o.controlEndpoint = std::move(endpoint);
+    o.pubEndpoint = std::move(pubEndpoint);
     server = std::make_unique<transport::Server>(std::move(scene), o);
     thread = std::thread([this] { server->run(); });
   }

@@ -28,8 +28,8 @@ std::shared_ptr<const Volume> phantom() {
 // Small frames of the phantom, on ephemeral ports or on the endpoint given.
 class RunningServer : public test::RunningServer {
  public:
-  explicit RunningServer(const std::string& endpoint = "tcp://127.0.0.1:*")
-      : test::RunningServer(options(), Scene::single(phantom()), endpoint) {}
+  explicit RunningServer(const std::string& endpoint = "tcp://127.0.0.1:*", const std::string& pubEndpoint = "")
+      : test::RunningServer(options(), Scene::single(phantom()), endpoint, pubEndpoint) {}
 
  private:
   static transport::ServerOptions options() {
@@ -144,9 +144,8 @@ TEST_CASE("an unreachable server is reported, and the link keeps trying", "[view
 }
 
 TEST_CASE("a restarted server is noticed and followed from its first frame", "[viewer][link][reconnect]") {
-  std::string endpoint;
   auto first = std::make_unique<RunningServer>();
-  endpoint = first->endpoint();
+  const std::string endpoint = first->endpoint(), tiles = first->server->pubEndpoint();
   Viewer v(endpoint, 100);
   REQUIRE(v.waitFor([&] { return v.connections == 1 && v.frame.complete(); }, 20000));
   // Drive the epoch up, so the new server's frames are older than what the viewer has seen.
@@ -159,7 +158,7 @@ TEST_CASE("a restarted server is noticed and followed from its first frame", "[v
   REQUIRE(before > 2);
   first.reset();
   REQUIRE(v.waitFor([&] { return !v.link.connected(); }, 10000));
-  RunningServer second(endpoint);  // the same port
+  RunningServer second(endpoint, tiles);  // the same ports, which the first has just freed
   REQUIRE(v.waitFor([&] { return v.connections == 2 && v.link.connected() && v.frame.complete(); }, 20000));
   CHECK(v.frame.epoch() < before);
   CHECK(v.disconnects >= 1);

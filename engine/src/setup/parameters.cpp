@@ -48,7 +48,8 @@ const ParameterDescription kParameters[] = {
      .help = "Lighting: ambient, diffuse, specular (each 0..1) and shininess (0..256)"},
     {.name = "ert", .option = "ert", .type = T::NumberOrAuto, .modes = kComposite, .min = 0.001, .max = 1,
      .defaultValue = "auto",
-     .help = "Early ray termination at this opacity (1 disables it; auto: chosen for the quality target)"},
+     .help = "Early ray termination at this opacity, the sample that ends a ray taking the rest of its "
+             "transmission (1 disables it; auto: chosen for the quality target)"},
     {.name = "preintegrate", .option = "preintegrate", .type = T::Flag, .modes = kComposite, .defaultValue = "off",
      .help = "Pre-integrated classification: each segment by the values at both ends"},
     {.name = "skip", .option = "skip", .type = T::Flag, .defaultValue = "on",
