@@ -55,8 +55,8 @@ TEST_CASE("a higher target never gets a coarser step, and a given step or termin
     const SamplingChoice c = chooseSampling(scene, s);
     CHECK(c.stepMm <= previous);
     // Early termination is chosen between what leaves 12 dB below the target behind and a
-    // transmission of 0.1 (a ray's last sample takes the rest: test_render_analytic).
-    CHECK(c.ertAlpha >= 0.9);
+    // transmission of 0.03 (a ray's last sample takes the rest: test_render_analytic).
+    CHECK(c.ertAlpha >= 0.97 - 1e-12);
     CHECK(c.ertAlpha <= 1 - std::pow(10.0, -(target + 12) / 20) + 1e-12);
     previous = c.stepMm;
     // With a second field over the anatomy, what lies beyond a ray's end may be a dose surface:

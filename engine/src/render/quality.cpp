@@ -127,9 +127,14 @@ double ertFor(double qualityDb) { return 1 - std::pow(10.0, -(qualityDb + 12) / 
 // x, at most kLoosestTransmission. A ray's last sample takes the rest of its transmission
 // (composite.hpp, Accumulator), so ending it errs only by how much what lies beyond differs from
 // that sample's colour: inside one material, little. On the bone scenes of docs/BENCHMARKS.md §5
-// the probes end rays at 1.8–10 % and take 5–29 % fewer samples.
-constexpr double kLooserErtDb[] = {0, 5, 10, 15, 20, 25};
-constexpr double kLoosestTransmission = 0.1;
+// the probes end rays at 1.8–3 % and take 4–35 % fewer samples.
+//
+// The cap bounds what any one pixel can lose, which the probes' mean error does not: a faint
+// structure behind 97 % opaque bone loses at most 3 % of its colour (8 of 255 levels), where 10 %
+// would let a vessel behind thin bone fade without the image's PSNR noticing. VTK's fixed-point
+// caster drops what lies behind 99.2 %.
+constexpr double kLooserErtDb[] = {0, 5, 10, 15};
+constexpr double kLoosestTransmission = 0.03;
 std::vector<double> looserErts(double qualityDb) {
   std::vector<double> erts;  // tightest first
   for (double x : kLooserErtDb) {
