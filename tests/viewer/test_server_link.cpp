@@ -25,7 +25,7 @@ std::shared_ptr<const Volume> phantom() {
   return v;
 }
 
-// Small frames of the phantom, on ephemeral ports or on the endpoint given.
+// Small frames of the phantom, on ephemeral ports or on the endpoints given.
 class RunningServer : public test::RunningServer {
  public:
   explicit RunningServer(const std::string& endpoint = "tcp://127.0.0.1:*", const std::string& pubEndpoint = "")

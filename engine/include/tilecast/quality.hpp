@@ -21,10 +21,11 @@
 ///   cannot see; the second costs a few per cent of the frame.
 /// Early termination starts where what it could leave behind is 12 dB below the target. A ray's
 /// last sample takes the rest of its transmission, so ending it earlier errs only by how much what
-/// lies beyond differs from that sample's colour; for a scene of one field the look's stage then
-/// ends rays earlier (at a transmission of up to 0.03, so that no pixel loses more) for as long as its probes still meet the
-/// target at the chosen step, and the view's stage returns to the safe value where its pixels do
-/// not. A scene with a dose or structures keeps the safe value: what lies beyond may be a surface.
+/// lies beyond differs from that sample's colour. For a scene of one field the look's stage then
+/// ends rays earlier, at a transmission of up to 0.03 (so that no pixel loses more), for as long
+/// as its probes still meet the target at the chosen step; the view's stage returns to the safe
+/// value where its pixels do not. A scene with a dose or structures keeps the safe value: what
+/// lies beyond may be a surface.
 #pragma once
 
 #include "tilecast/camera.hpp"
