@@ -27,16 +27,24 @@ namespace tilecast::detail {
 struct Accumulator {
   double tr = 1.0;
   float r = 0.f, g = 0.f, b = 0.f;
+  // The weight of a sample of opacity a after transmission `t`, which it updates; `ends` where the
+  // sample ends the ray (it then takes the rest, and t becomes 0). Every path that defers its
+  // colours (the shaded runs, the packets) weighs its samples with this, as add() does.
+  static float weigh(double& t, float a, double ertTransmission, bool& ends) {
+    const double next = t * (1.0 - double(a));
+    ends = !(next > ertTransmission);
+    const float w = ends ? float(t) : float(t) * a;
+    t = ends ? 0.0 : next;
+    return w;
+  }
   // Adds a sample of opacity a and colour c; false once the ray is opaque enough to stop.
   bool add(float a, Vec3f c, double ertTransmission) {
-    const double next = tr * (1.0 - double(a));
-    const bool goOn = next > ertTransmission;
-    const float w = goOn ? float(tr) * a : float(tr);
+    bool ends;
+    const float w = weigh(tr, a, ertTransmission, ends);
     r += w * c.x;
     g += w * c.y;
     b += w * c.z;
-    tr = goOn ? next : 0.0;
-    return goOn;
+    return !ends;
   }
   PixelResult result(std::uint32_t samples) const {
     PixelResult out;
@@ -103,21 +111,15 @@ template <bool Shade, class S> struct PrimaryRuns {
         }
         ++m;
       }
-      // Accumulator::add's weights and transmission, up to the sample that ends the ray:
+      // Accumulator::weigh's weights and transmission, up to the sample that ends the ray:
       // transmission depends on opacity alone, so the samples after it need no gradient (an opaque
       // ray ends within a few of a run's visible samples).
       double tr = acc.tr;
       float w[kSampleRunMax];
       bool ended = false;
-      for (int v = 0; v < m; ++v) {
-        const double next = tr * (1.0 - double(a[v]));
-        if (!(next > ert)) {  // the ray ends here and this sample takes the rest (Accumulator::add)
-          w[v] = float(tr), tr = 0.0;
-          m = v + 1, ended = true;
-          break;
-        }
-        w[v] = float(tr) * a[v];
-        tr = next;
+      for (int v = 0; v < m && !ended; ++v) {
+        w[v] = Accumulator::weigh(tr, a[v], ert, ended);
+        if (ended) m = v + 1;
       }
       if (m > 0 && withValues) ray.shadeBy(gxs, gys, gzs, m, r, g, bl);
       else if (m > 0) ray.shadeAll(k, at, m, r, g, bl);

@@ -148,15 +148,13 @@ void tracePacket(const FrameSetup& f, const Sampler<T>& sampler, const PacketVie
         if (!(e.alpha > 0.f)) continue;
         // Accumulator::add, its colour deferred.
         Accumulator& a = acc[j];
-        const double next = a.tr * (1.0 - double(e.alpha));
-        const bool ends = !(next > ert);  // opaque enough: the ray ends here, taking the rest
-        lane[m] = j, w[m] = ends ? float(a.tr) : float(a.tr) * e.alpha, r[m] = e.r, g[m] = e.g, b[m] = e.b;
+        bool ends;  // opaque enough: the ray ends here, taking the rest
+        lane[m] = j, w[m] = Accumulator::weigh(a.tr, e.alpha, ert, ends), r[m] = e.r, g[m] = e.g, b[m] = e.b;
         if constexpr (Shade) {
           const float tk = seg[j].tAt(k);
           xs[m] = L.ox[j] + tk * L.dx[j], ys[m] = L.oy[j] + tk * L.dy[j], zs[m] = L.oz[j] + tk * L.dz[j];
         }
         ++m;
-        a.tr = ends ? 0.0 : next;
         if (ends) {
           going &= ~(1u << j);
           taken[j] = L.logTaken[t][j];

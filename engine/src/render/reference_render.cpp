@@ -158,6 +158,17 @@ double surfaceValue(const RefOverlay& o, Vec3 p) {
   return o.o.inside(q) ? o.dv.sample(q) : 0.0;
 }
 
+// Composites a sample of opacity a and colour c over (r, g, b) after transmission tr, as
+// Accumulator::add does in double: false where it ends the ray, taking the rest (tr becomes 0).
+bool addSample(const Reference& ref, double a, Vec3 c, double& r, double& g, double& b, double& tr) {
+  const double next = tr * (1 - a);
+  const bool ends = next <= ref.ertTransmission;
+  const double w = ends ? tr : tr * a;
+  r += w * c.x, g += w * c.y, b += w * c.z;
+  tr = ends ? 0 : next;
+  return !ends;
+}
+
 // The surfaces crossed between samples k − 1 and k, in order along the ray, each composited as a
 // translucent shell (the same regula falsi as the fast path, in double). False once the ray is
 // opaque enough to stop.
@@ -198,14 +209,7 @@ bool crossSurfaces(const Reference& ref, const RefRay& ray, std::int64_t k, doub
       if (l.outline) a *= length(grad) > 0 ? outlineOpacity(dot(grad, ray.light) / length(grad)) : 0.0;
       else c = ref.shadeWorld(c, grad, ray.light);
     }
-    // With early termination, the sample that ends the ray takes the rest (Accumulator::add).
-    const double next = tr * (1 - a), w = next <= ref.ertTransmission ? tr : tr * a;
-    r += w * c.x, g += w * c.y, b += w * c.z;
-    if (next <= ref.ertTransmission) {
-      tr = 0;
-      return false;
-    }
-    tr = next;
+    if (!addSample(ref, a, c, r, g, b, tr)) return false;
   }
   return true;
 }
@@ -221,15 +225,7 @@ struct RefComposite {
       double alpha = 0;
       Vec3 c;
       if (!sampleAt(ref, ray, ray.at(ray.tAt(k, ref.step)), ray.segLen(k, ref.step), alpha, c)) continue;
-      const double next = tr * (1 - alpha), w = next <= ref.ertTransmission ? tr : tr * alpha;
-      r += w * c.x;
-      g += w * c.y;
-      b += w * c.z;
-      if (next <= ref.ertTransmission) {
-        tr = 0;
-        break;
-      }
-      tr = next;
+      if (!addSample(ref, alpha, c, r, g, b, tr)) break;
     }
     return {r, g, b, 1 - tr, 1 - tr};
   }
