@@ -16,9 +16,11 @@
 ///   is within the target (with a 1 dB margin) is the starting point;
 /// - for the view (every frame): about 1024 of the frame's own pixels, on a regular lattice, are
 ///   judged the same way, starting there: finer steps while they miss the target (with a 1 dB
-///   margin), up to two coarser ones while they beat it. Views differ by several dB (a skull seen
-///   from the front shows more grazing bone than from the side), which the first stage alone
-///   cannot see; the second costs a few per cent of the frame.
+///   margin), coarser ones while they meet it, then one step between the last rung that meets it
+///   and the next (placed where the two rungs' errors, as a power of the step, say the target is
+///   met 0.25 dB inside the margin, and taken if its own pixels meet it). Views differ by several
+///   dB (a skull seen from the front shows more grazing bone than from the side), which the first
+///   stage alone cannot see; the second costs a few per cent of the frame.
 /// Early termination starts where what it could leave behind is 12 dB below the target. A ray's
 /// last sample takes the rest of its transmission, so ending it earlier errs only by how much what
 /// lies beyond differs from that sample's colour. For a scene of one field the look's stage then

@@ -30,6 +30,9 @@ constexpr double kMarginDb = 1.0;
 // the sampling noise of the estimate over so many pixels.
 constexpr int kViewProbes = 1024;
 constexpr double kViewMarginDb = 1.0;
+// A step between two rungs aims this far inside the view's margin, so that its own check seldom
+// fails, and is tried only where it is at least kLeastGain coarser than the rung below it.
+constexpr double kAimDb = 0.25, kLeastGain = 1.02;
 // Candidate steps, in units of the smallest voxel spacing: 8 down to 1/16 by factors of 2^(1/4).
 // Smooth, transparent looks beat a 45 dB target by 7–17 dB at 4 voxels (unshaded glass), so the
 // ladder goes on to 8: whatever the step, the probes judge it against a reference at a quarter
@@ -310,8 +313,8 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   ProbeJudge judge(scene, s, viewRays(scene, s, camera, size), spacing);
   const double allowed = allowedRms(s.qualityDb, kViewMarginDb);
   // The view's own pixels: the look's early termination made safe (ertFor) and then finer steps
-  // while they miss the target, coarser steps (at most two rungs) while they beat it with room to
-  // spare.
+  // while they miss the target, coarser steps while they meet it, then one step between the last
+  // rung that meets it and the next.
   double rms = judge.rms(c.stepMm, c.ertAlpha);
   const double lookErt = c.ertAlpha;
   const bool looser = rms > allowed && ertChosen(scene, s) && lookErt < ertFor(s.qualityDb);
@@ -322,7 +325,9 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   const double floorMm = smallestStepMm(scene.primary().volume->grid());
   const double finest = std::max(kFinestStep * spacing, floorMm);
   bool finer = false;
+  double missedStep = 0, missedRms = 0;  // the rung above the step kept, where the view missed
   while (rms > allowed && c.stepMm / kLadder >= finest * 0.999) {
+    missedStep = c.stepMm, missedRms = rms;
     c.stepMm = std::max(c.stepMm / kLadder, floorMm);
     rms = judge.rms(c.stepMm, c.ertAlpha);
     finer = true;
@@ -335,11 +340,27 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   // Coarser only where the look's step was not already found wanting: after a finer step, the
   // next coarser one is the step that missed.
   const double coarsest = coarsestStepMm(scene.primary().volume->grid());
-  for (int rung = 0; rung < 2 && !finer && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001; ++rung) {
+  while (!finer && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001) {
     const double coarser = judge.rms(c.stepMm * kLadder, c.ertAlpha);
-    if (coarser > allowed) break;
+    if (coarser > allowed) {
+      missedStep = c.stepMm * kLadder, missedRms = coarser;
+      break;
+    }
     c.stepMm *= kLadder;
     rms = coarser;
+  }
+  // Between the rungs (a factor of 1.19 apart): the error grows about as a power of the step, so
+  // the step kept and the rung above it that missed place the step where the view meets the
+  // target kAimDb inside the margin. It is taken if its own pixels meet the target; one try, as
+  // each estimate has its noise and the coarsest of many that pass would be the luckiest.
+  if (missedStep > 0 && rms > 0 && rms <= allowed) {
+    const double power = std::log(missedRms / rms) / std::log(missedStep / c.stepMm);
+    const double aim = allowedRms(s.qualityDb, kViewMarginDb + kAimDb);
+    const double between = power > 0 ? c.stepMm * std::pow(aim / rms, 1 / power) : 0;
+    if (between > c.stepMm * kLeastGain && between < missedStep) {
+      const double at = judge.rms(between, c.ertAlpha);
+      if (at <= allowed) c.stepMm = between, rms = at;
+    }
   }
   c.predictedPsnrDb = psnrOf(rms);
   c.belowTarget = rms > allowed;
