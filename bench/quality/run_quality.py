@@ -10,6 +10,9 @@ acceptance is measured >= target - 0.5 dB everywhere.
 
   /usr/bin/python3 bench/quality/run_quality.py --tilecast build/tools/tilecast/tilecast \
       --out docs/benchmarks/quality --cache /tmp/tilecast-quality [--size 256] [--smoke]
+
+--seed and --procedural draw other procedural scenes (and --no-peers leaves the peer scenes out),
+to check that what holds on the recorded table holds on scenes it was not tuned on.
 """
 import argparse
 import csv
@@ -38,6 +41,9 @@ def parse_args():
     ap.add_argument("--targets", default="30,35,40,45,50,55")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--smoke", action="store_true", help="tiny images, two targets, two procedural scenes")
+    ap.add_argument("--seed", type=int, default=PROCEDURAL_SEED, help="the procedural scenes' seed")
+    ap.add_argument("--procedural", type=int, default=PROCEDURAL_SCENES, help="how many procedural scenes")
+    ap.add_argument("--no-peers", action="store_true", help="the procedural scenes only")
     return ap.parse_args()
 
 
@@ -69,14 +75,14 @@ def peer_cases(cache, smoke):
     return cases
 
 
-def procedural_cases(tilecast, cache, smoke):
+def procedural_cases(tilecast, cache, smoke, seed=PROCEDURAL_SEED, count=PROCEDURAL_SCENES):
     """Steep ramps (0.5-5 % of the data range wide) at random places of random volumes, random
     colours, shading and views; seeded, so the same scenes every run."""
-    rng = random.Random(PROCEDURAL_SEED)
+    rng = random.Random(seed)
     volumes = ["phantom:shepp-logan:128"] + [p for p in (scenes.volume_paths(cache, smoke).get(k) for k in
                                                           ("ct-head", "hn-ct", "engine")) if p]
     cases = []
-    for i in range(2 if smoke else PROCEDURAL_SCENES):
+    for i in range(2 if smoke else count):
         volume = rng.choice(volumes)
         info = json.loads(run([tilecast, "info", volume, "--json"]))
         lo, hi = info["range"]
@@ -84,7 +90,7 @@ def procedural_cases(tilecast, cache, smoke):
         width = (hi - lo) * rng.uniform(0.005, 0.05)
         top = rng.uniform(0.3, 0.99)
         colour = [[foot, *[rng.uniform(0.2, 1) for _ in range(3)]], [foot + width, *[rng.uniform(0.5, 1) for _ in range(3)]]]
-        tf = os.path.join(cache, f"tf-procedural-{i}.json")
+        tf = os.path.join(cache, f"tf-procedural-{i}.json" if seed == PROCEDURAL_SEED else f"tf-procedural-{seed}-{i}.json")
         with open(tf, "w") as f:
             json.dump({"unitLengthMm": 1, "colour": colour, "opacity": [[foot, 0], [foot + width, top]]}, f)
         name = f"procedural {i}: {os.path.basename(volume)}, ramp {width / (hi - lo) * 100:.1f} % wide"
@@ -102,7 +108,7 @@ def reference(tilecast, case, size, cache, threads):
 
 
 def measure(tilecast, case, size, target, ref, cache, threads):
-    out = os.path.join(cache, "quality.exr")
+    out = os.path.join(cache, f"quality-{os.getpid()}.exr")  # two runs may share the cache
     stats = json.loads(run([tilecast, "render", *case.args(size), "--quality", str(target), "--threads", str(threads),
                             "--repeat", "3", "--stats", "-q", "-o", out]).strip().splitlines()[-1])
     whole, covered = images.psnr_pair(images.read(out), images.read(ref))
@@ -143,11 +149,12 @@ def main():
     os.makedirs(a.cache, exist_ok=True)
     size = 48 if a.smoke else a.size
     targets = [40.0, 45.0] if a.smoke else [float(t) for t in a.targets.split(",")]
-    cases = peer_cases(a.cache, a.smoke) + procedural_cases(a.tilecast, a.cache, a.smoke)
+    cases = ([] if a.no_peers else peer_cases(a.cache, a.smoke)) + procedural_cases(
+        a.tilecast, a.cache, a.smoke, a.seed, a.procedural)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     header = (f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {cpu}, {os.cpu_count()} cores, "
               f"{a.threads} threads; {size}x{size}; render_ms is the median of 3 frames after two warm-ups; "
-              f"procedural scenes seeded with {PROCEDURAL_SEED}")
+              f"{a.procedural} procedural scenes seeded with {a.seed}")
     rows = []
     for case in cases:
         ref = reference(a.tilecast, case, size, a.cache, a.threads)

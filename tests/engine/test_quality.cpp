@@ -120,3 +120,26 @@ TEST_CASE("the choice is the same on any thread count, and a frame samples as it
   const SamplingChoice smooth = chooseSampling(sceneWith("ct-glass"), {});
   CHECK(smooth.stepMm > lookOne.stepMm);  // a gentle transfer function allows longer steps than a steep one
 }
+
+TEST_CASE("a small object meets the target too: the view's probes go where something can be seen",
+          "[engine][quality]") {
+  // A ball 6 voxels across whose transfer function shows only a thin shell at half its value:
+  // at 256 × 256, seen from afar, it covers about 150 pixels, of which a regular lattice over the
+  // whole image would probe two or three, and a coarse step passes through the shell unseen.
+  const auto ball = std::make_shared<const Volume>(makeSphere(64, 0.1, 1.0, 0.0));
+  const Scene scene = Scene::single(
+      ball, TransferFunction({{0.0, Vec3{1, 0.8, 0.6}}, {1.0, Vec3{0.9, 0.9, 1}}},
+                             {{0.45, 0.0}, {0.5, 0.95}, {0.55, 0.0}}));
+  for (double target : {40.0, 50.0})
+    for (double azimuth : {0.0, 35.0}) {
+      RenderSettings s;
+      s.qualityDb = target;
+      const Camera cam = Camera::orbit(ball->grid(), azimuth, 25, 0.6);
+      const SamplingChoice c = chooseSampling(scene, s, cam, {256, 256});
+      const double measured = psnrAgainstReference(scene, s, {256, 256}, cam);
+      INFO("target " << target << " dB, azimuth " << azimuth << ": step " << c.stepMm << " mm, predicted "
+                     << c.predictedPsnrDb << " dB, measured " << measured << " dB");
+      CHECK_FALSE(c.belowTarget);
+      CHECK(measured >= target - 0.5);
+    }
+}

@@ -14,13 +14,16 @@
 ///   compared with the same rays at a quarter of the step (at most a quarter voxel) without
 ///   early termination; the first candidate whose root-mean-square colour error over the probes
 ///   is within the target (with a 1 dB margin) is the starting point;
-/// - for the view (every frame): about 1024 of the frame's own pixels, on a regular lattice, are
-///   judged the same way, starting there: finer steps while they miss the target (with a 1 dB
-///   margin), coarser ones while they meet it, then one step between the last rung that meets it
-///   and the next (placed where the two rungs' errors, as a power of the step, say the target is
-///   met 0.25 dB inside the margin, and taken if its own pixels meet it). Views differ by several
-///   dB (a skull seen from the front shows more grazing bone than from the side), which the first
-///   stage alone cannot see; the second costs a few per cent of the frame.
+/// - for the view (every frame): about 1024 of the frame's own pixels, on a regular lattice over
+///   the part of the image where the visible voxels project, are judged the same way, starting
+///   there: finer steps while they miss the target (with a 1 dB margin, or the estimate's own
+///   standard error where that is larger), coarser ones while they meet it and the look's
+///   estimate there (carried over to this view) comes within 1 dB of it,
+///   then one step between the last rung that meets it and the next (placed where the two rungs'
+///   errors, as a power of the step, say the target is met 0.25 dB inside the margin, and taken if
+///   its own pixels meet it). Views differ by several dB (a skull seen from the front shows more
+///   grazing bone than from the side), which the first stage alone cannot see; the second costs
+///   a few per cent of the frame.
 /// Early termination starts where what it could leave behind is 12 dB below the target. A ray's
 /// last sample takes the rest of its transmission, so ending it earlier errs only by how much what
 /// lies beyond differs from that sample's colour. For a scene of one field the look's stage then
@@ -41,7 +44,8 @@ struct SamplingChoice {
   double stepMm = 0;
   double ertAlpha = 1;
   /// The PSNR the probes predict for this choice (the look's: over probes that meet the volume; a
-  /// view's: over the image); +infinity if no probe differed, 0 when the settings fixed both.
+  /// view's: over the image, less what its standard error exceeds the 1 dB margin by); +infinity
+  /// if no probe differed, 0 when the settings fixed both.
   double predictedPsnrDb = 0;
   bool chosen = false;  ///< false: the settings gave both the step and early termination
   /// True when even the finest step allowed (1/16 of the smallest spacing, or smallestStepMm() when

@@ -15,6 +15,7 @@
 
 #include "core/check.hpp"
 #include "render/tile_render.hpp"
+#include "setup/empty_tiles.hpp"
 #include "setup/frame_setup.hpp"
 #include "volume/volume_cache.hpp"
 
@@ -29,10 +30,16 @@ constexpr double kMarginDb = 1.0;
 // A view is checked on about this many of its own pixels (a regular lattice), with a margin for
 // the sampling noise of the estimate over so many pixels.
 constexpr int kViewProbes = 1024;
+// ... among the pixels of the tiles of this size onto which the visible voxels project.
+constexpr int kViewTile = 16;
 constexpr double kViewMarginDb = 1.0;
 // A step between two rungs aims this far inside the view's margin, so that its own check seldom
 // fails, and is tried only where it is at least kLeastGain coarser than the rung below it.
 constexpr double kAimDb = 0.25, kLeastGain = 1.02;
+// How far below the target the look's estimate of a coarser step (carried over to the view) may
+// be, for the view to take that step: about the look's own noise (its 768 probes), far less than
+// the drop where a coarse step starts to miss thin structures.
+constexpr double kLookSlackDb = 1.0;
 // Candidate steps, in units of the smallest voxel spacing: 8 down to 1/16 by factors of 2^(1/4).
 // Smooth, transparent looks beat a 45 dB target by 7–17 dB at 4 voxels (unshaded glass), so the
 // ladder goes on to 8: whatever the step, the probes judge it against a reference at a quarter
@@ -119,6 +126,20 @@ double rmsError(const std::vector<detail::Vec3f>& a, const std::vector<detail::V
   return std::sqrt(sum / (3.0 * double(a.size())));
 }
 
+// How far the mean square over probes may be off for their being a sample, in dB: the standard
+// error of the mean of their squared errors, as 10·log10(1 + error / mean).
+double noiseDbOf(const std::vector<detail::Vec3f>& a, const std::vector<detail::Vec3f>& b) {
+  double sum = 0, squares = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double dr = a[i].x - b[i].x, dg = a[i].y - b[i].y, db = a[i].z - b[i].z;
+    const double e = dr * dr + dg * dg + db * db;
+    sum += e;
+    squares += e * e;
+  }
+  const double n = double(a.size()), mean = sum / n;
+  return mean > 0 ? 10 * std::log10(1 + std::sqrt(std::max(0.0, squares / n - mean * mean) / n) / mean) : 0;
+}
+
 double psnrOf(double rms) { return rms > 0 ? -20 * std::log10(rms) : std::numeric_limits<double>::infinity(); }
 
 // Early termination that leaves at most a quarter of the target's error (−12 dB) behind whatever
@@ -196,8 +217,13 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
 // when a candidate comes within four times its step.
 class ProbeJudge {
  public:
-  ProbeJudge(const Scene& scene, const RenderSettings& s, std::vector<Ray> rays, double spacingMm)
-      : m_scene(scene), m_settings(s), m_rays(std::move(rays)), m_spacing(spacingMm) {}
+  // `share`: the part of the image (or of whatever the estimate is over) that the rays stand for;
+  // the rest has no error. `noiseAboveDb`: an estimate whose standard error (noiseDbOf) exceeds
+  // this counts as worse by the excess (+∞: never).
+  ProbeJudge(const Scene& scene, const RenderSettings& s, std::vector<Ray> rays, double spacingMm, double share = 1,
+             double noiseAboveDb = INFINITY)
+      : m_scene(scene), m_settings(s), m_rays(std::move(rays)), m_spacing(spacingMm), m_share(share),
+        m_noiseAboveDb(noiseAboveDb) {}
 
   // The root-mean-square error of the probes traced at `stepMm` with early termination `ert`.
   double rms(double stepMm, double ert) {
@@ -213,7 +239,11 @@ class ProbeJudge {
     probe.ertAlpha = ert;
     // The reference's own error is about (1/4)² of the candidate's, and mostly of the same sign,
     // so the difference understates the candidate's error by that much (Richardson).
-    return rmsError(traceProbes(m_scene, probe, m_rays), m_reference) * kRichardson;
+    const std::vector<detail::Vec3f> traced = traceProbes(m_scene, probe, m_rays);
+    // Where the probes' own spread says the estimate may be off by more than the margin covers
+    // (a few probes carry the error), it counts as that much worse.
+    const double excessDb = m_noiseAboveDb < INFINITY ? std::max(0.0, noiseDbOf(traced, m_reference) - m_noiseAboveDb) : 0;
+    return rmsError(traced, m_reference) * kRichardson * std::sqrt(m_share) * std::pow(10.0, excessDb / 20);
   }
 
  private:
@@ -221,6 +251,8 @@ class ProbeJudge {
   const RenderSettings& m_settings;
   std::vector<Ray> m_rays;
   double m_spacing;
+  double m_share;
+  double m_noiseAboveDb;
   double m_referenceStep = 0;
   std::vector<detail::Vec3f> m_reference;
 };
@@ -235,17 +267,25 @@ bool ertChosen(const Scene& scene, const RenderSettings& s) {
   return std::isnan(s.ertAlpha) && s.mode == BlendMode::Composite && scene.size() == 1;
 }
 
+// The look's choice, and what its probes said of each rung of the ladder down to the one chosen
+// (its error with ertFor's early termination), coarsest first.
+struct Look {
+  SamplingChoice choice;
+  std::vector<std::pair<double, double>> rungs;  // (step mm, RMS error)
+};
+
 // The camera-independent choice: the coarsest step of the ladder whose probes from every side
 // meet the target with the margin (with ertFor's early termination), then the loosest early
 // termination that still does at that step.
-SamplingChoice search(const Scene& scene, const RenderSettings& s) {
-  SamplingChoice c;
+Look search(const Scene& scene, const RenderSettings& s) {
+  Look look;
+  SamplingChoice& c = look.choice;
   c.chosen = true;
   c.ertAlpha = std::isnan(s.ertAlpha) ? (s.mode == BlendMode::Composite ? ertFor(s.qualityDb) : 1.0) : s.ertAlpha;
   const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
   if (s.stepMm > 0) {  // only early termination was left to us: no probe needed
     c.stepMm = s.stepMm;
-    return c;
+    return look;
   }
   ProbeJudge judge(scene, s, probeRays(scene.primary().volume->grid()), spacing);
   // A chosen step obeys the same bounds as a given one (the smallest step, the sample budget).
@@ -255,6 +295,7 @@ SamplingChoice search(const Scene& scene, const RenderSettings& s) {
     c.stepMm = std::max(h, floorMm);
     const double rms = judge.rms(c.stepMm, c.ertAlpha);
     c.predictedPsnrDb = psnrOf(rms);
+    look.rungs.emplace_back(c.stepMm, rms);
     if (rms > allowedRms(s.qualityDb, kMarginDb)) continue;
     if (ertChosen(scene, s))  // tighter to looser, while the probes still meet the target
       for (double ert : looserErts(s.qualityDb)) {
@@ -263,26 +304,86 @@ SamplingChoice search(const Scene& scene, const RenderSettings& s) {
         c.ertAlpha = ert;
         c.predictedPsnrDb = psnrOf(looser);
       }
-    return c;
+    return look;
   }
   c.belowTarget = true;
-  return c;
+  return look;
 }
 
-// The pixel centres of a regular lattice over the image, about kViewProbes of them (all pixels of
-// a small image); it does not depend on the tiles, so every refinement of a view samples alike.
-std::vector<Ray> viewRays(const Scene& scene, const RenderSettings& s, const Camera& camera, ImageSize size) {
+// The look's estimate at step h, in dB: a rung's own, or interpolated in log step between the two
+// rungs around h (the coarser one's where the finer saw no error at all); −∞ beyond the coarsest
+// rung probed (nothing is known there) and +∞ below the finest (the look's step).
+double lookPsnrAt(const Look& look, double h) {
+  const auto& r = look.rungs;  // coarsest first; the last is the look's step
+  if (r.empty() || h > r.front().first * 1.001) return -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (std::abs(h / r[i].first - 1) <= 0.001) return psnrOf(r[i].second);
+    if (i + 1 < r.size() && h < r[i].first && h > r[i + 1].first) {
+      const double coarse = psnrOf(r[i].second), fine = psnrOf(r[i + 1].second);
+      if (!std::isfinite(fine)) return coarse;
+      const double w = std::log(r[i].first / h) / std::log(r[i].first / r[i + 1].first);
+      return (1 - w) * coarse + w * fine;
+    }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// The view's probes and the part of the image they stand for: the pixel centres of a regular
+// lattice over the tiles (kViewTile pixels) onto which the voxels the transfer function may show
+// project, about kViewProbes of them (all such pixels of a small image). Every other pixel is the
+// background in the frame and in the reference alike, so a small object gets the probes, not the
+// empty image around it. The lattice does not depend on the frame's tiles or levels, so every
+// refinement of a view samples alike.
+struct ViewProbes {
+  std::vector<Ray> rays;
+  double share = 1;
+};
+
+ViewProbes viewRays(const Scene& scene, const RenderSettings& s, const Camera& camera, ImageSize size) {
   RenderSettings geometry = s;
   geometry.stepMm = 1;
   geometry.ertAlpha = 1;
-  geometry.skipEmptySpace = false;
-  const detail::FrameSetup f = detail::makeFrameSetup(scene, camera, geometry, size);
-  const double pixels = double(size.width) * size.height;
+  const detail::FrameSetup f =
+      detail::makeFrameSetup(scene, camera, geometry, size, detail::VoxelCellsWhen::IfKept);
+  const TileGrid tiles(size.width, size.height, kViewTile);
+  const std::vector<std::uint8_t> empty = detail::findEmptyTiles(f, tiles);
+  std::vector<std::uint8_t> shown(std::size_t(size.width) * size.height, 0);
+  double pixels = 0;
+  for (int t = 0; t < tiles.count(); ++t) {
+    if (empty[std::size_t(t)]) continue;
+    const TileRect r = tiles.tile(t);
+    for (int y = r.y0; y < r.y0 + r.height; ++y)
+      for (int x = r.x0; x < r.x0 + r.width; ++x) shown[std::size_t(y) * size.width + x] = 1;
+    pixels += double(r.width) * r.height;
+  }
+  ViewProbes v;
+  v.share = pixels / (double(size.width) * size.height);
   const int stride = std::max(1, int(std::lround(std::sqrt(pixels / kViewProbes))));
-  std::vector<Ray> rays;
   for (int y = stride / 2; y < size.height; y += stride)
-    for (int x = stride / 2; x < size.width; x += stride) rays.push_back(detail::pixelRay(f, x, y));
-  return rays;
+    for (int x = stride / 2; x < size.width; x += stride)
+      if (shown[std::size_t(y) * size.width + x]) v.rays.push_back(detail::pixelRay(f, x, y));
+  if (v.rays.empty()) v.share = 0;
+  return v;
+}
+
+// The look's choice for resolved settings that leave something to choose, from the volume's cache
+// (the choice, then the rungs' steps and errors) or worked out and kept there.
+Look lookOf(const Scene& scene, const RenderSettings& s) {
+  const Volume& volume = *scene.primary().volume;
+  const std::string key = lookKey(scene, s);
+  const std::vector<double> kept = VolumeCache::memo(volume, key);
+  Look look;
+  if (kept.size() >= 4 && kept.size() % 2 == 0) {
+    look.choice = {kept[0], kept[1], kept[2], true, kept[3] != 0};
+    for (std::size_t i = 4; i + 1 < kept.size(); i += 2) look.rungs.emplace_back(kept[i], kept[i + 1]);
+    return look;
+  }
+  look = search(scene, s);
+  const SamplingChoice& c = look.choice;
+  std::vector<double> keep = {c.stepMm, c.ertAlpha, c.predictedPsnrDb, c.belowTarget ? 1.0 : 0.0};
+  for (const auto& [step, rms] : look.rungs) keep.push_back(step), keep.push_back(rms);
+  VolumeCache::remember(volume, key, std::move(keep));
+  return look;
 }
 
 }  // namespace
@@ -295,28 +396,35 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
     c.ertAlpha = s.ertAlpha;
     return c;
   }
-  const Volume& volume = *scene.primary().volume;
-  const std::string key = lookKey(scene, s);
-  const std::vector<double> kept = VolumeCache::memo(volume, key);
-  if (kept.size() == 4) return {kept[0], kept[1], kept[2], true, kept[3] != 0};
-  c = search(scene, s);
-  VolumeCache::remember(volume, key, {c.stepMm, c.ertAlpha, c.predictedPsnrDb, c.belowTarget ? 1.0 : 0.0});
-  return c;
+  return lookOf(scene, s).choice;
 }
 
 SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings, const Camera& camera,
                               ImageSize size) {
   SamplingChoice c = chooseSampling(scene, settings);
   if (!c.chosen || settings.stepMm > 0) return c;
+  const Look look = lookOf(scene, resolveSettings(settings, scene, {1, 1}));
   const RenderSettings s = resolveSettings(settings, scene, size);
   const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
-  ProbeJudge judge(scene, s, viewRays(scene, s, camera, size), spacing);
+  ViewProbes probes = viewRays(scene, s, camera, size);
+  // The margin covers at least one standard error of the view's estimate.
+  ProbeJudge judge(scene, s, std::move(probes.rays), spacing, probes.share, kViewMarginDb);
   const double allowed = allowedRms(s.qualityDb, kViewMarginDb);
   // The view's own pixels: the look's early termination made safe (ertFor) and then finer steps
-  // while they miss the target, coarser steps while they meet it, then one step between the last
-  // rung that meets it and the next.
+  // while they miss the target, coarser steps while they meet it (and the look allows them), then
+  // one step between the last rung that meets it and the next.
   double rms = judge.rms(c.stepMm, c.ertAlpha);
-  const double lookErt = c.ertAlpha;
+  const double lookErt = c.ertAlpha, lookStep = c.stepMm;
+  // A step coarser than the look's is one its probes from every side found wanting: the view may
+  // take it where its own pixels meet the target with the margin, and where the look's estimate
+  // there, raised by as much as this view's pixels beat the look's probes at the look's step,
+  // comes within kLookSlackDb of the target. The view's lattice can miss the few pixels that
+  // hold most of the error (a thin shell that a coarse step passes through); the look's probes,
+  // from every side, see such a shell where it is: their estimate falls by several dB in a rung.
+  const double easier = psnrOf(rms) - lookPsnrAt(look, lookStep);
+  auto lookAllows = [&](double h) {
+    return h <= lookStep * 1.001 || lookPsnrAt(look, h) + easier >= s.qualityDb - kLookSlackDb;
+  };
   const bool looser = rms > allowed && ertChosen(scene, s) && lookErt < ertFor(s.qualityDb);
   if (looser) {
     c.ertAlpha = ertFor(s.qualityDb);
@@ -340,7 +448,7 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
   // Coarser only where the look's step was not already found wanting: after a finer step, the
   // next coarser one is the step that missed.
   const double coarsest = coarsestStepMm(scene.primary().volume->grid());
-  while (!finer && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001) {
+  while (!finer && rms <= allowed && c.stepMm * kLadder <= coarsest * 1.001 && lookAllows(c.stepMm * kLadder)) {
     const double coarser = judge.rms(c.stepMm * kLadder, c.ertAlpha);
     if (coarser > allowed) {
       missedStep = c.stepMm * kLadder, missedRms = coarser;
@@ -357,7 +465,7 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
     const double power = std::log(missedRms / rms) / std::log(missedStep / c.stepMm);
     const double aim = allowedRms(s.qualityDb, kViewMarginDb + kAimDb);
     const double between = power > 0 ? c.stepMm * std::pow(aim / rms, 1 / power) : 0;
-    if (between > c.stepMm * kLeastGain && between < missedStep) {
+    if (between > c.stepMm * kLeastGain && between < missedStep && lookAllows(between)) {
       const double at = judge.rms(between, c.ertAlpha);
       if (at <= allowed) c.stepMm = between, rms = at;
     }
