@@ -124,8 +124,9 @@ TEST_CASE("the choice is the same on any thread count, and a frame samples as it
 TEST_CASE("a small object meets the target too: the view's probes go where something can be seen",
           "[engine][quality]") {
   // A ball 6 voxels across whose transfer function shows only a thin shell at half its value:
-  // at 256 × 256, seen from afar, it covers about 150 pixels, of which a regular lattice over the
-  // whole image would probe two or three, and a coarse step passes through the shell unseen.
+  // at 256 × 256, seen from afar, it covers 36–64 pixels, of which a regular lattice over the
+  // whole image (every 8th pixel each way) would probe one at most, and a coarse step passes
+  // through the shell unseen.
   const auto ball = std::make_shared<const Volume>(makeSphere(64, 0.1, 1.0, 0.0));
   const Scene scene = Scene::single(
       ball, TransferFunction({{0.0, Vec3{1, 0.8, 0.6}}, {1.0, Vec3{0.9, 0.9, 1}}},
