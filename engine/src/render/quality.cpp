@@ -113,22 +113,17 @@ std::vector<detail::Vec3f> traceProbes(const Scene& scene, const RenderSettings&
   return rgb;
 }
 
-// Root mean square over the probes and the three channels; summed in probe order, so the result
-// does not depend on the thread count.
-double rmsError(const std::vector<detail::Vec3f>& a, const std::vector<detail::Vec3f>& b) {
-  TILECAST_CHECK_EQ(a.size(), b.size());
-  if (a.empty()) return 0;
-  double sum = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const double dr = a[i].x - b[i].x, dg = a[i].y - b[i].y, db = a[i].z - b[i].z;
-    sum += dr * dr + dg * dg + db * db;
-  }
-  return std::sqrt(sum / (3.0 * double(a.size())));
-}
+// The probes' error against the reference: the root mean square over the probes and the three
+// channels, and how far its mean square may be off for the probes being a sample, in dB (the
+// standard error of the mean of their squared errors, as 10·log10(1 + error / mean)). Summed in
+// probe order, so neither depends on the thread count.
+struct ProbeError {
+  double rms = 0, noiseDb = 0;
+};
 
-// How far the mean square over probes may be off for their being a sample, in dB: the standard
-// error of the mean of their squared errors, as 10·log10(1 + error / mean).
-double noiseDbOf(const std::vector<detail::Vec3f>& a, const std::vector<detail::Vec3f>& b) {
+ProbeError probeError(const std::vector<detail::Vec3f>& a, const std::vector<detail::Vec3f>& b) {
+  TILECAST_CHECK_EQ(a.size(), b.size());
+  if (a.empty()) return {};
   double sum = 0, squares = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const double dr = a[i].x - b[i].x, dg = a[i].y - b[i].y, db = a[i].z - b[i].z;
@@ -137,7 +132,8 @@ double noiseDbOf(const std::vector<detail::Vec3f>& a, const std::vector<detail::
     squares += e * e;
   }
   const double n = double(a.size()), mean = sum / n;
-  return mean > 0 ? 10 * std::log10(1 + std::sqrt(std::max(0.0, squares / n - mean * mean) / n) / mean) : 0;
+  const double spread = std::sqrt(std::max(0.0, squares / n - mean * mean) / n);
+  return {std::sqrt(sum / (3.0 * n)), mean > 0 ? 10 * std::log10(1 + spread / mean) : 0};
 }
 
 double psnrOf(double rms) { return rms > 0 ? -20 * std::log10(rms) : std::numeric_limits<double>::infinity(); }
@@ -218,7 +214,7 @@ std::string lookKey(const Scene& scene, const RenderSettings& s) {
 class ProbeJudge {
  public:
   // `share`: the part of the image (or of whatever the estimate is over) that the rays stand for;
-  // the rest has no error. `noiseAboveDb`: an estimate whose standard error (noiseDbOf) exceeds
+  // the rest has no error. `noiseAboveDb`: an estimate whose standard error (ProbeError) exceeds
   // this counts as worse by the excess (+∞: never).
   ProbeJudge(const Scene& scene, const RenderSettings& s, std::vector<Ray> rays, double spacingMm, double share = 1,
              double noiseAboveDb = INFINITY)
@@ -239,11 +235,11 @@ class ProbeJudge {
     probe.ertAlpha = ert;
     // The reference's own error is about (1/4)² of the candidate's, and mostly of the same sign,
     // so the difference understates the candidate's error by that much (Richardson).
-    const std::vector<detail::Vec3f> traced = traceProbes(m_scene, probe, m_rays);
+    const ProbeError e = probeError(traceProbes(m_scene, probe, m_rays), m_reference);
     // Where the probes' own spread says the estimate may be off by more than the margin covers
     // (a few probes carry the error), it counts as that much worse.
-    const double excessDb = m_noiseAboveDb < INFINITY ? std::max(0.0, noiseDbOf(traced, m_reference) - m_noiseAboveDb) : 0;
-    return rmsError(traced, m_reference) * kRichardson * std::sqrt(m_share) * std::pow(10.0, excessDb / 20);
+    const double excessDb = std::max(0.0, e.noiseDb - m_noiseAboveDb);
+    return e.rms * kRichardson * std::sqrt(m_share) * std::pow(10.0, excessDb / 20);
   }
 
  private:
@@ -347,21 +343,15 @@ ViewProbes viewRays(const Scene& scene, const RenderSettings& s, const Camera& c
       detail::makeFrameSetup(scene, camera, geometry, size, detail::VoxelCellsWhen::IfKept);
   const TileGrid tiles(size.width, size.height, kViewTile);
   const std::vector<std::uint8_t> empty = detail::findEmptyTiles(f, tiles);
-  std::vector<std::uint8_t> shown(std::size_t(size.width) * size.height, 0);
   double pixels = 0;
-  for (int t = 0; t < tiles.count(); ++t) {
-    if (empty[std::size_t(t)]) continue;
-    const TileRect r = tiles.tile(t);
-    for (int y = r.y0; y < r.y0 + r.height; ++y)
-      for (int x = r.x0; x < r.x0 + r.width; ++x) shown[std::size_t(y) * size.width + x] = 1;
-    pixels += double(r.width) * r.height;
-  }
+  for (int t = 0; t < tiles.count(); ++t)
+    if (!empty[std::size_t(t)]) pixels += double(tiles.tile(t).width) * tiles.tile(t).height;
   ViewProbes v;
   v.share = pixels / (double(size.width) * size.height);
   const int stride = std::max(1, int(std::lround(std::sqrt(pixels / kViewProbes))));
   for (int y = stride / 2; y < size.height; y += stride)
     for (int x = stride / 2; x < size.width; x += stride)
-      if (shown[std::size_t(y) * size.width + x]) v.rays.push_back(detail::pixelRay(f, x, y));
+      if (!empty[std::size_t(tiles.indexOf(x / kViewTile, y / kViewTile))]) v.rays.push_back(detail::pixelRay(f, x, y));
   if (v.rays.empty()) v.share = 0;
   return v;
 }
@@ -401,9 +391,10 @@ SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings
 
 SamplingChoice chooseSampling(const Scene& scene, const RenderSettings& settings, const Camera& camera,
                               ImageSize size) {
-  SamplingChoice c = chooseSampling(scene, settings);
-  if (!c.chosen || settings.stepMm > 0) return c;
-  const Look look = lookOf(scene, resolveSettings(settings, scene, {1, 1}));
+  const RenderSettings looks = resolveSettings(settings, scene, {1, 1});
+  if (looks.stepMm > 0) return chooseSampling(scene, settings);  // the step is given: nothing to judge
+  const Look look = lookOf(scene, looks);
+  SamplingChoice c = look.choice;
   const RenderSettings s = resolveSettings(settings, scene, size);
   const double spacing = minComponent(scene.primary().volume->grid().spacingMm);
   ViewProbes probes = viewRays(scene, s, camera, size);
